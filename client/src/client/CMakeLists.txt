@@ -1,0 +1,1 @@
+# curb::client (see issue)

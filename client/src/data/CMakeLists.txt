@@ -1,0 +1,1 @@
+# curb::data (see issue)

@@ -1,0 +1,1 @@
+# curb::planner (see issue)

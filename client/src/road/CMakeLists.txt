@@ -1,0 +1,1 @@
+# curb::road (see issue)

@@ -1,0 +1,1 @@
+# DDS interface definitions (curb_msgs).

@@ -1,0 +1,4 @@
+add_subdirectory(unit)
+add_subdirectory(integration)
+add_subdirectory(interop)
+add_subdirectory(bench)

@@ -1,0 +1,52 @@
+#include "curb/core/status.hpp"
+
+#include <gtest/gtest.h>
+
+namespace curb {
+namespace {
+
+TEST(StatusTest, CodesHaveGrpcNumbersAndNames) {
+  EXPECT_EQ(static_cast<int>(StatusCode::kInvalidArgument), 3);
+  EXPECT_EQ(static_cast<int>(StatusCode::kDeadlineExceeded), 4);
+  EXPECT_EQ(static_cast<int>(StatusCode::kResourceExhausted), 8);
+  EXPECT_EQ(static_cast<int>(StatusCode::kFailedPrecondition), 9);
+  EXPECT_EQ(static_cast<int>(StatusCode::kInternal), 13);
+  EXPECT_EQ(static_cast<int>(StatusCode::kUnavailable), 14);
+  for (int i = 0; i <= 15; ++i) {
+    const auto code = static_cast<StatusCode>(i);
+    EXPECT_EQ(StatusCodeFromName(StatusCodeName(code)), code);
+    EXPECT_EQ(StatusCodeFromInt(i), code);
+  }
+  EXPECT_EQ(StatusCodeFromInt(99), StatusCode::kUnknown);
+  EXPECT_FALSE(StatusCodeFromName("NOPE").has_value());
+}
+
+TEST(StatusTest, ToStringAndContext) {
+  EXPECT_EQ(Status::Ok().ToString(), "OK");
+  const Status s = InvalidArgumentError("row 3: bad").WithContext("file.csv");
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.ToString(), "INVALID_ARGUMENT: file.csv: row 3: bad");
+}
+
+Result<int> Half(int v) {
+  if (v % 2 != 0) return InvalidArgumentError("odd");
+  return v / 2;
+}
+
+Result<int> Quarter(int v) {
+  CURB_ASSIGN_OR_RETURN(const int half, Half(v));
+  CURB_ASSIGN_OR_RETURN(const int quarter, Half(half));
+  return quarter;
+}
+
+TEST(ResultTest, PropagatesValuesAndErrors) {
+  EXPECT_EQ(*Quarter(8), 2);
+  const auto r = Quarter(6);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  const Result<int> from_ok(Status::Ok());
+  EXPECT_EQ(from_ok.status().code(), StatusCode::kInternal);
+}
+
+}  // namespace
+}  // namespace curb
