@@ -1,1 +1,10 @@
-# server/cli
+# The curb command-line tool. Each subcommand lives in its own cmd_*.cpp file.
+add_executable(curb
+  main.cpp
+  args.cpp
+  cmd_stats.cpp
+  cmd_render.cpp
+)
+target_include_directories(curb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(curb PRIVATE curb::core curb::data curb::grid curb_warnings)
+install(TARGETS curb RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,41 @@
+// `curb`: the command-line tool of Curb (data inspection, training, evaluation, querying).
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+
+namespace curb::cli {
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> commands = {
+      {"stats", "per-window counts and speed/gap distributions", "curb stats --data FILE...", RunStats},
+      {"render", "write a picture of a demonstration's occupancy grid",
+       "curb render --data FILE --vehicle ID --frame N --out FILE.png [--t SECONDS] [--scale K]", RunRender},
+  };
+  return commands;
+}
+
+}  // namespace curb::cli
+
+namespace {
+void PrintHelp() {
+  std::printf("curb: learned driving constraints from demonstrations\n\nusage: curb <command> [flags]\n\n");
+  for (const auto& c : curb::cli::Commands()) std::printf("  %-8s %s\n           %s\n", c.name, c.summary, c.usage);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h" ||
+      std::string(argv[1]) == "help") {
+    PrintHelp();
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string name = argv[1];
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  for (const auto& c : curb::cli::Commands()) {
+    if (name == c.name) return c.run(args);
+  }
+  std::fprintf(stderr, "curb: unknown command '%s' (try 'curb --help')\n", name.c_str());
+  return 2;
+}
