@@ -1,0 +1,67 @@
+// The question a planner asks Curb: which of these trajectories may the ego drive in this
+// scene, and where is the ego allowed to be? Implemented in-process (unconstrained,
+// rule-based, learned) and remotely (curb::client::RemoteOracle over DDS), so a planner
+// switches between them by changing one line.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "curb/core/scene.hpp"
+#include "curb/core/status.hpp"
+#include "curb/road/road_model.hpp"
+
+namespace curb {
+
+/// Why a trajectory is not allowed.
+enum class ViolationReason : std::uint8_t {
+  kNone = 0,            ///< Allowed.
+  kOffRoad = 1,         ///< The ego footprint leaves the road edges.
+  kCollision = 2,       ///< The ego footprint overlaps another road user.
+  kTimeGap = 3,         ///< Closer to the vehicle ahead than the configured time gap.
+  kLearnedConstraint = 4,  ///< The learned constraint function g marks the pair constrained.
+  kOutsideGrid = 5,     ///< The pose cannot be evaluated (outside the model's grid or horizon).
+  kInvalidInput = 6,    ///< The trajectory itself is malformed (NaN, non-increasing time).
+};
+
+/// Returns a lower-case name ("off_road", "collision", ...).
+const char* ViolationReasonName(ViolationReason reason);
+
+/// The verdict for one trajectory, in the manner of Nav2's IsPathValid.
+struct TrajectoryVerdict {
+  bool is_valid = true;
+  int first_violation_index = -1;       ///< Index into Trajectory::points, -1 when valid.
+  double first_violation_time_s = 0.0;  ///< t_s of that point.
+  ViolationReason reason = ViolationReason::kNone;
+  /// Distance to the decision boundary: for rule-based checks the smallest clearance in
+  /// metres (negative when violated); for learned checks the smallest logit of "free".
+  double margin = 0.0;
+};
+
+/// Options of a check.
+struct CheckOptions {
+  bool stop_at_first_violation = true;  ///< Stop evaluating a trajectory at its first violation.
+};
+
+/// The constraint function g as a service to planners.
+class ConstraintOracle {
+ public:
+  virtual ~ConstraintOracle() = default;
+
+  /// A short name of the backend ("unconstrained", "rule_based", "learned", "learned_dense", "remote").
+  virtual std::string name() const = 0;
+
+  /// Checks every trajectory (timed poses in the scene frame, t relative to scene.stamp_s)
+  /// against the scene. Returns one verdict per trajectory in order. A non-OK status means
+  /// the request could not be processed (not that a trajectory is invalid).
+  virtual Result<std::vector<TrajectoryVerdict>> Check(const Scene& scene, const RoadModel& road,
+                                                      const std::vector<Trajectory>& trajectories,
+                                                      const CheckOptions& options) = 0;
+
+  /// The drivable area of the scene: one slice per time step of the horizon, each an
+  /// ego-centric grid (GridSpec) whose cells give the probability that the ego may be there.
+  virtual Result<DrivableMask> DrivableArea(const Scene& scene, const RoadModel& road) = 0;
+};
+
+}  // namespace curb
