@@ -81,6 +81,11 @@ struct GridSpec {
 };
 
 /// One time slice of a drivable-area mask.
+/// Convention (shared by every backend): slice k is at t_k = k * 0.5 s (11 slices, 0..5 s);
+/// its grid is centred on the constant-velocity prediction of the ego along the road,
+/// Frenet (s0 + vs0 * t_k, d0), with columns along the road tangent there. The centre of cell
+/// (row r, col c) lies at s_rel = (c + 0.5 - cols/2) * res ahead and d_rel = (rows/2 - r - 0.5) * res
+/// to the left of the grid centre (row 0 = leftmost, col 0 = rearmost).
 struct MaskSlice {
   double t_s = 0.0;        ///< Time of the slice relative to the scene stamp.
   Pose2D origin;           ///< Pose of the grid centre in the scene frame; cols run along yaw.
