@@ -4,7 +4,9 @@
 // switches between them by changing one line.
 #pragma once
 
+#include <cstddef>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,5 +65,41 @@ class ConstraintOracle {
   /// ego-centric grid (GridSpec) whose cells give the probability that the ego may be there.
   virtual Result<DrivableMask> DrivableArea(const Scene& scene, const RoadModel& road) = 0;
 };
+
+// ---------------------------------------------------------------------------------------
+// Helpers shared by every backend, so that all of them validate and lay out alike.
+
+/// Largest number of trajectories one Check call accepts (the planner sends 91).
+inline constexpr std::size_t kMaxTrajectoriesPerCheck = 1000;
+/// Largest number of points one trajectory may have (5 s at 0.1 s is 51).
+inline constexpr std::size_t kMaxPointsPerTrajectory = 1000;
+/// Drivable-area slices: t_k = k * kMaskSliceDtS, k = 0 .. kMaskSliceCount - 1 (see MaskSlice).
+inline constexpr int kMaskSliceCount = 11;
+inline constexpr double kMaskSliceDtS = 0.5;
+
+/// Checks the sizes of a Check request: kResourceExhausted naming the count (and the first
+/// offending trajectory) when more than kMaxTrajectoriesPerCheck trajectories or more than
+/// kMaxPointsPerTrajectory points in one trajectory are sent; else OK.
+Status ValidateCheckRequest(const std::vector<Trajectory>& trajectories);
+
+/// Checks that the scene can be evaluated: finite ego and object states with positive
+/// footprints, finite points in every object's future with strictly increasing t_s.
+/// kInvalidArgument naming the agent (by id) and the field otherwise.
+Status ValidateScene(const Scene& scene);
+
+/// The kInvalidInput verdict for a malformed trajectory: empty (index -1), a non-finite
+/// field (index of that point) or a t_s not strictly greater than the previous one (index of
+/// the later point). std::nullopt when the trajectory is well-formed.
+std::optional<TrajectoryVerdict> ValidateTrajectory(const Trajectory& trajectory);
+
+/// The frame of slice `k` of a drivable-area mask (the MaskSlice convention): t_s = k *
+/// kMaskSliceDtS, origin at Frenet (s0 + vs0 * t_s, d0) of the ego's current state with yaw
+/// along the road tangent there. free_probability is left empty.
+MaskSlice MaskSliceFrame(const Scene& scene, const RoadModel& road, int k);
+
+/// An empty mask for the scene: stamp, frame id, `spec`, and kMaskSliceCount slices whose
+/// frames follow MaskSliceFrame and whose cells are all set to `fill` (255 = free).
+DrivableMask MakeDrivableMask(const Scene& scene, const RoadModel& road, const GridSpec& spec,
+                              std::uint8_t fill);
 
 }  // namespace curb

@@ -1,0 +1,25 @@
+# Reference sampling planner (the paper, Sec. IV "Motion Plan for Optimization").
+# 91 candidates = 7 lateral targets x 13 target speeds over a 5 s horizon in the Frenet frame.
+# Every key is required; units are in the key suffixes (SI).
+
+horizon_s: 5.0                # T: duration of every candidate
+trajectory_dt_s: 0.1          # time between points of a candidate trajectory (51 points)
+slice_dt_s: 0.5               # time between grid slices t_k (11 slices, ego_at_slices)
+num_lateral_targets: 7        # evenly from the left lane centre to the right lane centre
+num_speed_targets: 13         # evenly from min to max target speed
+min_target_speed_mps: 0.0
+max_target_speed_mps: 24.0
+
+# Cost = lateral_jerk_weight * int d'''^2 dt + longitudinal_jerk_weight * int s'''^2 dt
+#      + speed_weight * (v(T) - speed limit)^2 + lane_offset_weight * (d(T) - ego lane centre)^2
+lateral_jerk_weight: 1.0
+longitudinal_jerk_weight: 1.0
+speed_weight: 1.0
+lane_offset_weight: 1.0
+
+# Lane width for the outer lateral targets when the road shows a single lane and no edges.
+fallback_lane_width_m: 3.7
+
+metrics:
+  # Others whose logged future ends more than this before a planned time are left out then.
+  max_extrapolation_s: 0.5
