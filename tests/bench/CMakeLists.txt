@@ -1,1 +1,12 @@
-# bench tests
+# Benchmarks: executables that PRINT numbers (not CTest tests), built into build/bin.
+# curb_add_bench(NAME <name> SOURCES <files...> LIBS <targets...>)
+function(curb_add_bench)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} curb_warnings)
+  target_compile_definitions(${ARG_NAME} PRIVATE CURB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+endfunction()
+
+# Grid encoding throughput on one thread, against a memset of the same bytes.
+curb_add_bench(NAME curb_bench_grid SOURCES grid_bench.cpp LIBS curb::grid curb::data)
