@@ -154,6 +154,7 @@ Result<std::vector<TrajectoryVerdict>> RuleBasedOracle::Check(const Scene& scene
     }
     TrajectoryVerdict verdict;
     double margin = std::numeric_limits<double>::infinity();
+    double previous_s = std::numeric_limits<double>::quiet_NaN();  // search hint along the trajectory
     const auto violate = [&](int index, double t_s, ViolationReason reason) {
       if (!verdict.is_valid) return;
       verdict.is_valid = false;
@@ -170,7 +171,9 @@ Result<std::vector<TrajectoryVerdict>> RuleBasedOracle::Check(const Scene& scene
         continue;
       }
       // Road edges, from the footprint corners in Frenet.
-      const FrenetPoint f = ref.ToFrenet(Vec2(p.x_m, p.y_m));
+      const Vec2 xy(p.x_m, p.y_m);
+      const FrenetPoint f = std::isnan(previous_s) ? ref.ToFrenet(xy) : ref.ToFrenet(xy, previous_s);
+      previous_s = f.s_m;
       const double heading = WrapAngle(p.yaw_rad - ref.HeadingAt(f.s_m));
       const double ch = std::cos(heading), sh = std::sin(heading);
       double edge_clearance = std::numeric_limits<double>::infinity();
@@ -247,11 +250,12 @@ Result<DrivableMask> RuleBasedOracle::DrivableArea(const Scene& scene, const Roa
     const Vec2 origin(slice.origin.x_m, slice.origin.y_m);
     const Vec2 along(std::cos(slice.origin.yaw_rad), std::sin(slice.origin.yaw_rad));
     const Vec2 left(-along.y(), along.x());
+    const double s_center = ego.s_m + ego.vs_mps * slice.t_s;  // MaskSliceFrame's centre
     const double d_first = (rows / 2.0 - 0.5) * res, d_last = (rows / 2.0 - rows + 0.5) * res;
     for (int c = 0; c < cols; ++c) {
       const double s_rel = (c + 0.5 - cols / 2.0) * res;
-      const FrenetPoint top = ref.ToFrenet(origin + s_rel * along + d_first * left);
-      const FrenetPoint bottom = ref.ToFrenet(origin + s_rel * along + d_last * left);
+      const FrenetPoint top = ref.ToFrenet(origin + s_rel * along + d_first * left, s_center + s_rel);
+      const FrenetPoint bottom = ref.ToFrenet(origin + s_rel * along + d_last * left, s_center + s_rel);
       s_top[c] = top.s_m;
       d_top[c] = top.d_m;
       s_bottom[c] = bottom.s_m;
