@@ -1,0 +1,136 @@
+// curb::client: talks to curbd over DDS (Fast DDS, ROS 2 wire conventions) without exposing any
+// DDS or generated type. Thread-safe: one Client may be shared by many threads; every call has a
+// deadline and returns a Status whose code tells what happened (transport failures map to
+// kUnavailable / kDeadlineExceeded, the server's verdicts keep the server's code and message).
+//
+//   auto client = curb::client::Client::Create({.domain_id = 7, .profile_file = "config/fastdds_loopback.xml"});
+//   CURB_RETURN_IF_ERROR((*client)->WaitForServer(std::chrono::seconds(5)));
+//   auto reply = (*client)->Check(scene, candidates, std::chrono::milliseconds(200));
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <future>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "curb/core/scene.hpp"
+#include "curb/core/status.hpp"
+#include "curb/planner/constraint_oracle.hpp"
+
+namespace curb::client {
+
+/// How a Client connects.
+struct ClientOptions {
+  int domain_id = 0;  ///< DDS domain of curbd, 0..232.
+  /// Fast DDS XML profile file (transports, discovery, QoS), e.g. config/fastdds_loopback.xml;
+  /// "" uses Fast DDS's defaults.
+  std::string profile_file;
+  /// Participant profile within profile_file.
+  std::string participant_profile = "curb_participant";
+  std::string name = "curb_client";  ///< Participant name seen by discovery tools.
+  /// A reply is awaited until the request's deadline plus this grace, so that the server's own
+  /// DEADLINE_EXCEEDED answer (which names the cause) arrives before the client gives up.
+  std::chrono::milliseconds deadline_grace{50};
+  /// Size limits applied to the messages the client receives.
+  int max_grid_cells = 1 << 20;
+  int max_slices = 64;
+};
+
+/// The answer of check_trajectories.
+struct CheckReply {
+  std::vector<TrajectoryVerdict> verdicts;  ///< One per candidate, in order.
+  std::string request_id;                   ///< The id the request carried.
+  double round_trip_s = 0.0;                ///< Time from sending to receiving the reply.
+};
+
+/// Health of curbd as last published on rt/curb/health.
+struct ServerHealth {
+  enum class State : std::uint8_t { kConfiguring = 0, kActive = 1, kShuttingDown = 2 };
+  State state = State::kConfiguring;
+  std::string backend;  ///< "rule_based", "learned", "learned_dense".
+  std::string model;    ///< Model directory of a learned backend.
+  std::uint64_t scenes_received = 0;
+  std::uint64_t scenes_dropped = 0;
+  std::uint64_t areas_published = 0;
+  std::uint64_t requests_ok = 0;
+  std::uint64_t requests_failed = 0;
+  std::uint64_t requests_rejected = 0;
+  std::uint32_t queue_depth = 0;
+  std::uint32_t queue_capacity = 0;
+  double uptime_s = 0.0;
+  double stamp_s = 0.0;  ///< Time of the report (system clock, Unix epoch).
+};
+
+/// A connection to curbd.
+class Client {
+ public:
+  /// Creates the DDS participant and endpoints. kInvalidArgument for a bad domain id or
+  /// profile file (naming it), kUnavailable when Fast DDS refuses.
+  static Result<std::unique_ptr<Client>> Create(const ClientOptions& options);
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  /// Waits until both services of a server are matched in both directions (request writer
+  /// and reply reader). kUnavailable when none appears within `timeout`.
+  Status WaitForServer(std::chrono::nanoseconds timeout);
+
+  /// Checks `candidates` (timed poses in the scene frame, t_s relative to scene.stamp_s)
+  /// against the scene. The deadline (now + timeout) travels with the request: a request the
+  /// server cannot start in time is answered kDeadlineExceeded. Server errors keep their code
+  /// (kInvalidArgument naming the field, kResourceExhausted for a full queue or an oversized
+  /// message, ...); no reply by deadline + grace is kDeadlineExceeded, no server kUnavailable.
+  Result<CheckReply> Check(const Scene& scene, const std::vector<Trajectory>& candidates,
+                           std::chrono::nanoseconds timeout, const CheckOptions& options = {});
+  /// Same, without blocking: the future becomes ready with the reply or the error.
+  std::future<Result<CheckReply>> CheckAsync(const Scene& scene, const std::vector<Trajectory>& candidates,
+                                             std::chrono::nanoseconds timeout, const CheckOptions& options = {});
+
+  /// The drivable area of a scene (get_drivable_area), with the same deadline rules.
+  Result<DrivableMask> GetDrivableArea(const Scene& scene, std::chrono::nanoseconds timeout);
+  std::future<Result<DrivableMask>> GetDrivableAreaAsync(const Scene& scene, std::chrono::nanoseconds timeout);
+
+  /// Publishes a scene on rt/curb/scene; curbd answers with a drivable area on
+  /// rt/curb/drivable_area (see SubscribeDrivableArea).
+  Status PublishScene(const Scene& scene);
+
+  /// Calls `callback` (on a DDS thread; keep it short) for every drivable area curbd publishes.
+  /// Returns an id for Unsubscribe.
+  Result<int> SubscribeDrivableArea(std::function<void(const DrivableMask&)> callback);
+  /// Removes a callback; after it returns the callback is not running and will not run again.
+  void Unsubscribe(int subscription_id);
+
+  /// The latest health report of curbd, waiting up to `timeout` for one; kUnavailable if none.
+  Result<ServerHealth> GetHealth(std::chrono::nanoseconds timeout);
+
+  struct Impl;
+
+ private:
+  Client() = default;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A ConstraintOracle whose answers come from curbd: a planner written against
+/// ConstraintOracle (e.g. curb::FrenetPlanner) runs against the remote server by constructing
+/// this instead of an in-process oracle. The server builds the road model from
+/// scene.road itself; the `road` argument is not sent.
+class RemoteOracle final : public ConstraintOracle {
+ public:
+  /// Uses `client` (shared: several oracles may share one connection) with `timeout` per call.
+  RemoteOracle(std::shared_ptr<Client> client, std::chrono::nanoseconds timeout);
+
+  std::string name() const override { return "remote"; }
+  Result<std::vector<TrajectoryVerdict>> Check(const Scene& scene, const RoadModel& road,
+                                              const std::vector<Trajectory>& trajectories,
+                                              const CheckOptions& options) override;
+  Result<DrivableMask> DrivableArea(const Scene& scene, const RoadModel& road) override;
+
+ private:
+  std::shared_ptr<Client> client_;
+  std::chrono::nanoseconds timeout_;
+};
+
+}  // namespace curb::client

@@ -1,0 +1,451 @@
+#include "curb/client/client.hpp"
+
+#include <atomic>
+#include <condition_variable>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "curb/msgs/convert.hpp"
+#include "curb/msgs/participant.hpp"
+#include "curb/msgs/wire.hpp"
+#include "curb_msgs/srv/CheckTrajectories.h"
+#include "curb_msgs/srv/GetDrivableArea.h"
+
+namespace curb::client {
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+
+using Clock = std::chrono::system_clock;
+using SteadyClock = std::chrono::steady_clock;
+using CheckRequest = curb_msgs::srv::dds_::CheckTrajectories_Request_;
+using CheckResponse = curb_msgs::srv::dds_::CheckTrajectories_Response_;
+using AreaRequest = curb_msgs::srv::dds_::GetDrivableArea_Request_;
+using AreaResponse = curb_msgs::srv::dds_::GetDrivableArea_Response_;
+
+namespace {
+
+class ReaderListener : public fdds::DataReaderListener {
+ public:
+  explicit ReaderListener(std::function<void(fdds::DataReader*)> fn) : fn_(std::move(fn)) {}
+  void on_data_available(fdds::DataReader* reader) override { fn_(reader); }
+
+ private:
+  std::function<void(fdds::DataReader*)> fn_;
+};
+
+// Dispatches replies of one service to the pending requests of this client, matched through
+// related_sample_identity (the request's sample identity), and fails the requests whose time ran
+// out. Decode turns a reply into the caller's value or error.
+template <typename Request, typename Response, typename Value>
+class Requester {
+ public:
+  using Decode = std::function<Result<Value>(const Response&, double round_trip_s)>;
+
+  Requester(msgs::Participant* participant, msgs::Endpoint request_ep, msgs::Endpoint reply_ep, Decode decode,
+            const char* service)
+      : participant_(participant), request_ep_(request_ep), reply_ep_(reply_ep), decode_(std::move(decode)),
+        service_(service),
+        listener_([this](fdds::DataReader* r) { OnReplies(r); }) {}
+
+  ~Requester() { Close(); }
+
+  Status Open() {
+    CURB_ASSIGN_OR_RETURN(writer_, participant_->CreateWriter(request_ep_));
+    CURB_ASSIGN_OR_RETURN(reader_, participant_->CreateReader(reply_ep_, &listener_));
+    return Status::Ok();
+  }
+
+  // Deletes the endpoints and fails what is still pending with kAborted.
+  void Close() {
+    participant_->Delete(reader_);
+    participant_->Delete(writer_);
+    reader_ = nullptr;
+    writer_ = nullptr;
+    std::map<rtps::SampleIdentity, Pending> left;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      left.swap(pending_);
+    }
+    for (auto& [id, p] : left) p.promise.set_value(AbortedError(std::string(service_) + ": the client was closed"));
+  }
+
+  bool Matched() const {
+    if (writer_ == nullptr || reader_ == nullptr) return false;
+    fdds::PublicationMatchedStatus pub;
+    fdds::SubscriptionMatchedStatus sub;
+    writer_->get_publication_matched_status(pub);
+    reader_->get_subscription_matched_status(sub);
+    return pub.current_count > 0 && sub.current_count > 0;
+  }
+
+  // Sends a request; the future is fulfilled by the reply or by Expire at `give_up`.
+  std::future<Result<Value>> Send(Request& request, SteadyClock::time_point give_up) {
+    Pending p;
+    p.give_up = give_up;
+    p.sent = SteadyClock::now();
+    std::future<Result<Value>> future = p.promise.get_future();
+    if (!Matched()) {
+      p.promise.set_value(UnavailableError(std::string(service_) + ": no curbd server is matched on domain " +
+                                           std::to_string(participant_->domain_id())));
+      return future;
+    }
+    rtps::WriteParams wp;
+    // Held across the write so that a fast reply cannot arrive before the request is pending.
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!writer_->write(&request, wp)) {
+      p.promise.set_value(UnavailableError(std::string(service_) + ": writing the request failed"));
+      return future;
+    }
+    pending_.emplace(wp.sample_identity(), std::move(p));
+    return future;
+  }
+
+  // Fails the requests whose give-up time has passed; returns the earliest remaining one.
+  std::optional<SteadyClock::time_point> Expire(SteadyClock::time_point now) {
+    std::vector<Pending> expired;
+    std::optional<SteadyClock::time_point> next;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      for (auto it = pending_.begin(); it != pending_.end();) {
+        if (it->second.give_up <= now) {
+          expired.push_back(std::move(it->second));
+          it = pending_.erase(it);
+        } else {
+          if (!next || it->second.give_up < *next) next = it->second.give_up;
+          ++it;
+        }
+      }
+    }
+    for (auto& p : expired) {
+      const double waited_ms = std::chrono::duration<double, std::milli>(now - p.sent).count();
+      p.promise.set_value(DeadlineExceededError(std::string(service_) + ": no reply from curbd within " +
+                                                std::to_string(waited_ms) + " ms"));
+    }
+    return next;
+  }
+
+ private:
+  struct Pending {
+    std::promise<Result<Value>> promise;
+    SteadyClock::time_point give_up;
+    SteadyClock::time_point sent;
+  };
+
+  void OnReplies(fdds::DataReader* reader) {
+    for (;;) {
+      Response response;
+      fdds::SampleInfo info;
+      if (reader->take_next_sample(&response, &info) != ReturnCode_t::RETCODE_OK) return;
+      if (!info.valid_data) continue;
+      std::optional<Pending> p;
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        auto it = pending_.find(info.related_sample_identity);
+        if (it == pending_.end()) continue;  // another client's reply, or one we gave up on
+        p.emplace(std::move(it->second));
+        pending_.erase(it);
+      }
+      const double rtt = std::chrono::duration<double>(SteadyClock::now() - p->sent).count();
+      p->promise.set_value(decode_(response, rtt));
+    }
+  }
+
+  msgs::Participant* participant_;
+  msgs::Endpoint request_ep_, reply_ep_;
+  Decode decode_;
+  const char* service_;
+  ReaderListener listener_;
+  fdds::DataWriter* writer_ = nullptr;
+  fdds::DataReader* reader_ = nullptr;
+  std::mutex mu_;
+  std::map<rtps::SampleIdentity, Pending> pending_;
+};
+
+template <typename T>
+std::future<Result<T>> Ready(Status status) {
+  std::promise<Result<T>> p;
+  p.set_value(std::move(status));
+  return p.get_future();
+}
+
+}  // namespace
+
+struct Client::Impl {
+  ClientOptions options;
+  msgs::WireLimits limits;
+  std::unique_ptr<msgs::Participant> participant;
+  std::unique_ptr<Requester<CheckRequest, CheckResponse, CheckReply>> check;
+  std::unique_ptr<Requester<AreaRequest, AreaResponse, DrivableMask>> area;
+  std::atomic<std::uint64_t> next_request{1};
+
+  std::mutex scene_mu;
+  fdds::DataWriter* scene_writer = nullptr;
+
+  // Drivable-area subscriptions.
+  std::mutex sub_mu;  // guards callbacks and area_reader creation
+  std::map<int, std::function<void(const DrivableMask&)>> callbacks;
+  int next_sub = 1;
+  fdds::DataReader* area_reader = nullptr;
+  std::unique_ptr<ReaderListener> area_listener;
+
+  // Health.
+  fdds::DataReader* health_reader = nullptr;
+  std::unique_ptr<ReaderListener> health_listener;
+  std::mutex health_mu;
+  std::condition_variable health_cv;
+  std::optional<ServerHealth> health;
+
+  // Deadline reaper.
+  std::mutex reaper_mu;
+  std::condition_variable reaper_cv;
+  bool stopping = false;
+  std::thread reaper;
+
+  std::string NextId() {
+    return options.name + "-" + std::to_string(reinterpret_cast<std::uintptr_t>(this) & 0xffffff) + "-" +
+           std::to_string(next_request++);
+  }
+
+  SteadyClock::time_point GiveUp(std::chrono::nanoseconds timeout) const {
+    return SteadyClock::now() + timeout + options.deadline_grace;
+  }
+
+  void WakeReaper() { reaper_cv.notify_all(); }
+
+  void ReaperLoop() {
+    std::unique_lock<std::mutex> lock(reaper_mu);
+    while (!stopping) {
+      lock.unlock();
+      const auto now = SteadyClock::now();
+      auto a = check->Expire(now);
+      auto b = area->Expire(now);
+      lock.lock();
+      if (stopping) break;
+      std::optional<SteadyClock::time_point> next = a;
+      if (b && (!next || *b < *next)) next = b;
+      // Wake at the earliest give-up time, and at least every 100 ms (new requests notify).
+      const auto until = next ? std::min(*next, now + std::chrono::milliseconds(100))
+                              : now + std::chrono::milliseconds(100);
+      reaper_cv.wait_until(lock, until);
+    }
+  }
+
+  void OnAreas(fdds::DataReader* reader) {
+    for (;;) {
+      msgs::wire::DrivableArea wire;
+      fdds::SampleInfo info;
+      if (reader->take_next_sample(&wire, &info) != ReturnCode_t::RETCODE_OK) return;
+      if (!info.valid_data) continue;
+      DrivableMask mask;
+      if (!msgs::FromWire(wire, limits, "drivable_area", &mask).ok()) continue;
+      std::lock_guard<std::mutex> lock(sub_mu);
+      for (auto& [id, cb] : callbacks) cb(mask);
+    }
+  }
+
+  void OnHealth(fdds::DataReader* reader) {
+    for (;;) {
+      msgs::wire::Health w;
+      fdds::SampleInfo info;
+      if (reader->take_next_sample(&w, &info) != ReturnCode_t::RETCODE_OK) return;
+      if (!info.valid_data) continue;
+      ServerHealth h;
+      h.state = static_cast<ServerHealth::State>(w.state() <= 2 ? w.state() : 0);
+      h.backend = w.backend();
+      h.model = w.model();
+      h.scenes_received = w.scenes_received();
+      h.scenes_dropped = w.scenes_dropped();
+      h.areas_published = w.areas_published();
+      h.requests_ok = w.requests_ok();
+      h.requests_failed = w.requests_failed();
+      h.requests_rejected = w.requests_rejected();
+      h.queue_depth = w.queue_depth();
+      h.queue_capacity = w.queue_capacity();
+      h.uptime_s = w.uptime_s();
+      h.stamp_s = msgs::TimeFromWire(w.header().stamp());
+      {
+        std::lock_guard<std::mutex> lock(health_mu);
+        health = h;
+      }
+      health_cv.notify_all();
+    }
+  }
+};
+
+Result<std::unique_ptr<Client>> Client::Create(const ClientOptions& options) {
+  std::unique_ptr<Client> client(new Client());
+  client->impl_ = std::make_unique<Impl>();
+  Impl& s = *client->impl_;
+  s.options = options;
+  s.limits.max_grid_cells = options.max_grid_cells;
+  s.limits.max_slices = options.max_slices;
+  msgs::ParticipantOptions po;
+  po.domain_id = options.domain_id;
+  po.profile_file = options.profile_file;
+  po.participant_profile = options.participant_profile;
+  po.name = options.name;
+  CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(po));
+  const msgs::WireLimits limits = s.limits;
+  s.check = std::make_unique<Requester<CheckRequest, CheckResponse, CheckReply>>(
+      s.participant.get(), msgs::Endpoint::kCheckRequest, msgs::Endpoint::kCheckReply,
+      [](const CheckResponse& r, double rtt) -> Result<CheckReply> {
+        CURB_RETURN_IF_ERROR(msgs::FromWire(r.status()));
+        CheckReply reply;
+        CURB_RETURN_IF_ERROR(msgs::FromWire(r.verdicts(), "verdicts", &reply.verdicts));
+        reply.request_id = r.request_id();
+        reply.round_trip_s = rtt;
+        return reply;
+      },
+      "check_trajectories");
+  s.area = std::make_unique<Requester<AreaRequest, AreaResponse, DrivableMask>>(
+      s.participant.get(), msgs::Endpoint::kGetAreaRequest, msgs::Endpoint::kGetAreaReply,
+      [limits](const AreaResponse& r, double) -> Result<DrivableMask> {
+        CURB_RETURN_IF_ERROR(msgs::FromWire(r.status()));
+        DrivableMask mask;
+        CURB_RETURN_IF_ERROR(msgs::FromWire(r.area(), limits, "area", &mask));
+        return mask;
+      },
+      "get_drivable_area");
+  CURB_RETURN_IF_ERROR(s.check->Open());
+  CURB_RETURN_IF_ERROR(s.area->Open());
+  CURB_ASSIGN_OR_RETURN(s.scene_writer, s.participant->CreateWriter(msgs::Endpoint::kScene));
+  Impl* impl = &s;
+  s.health_listener = std::make_unique<ReaderListener>([impl](fdds::DataReader* r) { impl->OnHealth(r); });
+  CURB_ASSIGN_OR_RETURN(s.health_reader,
+                        s.participant->CreateReader(msgs::Endpoint::kHealth, s.health_listener.get()));
+  s.reaper = std::thread([impl] { impl->ReaperLoop(); });
+  return client;
+}
+
+Client::~Client() {
+  if (!impl_) return;
+  Impl& s = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(s.reaper_mu);
+    s.stopping = true;
+  }
+  s.reaper_cv.notify_all();
+  if (s.reaper.joinable()) s.reaper.join();
+  if (s.participant) {
+    s.participant->Delete(s.area_reader);
+    s.participant->Delete(s.health_reader);
+  }
+  if (s.check) s.check->Close();
+  if (s.area) s.area->Close();
+  s.participant.reset();
+}
+
+Status Client::WaitForServer(std::chrono::nanoseconds timeout) {
+  const auto until = SteadyClock::now() + timeout;
+  for (;;) {
+    if (impl_->check->Matched() && impl_->area->Matched()) return Status::Ok();
+    if (SteadyClock::now() >= until) {
+      return UnavailableError("no curbd server answered on domain " + std::to_string(impl_->options.domain_id) +
+                              " within " +
+                              std::to_string(std::chrono::duration<double>(timeout).count()) + " s");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+std::future<Result<CheckReply>> Client::CheckAsync(const Scene& scene, const std::vector<Trajectory>& candidates,
+                                                   std::chrono::nanoseconds timeout, const CheckOptions& options) {
+  CheckRequest req;
+  req.request_id(impl_->NextId());
+  msgs::ToWire(scene, &req.scene());
+  msgs::ToWire(candidates, &req.candidates());
+  req.stop_at_first_violation(options.stop_at_first_violation);
+  const double deadline_s =
+      std::chrono::duration<double>((Clock::now() + timeout).time_since_epoch()).count();
+  req.deadline(msgs::TimeToWire(deadline_s));
+  auto future = impl_->check->Send(req, impl_->GiveUp(timeout));
+  impl_->WakeReaper();
+  return future;
+}
+
+Result<CheckReply> Client::Check(const Scene& scene, const std::vector<Trajectory>& candidates,
+                                 std::chrono::nanoseconds timeout, const CheckOptions& options) {
+  return CheckAsync(scene, candidates, timeout, options).get();
+}
+
+std::future<Result<DrivableMask>> Client::GetDrivableAreaAsync(const Scene& scene, std::chrono::nanoseconds timeout) {
+  AreaRequest req;
+  req.request_id(impl_->NextId());
+  msgs::ToWire(scene, &req.scene());
+  const double deadline_s =
+      std::chrono::duration<double>((Clock::now() + timeout).time_since_epoch()).count();
+  req.deadline(msgs::TimeToWire(deadline_s));
+  auto future = impl_->area->Send(req, impl_->GiveUp(timeout));
+  impl_->WakeReaper();
+  return future;
+}
+
+Result<DrivableMask> Client::GetDrivableArea(const Scene& scene, std::chrono::nanoseconds timeout) {
+  return GetDrivableAreaAsync(scene, timeout).get();
+}
+
+Status Client::PublishScene(const Scene& scene) {
+  msgs::wire::Scene wire;
+  msgs::ToWire(scene, &wire);
+  std::lock_guard<std::mutex> lock(impl_->scene_mu);
+  if (!impl_->scene_writer->write(&wire)) return UnavailableError("rt/curb/scene: write failed");
+  return Status::Ok();
+}
+
+Result<int> Client::SubscribeDrivableArea(std::function<void(const DrivableMask&)> callback) {
+  Impl& s = *impl_;
+  std::lock_guard<std::mutex> lock(s.sub_mu);
+  const int id = s.next_sub++;
+  s.callbacks[id] = std::move(callback);
+  if (s.area_reader == nullptr) {
+    Impl* impl = &s;
+    s.area_listener = std::make_unique<ReaderListener>([impl](fdds::DataReader* r) { impl->OnAreas(r); });
+    auto reader = s.participant->CreateReader(msgs::Endpoint::kDrivableArea, s.area_listener.get());
+    if (!reader.ok()) {
+      s.callbacks.erase(id);
+      return reader.status();
+    }
+    s.area_reader = *reader;
+  }
+  return id;
+}
+
+void Client::Unsubscribe(int subscription_id) {
+  std::lock_guard<std::mutex> lock(impl_->sub_mu);
+  impl_->callbacks.erase(subscription_id);
+}
+
+Result<ServerHealth> Client::GetHealth(std::chrono::nanoseconds timeout) {
+  std::unique_lock<std::mutex> lock(impl_->health_mu);
+  if (!impl_->health_cv.wait_for(lock, timeout, [this] { return impl_->health.has_value(); })) {
+    return UnavailableError("no health report from curbd on domain " + std::to_string(impl_->options.domain_id));
+  }
+  return *impl_->health;
+}
+
+RemoteOracle::RemoteOracle(std::shared_ptr<Client> client, std::chrono::nanoseconds timeout)
+    : client_(std::move(client)), timeout_(timeout) {}
+
+Result<std::vector<TrajectoryVerdict>> RemoteOracle::Check(const Scene& scene, const RoadModel& road,
+                                                           const std::vector<Trajectory>& trajectories,
+                                                           const CheckOptions& options) {
+  CURB_ASSIGN_OR_RETURN(CheckReply reply, client_->Check(scene, trajectories, timeout_, options));
+  if (reply.verdicts.size() != trajectories.size()) {
+    return InternalError("curbd answered " + std::to_string(reply.verdicts.size()) + " verdicts for " +
+                         std::to_string(trajectories.size()) + " trajectories");
+  }
+  return std::move(reply.verdicts);
+}
+
+Result<DrivableMask> RemoteOracle::DrivableArea(const Scene& scene, const RoadModel& road) {
+  return client_->GetDrivableArea(scene, timeout_);
+}
+
+}  // namespace curb::client

@@ -1,0 +1,194 @@
+#include "curb/msgs/participant.hpp"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fstream>
+#include <set>
+
+#include "curb_msgs/msg/DrivableAreaPubSubTypes.h"
+#include "curb_msgs/msg/HealthPubSubTypes.h"
+#include "curb_msgs/msg/ScenePubSubTypes.h"
+#include "curb_msgs/srv/CheckTrajectoriesPubSubTypes.h"
+#include "curb_msgs/srv/GetDrivableAreaPubSubTypes.h"
+#include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
+
+namespace curb::msgs {
+namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+fdds::TypeSupport MakeType(Endpoint endpoint) {
+  switch (endpoint) {
+    case Endpoint::kScene:
+      return fdds::TypeSupport(new curb_msgs::msg::dds_::Scene_PubSubType());
+    case Endpoint::kDrivableArea:
+      return fdds::TypeSupport(new curb_msgs::msg::dds_::DrivableArea_PubSubType());
+    case Endpoint::kDrivableAreaGrid:
+      return fdds::TypeSupport(new nav_msgs::msg::dds_::OccupancyGrid_PubSubType());
+    case Endpoint::kHealth:
+      return fdds::TypeSupport(new curb_msgs::msg::dds_::Health_PubSubType());
+    case Endpoint::kCheckRequest:
+      return fdds::TypeSupport(new curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType());
+    case Endpoint::kCheckReply:
+      return fdds::TypeSupport(new curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType());
+    case Endpoint::kGetAreaRequest:
+      return fdds::TypeSupport(new curb_msgs::srv::dds_::GetDrivableArea_Request_PubSubType());
+    case Endpoint::kGetAreaReply:
+      return fdds::TypeSupport(new curb_msgs::srv::dds_::GetDrivableArea_Response_PubSubType());
+  }
+  return fdds::TypeSupport();
+}
+
+// Applies the endpoint's contract to a QoS (reliability, durability, history) and the memory
+// policy that unbounded types need (payloads sized per sample, not by the generated maximum).
+template <typename Qos>
+void ApplyDefaults(const EndpointInfo& info, Qos& qos) {
+  qos.reliability().kind = info.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  qos.durability().kind = info.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = info.depth;
+}
+
+template <typename Qos>
+void ApplyMemoryPolicy(Qos& qos) {
+  qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+  qos.data_sharing().off();
+}
+
+std::mutex& ProfilesMutex() {
+  static std::mutex mu;
+  return mu;
+}
+
+// Fast DDS keeps loaded profiles process-wide; load each file once.
+Status LoadProfilesOnce(const std::string& path) {
+  std::lock_guard<std::mutex> lock(ProfilesMutex());
+  static std::set<std::string> loaded;
+  if (loaded.count(path)) return Status::Ok();
+  if (!std::ifstream(path).good()) {
+    return InvalidArgumentError("Fast DDS profile file '" + path + "' cannot be opened");
+  }
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(path) != ReturnCode_t::RETCODE_OK) {
+    return InvalidArgumentError("Fast DDS profile file '" + path + "' is not a valid XML profile file");
+  }
+  loaded.insert(path);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<std::unique_ptr<Participant>> Participant::Create(const ParticipantOptions& options) {
+  if (options.domain_id < 0 || options.domain_id > 232) {
+    return InvalidArgumentError("domain id " + std::to_string(options.domain_id) + " is outside 0..232");
+  }
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
+  std::unique_ptr<Participant> p(new Participant());
+  p->domain_id_ = options.domain_id;
+  if (!options.profile_file.empty()) {
+    CURB_RETURN_IF_ERROR(LoadProfilesOnce(options.profile_file));
+    if (factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
+      return InvalidArgumentError("Fast DDS profile file '" + options.profile_file +
+                                  "' has no participant profile '" + options.participant_profile + "'");
+    }
+    p->use_profiles_ = true;
+  }
+  qos.name(options.name);
+  p->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
+  if (p->participant_ == nullptr) {
+    return UnavailableError("Fast DDS could not create a participant on domain " +
+                            std::to_string(options.domain_id) + " (see Fast DDS log above)");
+  }
+  p->publisher_ = p->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  p->subscriber_ = p->participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (p->publisher_ == nullptr || p->subscriber_ == nullptr) {
+    return UnavailableError("Fast DDS could not create a publisher or subscriber");
+  }
+  return p;
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+Result<fdds::Topic*> Participant::TopicFor(Endpoint endpoint) {
+  auto it = topics_.find(endpoint);
+  if (it != topics_.end()) return it->second;
+  const EndpointInfo& info = Info(endpoint);
+  fdds::TypeSupport type = MakeType(endpoint);
+  if (type.get_type_name() != info.type_name) {
+    return InternalError(std::string("generated type name '") + type.get_type_name() + "' differs from '" +
+                         info.type_name + "'");
+  }
+  // Without type objects (interoperable with Cyclone DDS, see docs/service.md).
+  type->auto_fill_type_information(false);
+  type->auto_fill_type_object(false);
+  if (participant_->register_type(type) != ReturnCode_t::RETCODE_OK) {
+    return UnavailableError(std::string("cannot register type ") + info.type_name);
+  }
+  fdds::Topic* topic = participant_->create_topic(info.topic, info.type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) return UnavailableError(std::string("cannot create topic ") + info.topic);
+  topics_[endpoint] = topic;
+  return topic;
+}
+
+Result<fdds::DataWriter*> Participant::CreateWriter(Endpoint endpoint, fdds::DataWriterListener* listener) {
+  std::lock_guard<std::mutex> lock(mu_);
+  CURB_ASSIGN_OR_RETURN(fdds::Topic * topic, TopicFor(endpoint));
+  const EndpointInfo& info = Info(endpoint);
+  fdds::DataWriterQos qos = publisher_->get_default_datawriter_qos();
+  ApplyDefaults(info, qos);
+  if (use_profiles_) {
+    fdds::DataWriterQos from_profile;
+    if (publisher_->get_datawriter_qos_from_profile(std::string(info.profile) + "_writer", from_profile) ==
+        ReturnCode_t::RETCODE_OK) {
+      qos = from_profile;
+    }
+  }
+  ApplyMemoryPolicy(qos);
+  fdds::DataWriter* writer = publisher_->create_datawriter(topic, qos, listener);
+  if (writer == nullptr) return UnavailableError(std::string("cannot create a writer on ") + info.topic);
+  return writer;
+}
+
+Result<fdds::DataReader*> Participant::CreateReader(Endpoint endpoint, fdds::DataReaderListener* listener) {
+  std::lock_guard<std::mutex> lock(mu_);
+  CURB_ASSIGN_OR_RETURN(fdds::Topic * topic, TopicFor(endpoint));
+  const EndpointInfo& info = Info(endpoint);
+  fdds::DataReaderQos qos = subscriber_->get_default_datareader_qos();
+  ApplyDefaults(info, qos);
+  if (use_profiles_) {
+    fdds::DataReaderQos from_profile;
+    if (subscriber_->get_datareader_qos_from_profile(std::string(info.profile) + "_reader", from_profile) ==
+        ReturnCode_t::RETCODE_OK) {
+      qos = from_profile;
+    }
+  }
+  ApplyMemoryPolicy(qos);
+  fdds::DataReader* reader = subscriber_->create_datareader(topic, qos, listener);
+  if (reader == nullptr) return UnavailableError(std::string("cannot create a reader on ") + info.topic);
+  return reader;
+}
+
+void Participant::Delete(fdds::DataWriter* writer) {
+  if (writer == nullptr) return;
+  std::lock_guard<std::mutex> lock(mu_);
+  publisher_->delete_datawriter(writer);
+}
+
+void Participant::Delete(fdds::DataReader* reader) {
+  if (reader == nullptr) return;
+  std::lock_guard<std::mutex> lock(mu_);
+  reader->set_listener(nullptr);
+  subscriber_->delete_datareader(reader);
+}
+
+}  // namespace curb::msgs

@@ -1,0 +1,47 @@
+// A fixed pool of worker threads fed by a bounded FIFO queue: a full queue rejects new jobs
+// (the caller answers RESOURCE_EXHAUSTED) instead of growing without bound.
+#pragma once
+
+#include <condition_variable>
+#include <cstddef>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace curb::dds {
+
+class WorkerPool {
+ public:
+  /// A job receives the index (0..threads-1) of the worker running it, so that workers can
+  /// own non-thread-safe resources (one oracle each).
+  using Job = std::function<void(int worker)>;
+
+  /// Starts `threads` (>= 1) workers; at most `capacity` (>= 1) jobs wait at once.
+  WorkerPool(int threads, std::size_t capacity);
+  /// Stops after the jobs already queued have run.
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  /// Queues a job; false (and the job is not run) when the queue is full or the pool stopping.
+  bool TryPush(Job job);
+  /// Jobs waiting for a worker now.
+  std::size_t depth() const;
+  std::size_t capacity() const { return capacity_; }
+  /// Runs the queued jobs, then joins the workers; later TryPush calls return false.
+  void Shutdown();
+
+ private:
+  void Run(int worker);
+
+  const std::size_t capacity_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Job> queue_;
+  bool stopping_ = false;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace curb::dds

@@ -1,0 +1,446 @@
+#include "curb/dds/server.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
+#include <fastdds/rtps/common/InstanceHandle.h>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "curb/dds/log.hpp"
+#include "curb/dds/worker_pool.hpp"
+#include "curb/road/road_model.hpp"
+#include "curb_msgs/srv/CheckTrajectories.h"
+#include "curb_msgs/srv/GetDrivableArea.h"
+
+namespace curb::dds {
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+
+using Clock = std::chrono::system_clock;
+using CheckRequest = curb_msgs::srv::dds_::CheckTrajectories_Request_;
+using CheckResponse = curb_msgs::srv::dds_::CheckTrajectories_Response_;
+using AreaRequest = curb_msgs::srv::dds_::GetDrivableArea_Request_;
+using AreaResponse = curb_msgs::srv::dds_::GetDrivableArea_Response_;
+
+namespace {
+
+constexpr const char* kComponent = "curbd";
+
+Clock::time_point FromWireTime(const msgs::wire::Time& t) {
+  return Clock::time_point(std::chrono::duration_cast<Clock::duration>(
+      std::chrono::seconds(t.sec()) + std::chrono::nanoseconds(t.nanosec())));
+}
+
+std::string GuidText(const rtps::GUID_t& guid) {
+  std::ostringstream os;
+  os << guid;
+  return os.str();
+}
+
+double MillisSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// Tracks which remote readers (by participant GUID prefix) a reply writer has matched, so that a
+// reply is written only once the requester's reply reader will receive it (as rmw_fastrtps does).
+class ReplyMatchTracker : public fdds::DataWriterListener {
+ public:
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& status) override {
+    rtps::GUID_t guid = rtps::iHandle2GUID(status.last_subscription_handle);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (status.current_count_change > 0) {
+        ++matched_[guid.guidPrefix];
+      } else if (status.current_count_change < 0) {
+        auto it = matched_.find(guid.guidPrefix);
+        if (it != matched_.end() && --it->second <= 0) matched_.erase(it);
+      }
+    }
+    cv_.notify_all();
+  }
+
+  // True when a reader of the participant `prefix` is matched, waiting until `until` at most.
+  bool WaitFor(const rtps::GuidPrefix_t& prefix, Clock::time_point until) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_until(lock, until, [&] { return matched_.count(prefix) > 0; });
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<rtps::GuidPrefix_t, int> matched_;
+};
+
+// Forwards on_data_available to a function.
+class ReaderListener : public fdds::DataReaderListener {
+ public:
+  explicit ReaderListener(std::function<void(fdds::DataReader*)> fn) : fn_(std::move(fn)) {}
+  void on_data_available(fdds::DataReader* reader) override { fn_(reader); }
+
+ private:
+  std::function<void(fdds::DataReader*)> fn_;
+};
+
+}  // namespace
+
+struct DdsServer::Impl {
+  ServerOptions options;
+  std::vector<std::unique_ptr<ConstraintOracle>> request_oracles;
+  std::unique_ptr<ConstraintOracle> scene_oracle;
+  std::unique_ptr<msgs::Participant> participant;
+  std::unique_ptr<WorkerPool> pool;
+  Clock::time_point started = Clock::now();
+
+  ReplyMatchTracker check_reply_tracker;
+  ReplyMatchTracker area_reply_tracker;
+  std::unique_ptr<ReaderListener> scene_listener, check_listener, area_listener;
+
+  fdds::DataReader* scene_reader = nullptr;
+  fdds::DataReader* check_reader = nullptr;
+  fdds::DataReader* area_reader = nullptr;
+  fdds::DataWriter* area_writer = nullptr;
+  fdds::DataWriter* grid_writer = nullptr;
+  fdds::DataWriter* health_writer = nullptr;
+  fdds::DataWriter* check_reply_writer = nullptr;
+  fdds::DataWriter* area_reply_writer = nullptr;
+  std::mutex check_reply_mu, area_reply_mu;
+
+  std::atomic<std::uint64_t> scenes_received{0}, scenes_dropped{0}, areas_published{0};
+  std::atomic<std::uint64_t> requests_ok{0}, requests_failed{0}, requests_rejected{0};
+
+  // One-slot scene mailbox.
+  std::mutex scene_mu;
+  std::condition_variable scene_cv;
+  std::unique_ptr<msgs::wire::Scene> pending_scene;
+  bool stopping = false;
+  std::thread scene_thread;
+
+  std::mutex health_mu;
+  std::condition_variable health_cv;
+  std::thread health_thread;
+  std::atomic<bool> stopped{false};
+
+  // ---- requests -------------------------------------------------------------------------
+
+  Clock::time_point DeadlineOf(const msgs::wire::Time& t, Clock::time_point received) const {
+    if (t.sec() == 0 && t.nanosec() == 0) {
+      return received + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(options.default_deadline_s));
+    }
+    return FromWireTime(t);
+  }
+
+  template <typename Response>
+  void SendReply(fdds::DataWriter* writer, std::mutex& mu, ReplyMatchTracker& tracker, Response& response,
+                 const rtps::SampleIdentity& request_id, const char* service) {
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(options.reply_match_timeout_s));
+    if (!tracker.WaitFor(request_id.writer_guid().guidPrefix, until)) {
+      LogWarning(kComponent, std::string(service) + ": requester " + GuidText(request_id.writer_guid()) +
+                                 " has no matched reply reader; the reply may be lost");
+    }
+    rtps::WriteParams wp;
+    wp.related_sample_identity(request_id);
+    std::lock_guard<std::mutex> lock(mu);
+    if (!writer->write(&response, wp)) {
+      LogError(kComponent, std::string(service) + ": writing the reply to " + GuidText(request_id.writer_guid()) +
+                               " failed");
+    }
+  }
+
+  void Count(const Status& status) {
+    if (status.ok()) {
+      ++requests_ok;
+    } else {
+      ++requests_failed;
+    }
+  }
+
+  // Converts and validates a scene; errors name the field.
+  Status ReadScene(const msgs::wire::Scene& in, Scene* scene, std::optional<RoadModel>* road) {
+    CURB_RETURN_IF_ERROR(msgs::FromWire(in, options.limits, "scene", scene));
+    CURB_RETURN_IF_ERROR(ValidateScene(*scene).WithContext("scene"));
+    auto r = RoadModel::Create(scene->road);
+    if (!r.ok()) return r.status().WithContext("scene.road");
+    road->emplace(std::move(r).value());
+    return Status::Ok();
+  }
+
+  void HandleCheck(int worker, const CheckRequest& req, const rtps::SampleIdentity& id, Clock::time_point received,
+                   Clock::time_point deadline) {
+    CheckResponse resp;
+    resp.request_id(req.request_id());
+    Status status;
+    const double queued_ms = MillisSince(received);
+    if (Clock::now() > deadline) {
+      status = DeadlineExceededError("curbd: the deadline passed before the request was processed (queued " +
+                                     std::to_string(queued_ms) + " ms)");
+    } else {
+      Scene scene;
+      std::optional<RoadModel> road;
+      std::vector<Trajectory> candidates;
+      status = ReadScene(req.scene(), &scene, &road);
+      if (status.ok()) status = msgs::FromWire(req.candidates(), options.limits, "candidates", &candidates);
+      if (status.ok()) {
+        CheckOptions check_options;
+        check_options.stop_at_first_violation = req.stop_at_first_violation();
+        auto verdicts = request_oracles[static_cast<size_t>(worker)]->Check(scene, *road, candidates, check_options);
+        if (verdicts.ok()) {
+          msgs::ToWire(*verdicts, &resp.verdicts());
+        } else {
+          status = verdicts.status();
+        }
+      }
+    }
+    msgs::ToWire(status, &resp.status());
+    Count(status);
+    LogDebug(kComponent, "check_trajectories " + req.request_id() + " from " + GuidText(id.writer_guid()) + ": " +
+                             status.ToString() + ", " + std::to_string(req.candidates().size()) + " candidates, " +
+                             std::to_string(MillisSince(received)) + " ms");
+    if (!status.ok()) {
+      LogInfo(kComponent, "check_trajectories " + req.request_id() + ": " + status.ToString());
+    }
+    SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
+  }
+
+  void HandleArea(int worker, const AreaRequest& req, const rtps::SampleIdentity& id, Clock::time_point received,
+                  Clock::time_point deadline) {
+    AreaResponse resp;
+    resp.request_id(req.request_id());
+    Status status;
+    if (Clock::now() > deadline) {
+      status = DeadlineExceededError("curbd: the deadline passed before the request was processed (queued " +
+                                     std::to_string(MillisSince(received)) + " ms)");
+    } else {
+      Scene scene;
+      std::optional<RoadModel> road;
+      status = ReadScene(req.scene(), &scene, &road);
+      if (status.ok()) {
+        auto mask = request_oracles[static_cast<size_t>(worker)]->DrivableArea(scene, *road);
+        if (mask.ok()) {
+          msgs::ToWire(*mask, &resp.area());
+        } else {
+          status = mask.status();
+        }
+      }
+    }
+    msgs::ToWire(status, &resp.status());
+    Count(status);
+    if (!status.ok()) LogInfo(kComponent, "get_drivable_area " + req.request_id() + ": " + status.ToString());
+    SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
+  }
+
+  template <typename Request, typename Response>
+  void OnRequests(fdds::DataReader* reader, bool is_check) {
+    for (;;) {
+      auto req = std::make_shared<Request>();
+      fdds::SampleInfo info;
+      if (reader->take_next_sample(req.get(), &info) != ReturnCode_t::RETCODE_OK) return;
+      if (!info.valid_data) continue;
+      const rtps::SampleIdentity id = info.sample_identity;
+      const auto received = Clock::now();
+      const auto deadline = DeadlineOf(req->deadline(), received);
+      const bool queued = pool->TryPush([this, req, id, received, deadline, is_check](int worker) {
+        if constexpr (std::is_same_v<Request, CheckRequest>) {
+          HandleCheck(worker, *req, id, received, deadline);
+        } else {
+          HandleArea(worker, *req, id, received, deadline);
+        }
+      });
+      if (!queued) {
+        ++requests_rejected;
+        ++requests_failed;
+        Response resp;
+        resp.request_id(req->request_id());
+        const Status status = ResourceExhaustedError("curbd: the request queue is full (" +
+                                                     std::to_string(pool->capacity()) + " waiting)");
+        msgs::ToWire(status, &resp.status());
+        LogWarning(kComponent, std::string(is_check ? "check_trajectories " : "get_drivable_area ") +
+                                   req->request_id() + ": " + status.ToString());
+        if (is_check) {
+          SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
+        } else {
+          SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
+        }
+      }
+    }
+  }
+
+  // ---- scenes ---------------------------------------------------------------------------
+
+  void OnScenes(fdds::DataReader* reader) {
+    for (;;) {
+      auto scene = std::make_unique<msgs::wire::Scene>();
+      fdds::SampleInfo info;
+      if (reader->take_next_sample(scene.get(), &info) != ReturnCode_t::RETCODE_OK) return;
+      if (!info.valid_data) continue;
+      ++scenes_received;
+      {
+        std::lock_guard<std::mutex> lock(scene_mu);
+        if (pending_scene) ++scenes_dropped;
+        pending_scene = std::move(scene);
+      }
+      scene_cv.notify_one();
+    }
+  }
+
+  void SceneLoop() {
+    for (;;) {
+      std::unique_ptr<msgs::wire::Scene> wire_scene;
+      {
+        std::unique_lock<std::mutex> lock(scene_mu);
+        scene_cv.wait(lock, [this] { return stopping || pending_scene != nullptr; });
+        if (stopping) return;
+        wire_scene = std::move(pending_scene);
+      }
+      const auto t0 = Clock::now();
+      Scene scene;
+      std::optional<RoadModel> road;
+      Status status = ReadScene(*wire_scene, &scene, &road);
+      if (!status.ok()) {
+        LogWarning(kComponent, "rt/curb/scene: dropped an invalid scene: " + status.ToString());
+        continue;
+      }
+      auto mask = scene_oracle->DrivableArea(scene, *road);
+      if (!mask.ok()) {
+        LogWarning(kComponent, "rt/curb/scene: no drivable area for the scene at t = " +
+                                   std::to_string(scene.stamp_s) + " s: " + mask.status().ToString());
+        continue;
+      }
+      msgs::wire::DrivableArea area;
+      msgs::ToWire(*mask, &area);
+      msgs::wire::OccupancyGrid grid;
+      const Status grid_status = msgs::ToOccupancyGrid(*mask, 0, &grid);
+      if (!area_writer->write(&area)) LogError(kComponent, "rt/curb/drivable_area: write failed");
+      if (grid_status.ok()) {
+        if (!grid_writer->write(&grid)) LogError(kComponent, "rt/curb/drivable_area/grid: write failed");
+      } else {
+        LogWarning(kComponent, "rt/curb/drivable_area/grid: " + grid_status.ToString());
+      }
+      ++areas_published;
+      LogDebug(kComponent, "drivable area for the scene at t = " + std::to_string(scene.stamp_s) + " s in " +
+                               std::to_string(MillisSince(t0)) + " ms");
+    }
+  }
+
+  // ---- health ---------------------------------------------------------------------------
+
+  void PublishHealth(uint8_t state) {
+    msgs::wire::Health h;
+    h.header().stamp(msgs::TimeToWire(std::chrono::duration<double>(Clock::now().time_since_epoch()).count()));
+    h.header().frame_id("");
+    h.state(state);
+    h.backend(options.backend);
+    h.model(options.model);
+    h.scenes_received(scenes_received.load());
+    h.scenes_dropped(scenes_dropped.load());
+    h.areas_published(areas_published.load());
+    h.requests_ok(requests_ok.load());
+    h.requests_failed(requests_failed.load());
+    h.requests_rejected(requests_rejected.load());
+    h.queue_depth(static_cast<uint32_t>(pool->depth()));
+    h.queue_capacity(static_cast<uint32_t>(pool->capacity()));
+    h.uptime_s(std::chrono::duration<double>(Clock::now() - started).count());
+    if (health_writer != nullptr) health_writer->write(&h);
+  }
+
+  void HealthLoop() {
+    const auto period = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(options.health_period_s));
+    std::unique_lock<std::mutex> lock(health_mu);
+    for (;;) {
+      PublishHealth(curb_msgs::msg::dds_::Health_Constants::STATE_ACTIVE);
+      if (health_cv.wait_for(lock, period, [this] { return stopped.load(); })) return;
+    }
+  }
+};
+
+Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& options,
+                                                     std::vector<std::unique_ptr<ConstraintOracle>> request_oracles,
+                                                     std::unique_ptr<ConstraintOracle> scene_oracle) {
+  if (options.worker_threads < 1 || static_cast<int>(request_oracles.size()) != options.worker_threads) {
+    return InvalidArgumentError("DdsServer: " + std::to_string(request_oracles.size()) + " oracles for " +
+                                std::to_string(options.worker_threads) + " worker threads");
+  }
+  if (!scene_oracle) return InvalidArgumentError("DdsServer: no scene oracle");
+  if (options.queue_capacity < 1) return InvalidArgumentError("DdsServer: queue_capacity must be >= 1");
+  if (!(options.health_period_s > 0.0)) return InvalidArgumentError("DdsServer: health_period_s must be > 0");
+  std::unique_ptr<DdsServer> server(new DdsServer());
+  server->impl_ = std::make_unique<Impl>();
+  Impl& s = *server->impl_;
+  s.options = options;
+  s.request_oracles = std::move(request_oracles);
+  s.scene_oracle = std::move(scene_oracle);
+  CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(options.participant));
+  s.pool = std::make_unique<WorkerPool>(options.worker_threads, static_cast<std::size_t>(options.queue_capacity));
+  using msgs::Endpoint;
+  CURB_ASSIGN_OR_RETURN(s.area_writer, s.participant->CreateWriter(Endpoint::kDrivableArea));
+  CURB_ASSIGN_OR_RETURN(s.grid_writer, s.participant->CreateWriter(Endpoint::kDrivableAreaGrid));
+  CURB_ASSIGN_OR_RETURN(s.health_writer, s.participant->CreateWriter(Endpoint::kHealth));
+  CURB_ASSIGN_OR_RETURN(s.check_reply_writer, s.participant->CreateWriter(Endpoint::kCheckReply, &s.check_reply_tracker));
+  CURB_ASSIGN_OR_RETURN(s.area_reply_writer, s.participant->CreateWriter(Endpoint::kGetAreaReply, &s.area_reply_tracker));
+  Impl* impl = &s;
+  s.scene_listener = std::make_unique<ReaderListener>([impl](fdds::DataReader* r) { impl->OnScenes(r); });
+  s.check_listener = std::make_unique<ReaderListener>(
+      [impl](fdds::DataReader* r) { impl->OnRequests<CheckRequest, CheckResponse>(r, true); });
+  s.area_listener = std::make_unique<ReaderListener>(
+      [impl](fdds::DataReader* r) { impl->OnRequests<AreaRequest, AreaResponse>(r, false); });
+  s.scene_thread = std::thread([impl] { impl->SceneLoop(); });
+  s.health_thread = std::thread([impl] { impl->HealthLoop(); });
+  CURB_ASSIGN_OR_RETURN(s.check_reader, s.participant->CreateReader(Endpoint::kCheckRequest, s.check_listener.get()));
+  CURB_ASSIGN_OR_RETURN(s.area_reader, s.participant->CreateReader(Endpoint::kGetAreaRequest, s.area_listener.get()));
+  CURB_ASSIGN_OR_RETURN(s.scene_reader, s.participant->CreateReader(Endpoint::kScene, s.scene_listener.get()));
+  LogInfo(kComponent, "serving on domain " + std::to_string(options.participant.domain_id) + " with backend " +
+                          options.backend + " (" + std::to_string(options.worker_threads) + " workers, queue " +
+                          std::to_string(options.queue_capacity) + ")");
+  return server;
+}
+
+DdsServer::~DdsServer() { Stop(); }
+
+void DdsServer::Stop() {
+  if (!impl_ || impl_->stopped.exchange(true)) return;
+  Impl& s = *impl_;
+  // No more callbacks: delete the readers first.
+  s.participant->Delete(s.scene_reader);
+  s.participant->Delete(s.check_reader);
+  s.participant->Delete(s.area_reader);
+  s.scene_reader = s.check_reader = s.area_reader = nullptr;
+  s.pool->Shutdown();  // answers what is queued
+  {
+    std::lock_guard<std::mutex> lock(s.scene_mu);
+    s.stopping = true;
+  }
+  s.scene_cv.notify_all();
+  if (s.scene_thread.joinable()) s.scene_thread.join();
+  s.health_cv.notify_all();
+  if (s.health_thread.joinable()) s.health_thread.join();
+  s.PublishHealth(curb_msgs::msg::dds_::Health_Constants::STATE_SHUTTING_DOWN);
+  s.participant.reset();
+  LogInfo(kComponent, "stopped");
+}
+
+ServerStats DdsServer::stats() const {
+  ServerStats st;
+  const Impl& s = *impl_;
+  st.scenes_received = s.scenes_received;
+  st.scenes_dropped = s.scenes_dropped;
+  st.areas_published = s.areas_published;
+  st.requests_ok = s.requests_ok;
+  st.requests_failed = s.requests_failed;
+  st.requests_rejected = s.requests_rejected;
+  st.queue_depth = static_cast<uint32_t>(s.pool->depth());
+  st.queue_capacity = static_cast<uint32_t>(s.pool->capacity());
+  return st;
+}
+
+}  // namespace curb::dds
