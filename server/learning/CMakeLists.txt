@@ -1,1 +1,14 @@
-# server/learning
+# curb::learning: datasets, training loops, Algorithm 1, evaluation and figures.
+# NEVER linked into curbd (only the curb tool, tests and benchmarks use it).
+curb_add_server_library(NAME learning SOURCES
+  src/beta_schedule.cpp
+  src/train_config.cpp
+  src/demo_store.cpp
+  src/trainers.cpp
+  src/pipeline.cpp
+  src/evaluation.cpp
+  src/figures.cpp
+)
+target_link_libraries(curb_learning
+  PUBLIC curb::model curb::grid curb::planner curb::data curb::road curb::core
+  PRIVATE yaml-cpp opencv_core opencv_imgproc)

@@ -1,0 +1,68 @@
+// `curb eval`: plans held-out demonstrations with every oracle and prints the paper's table.
+#include <cstdio>
+#include <fstream>
+
+#include "args.hpp"
+#include "commands.hpp"
+#include "curb/learning/evaluation.hpp"
+
+namespace curb::cli {
+
+int RunEval(const std::vector<std::string>& argv) {
+  auto args = Args::Parse(argv, {"model", "data", "json", "frame-stride", "max-demos", "rule-config"});
+  if (!args.ok()) {
+    std::fprintf(stderr, "curb eval: %s\n", args.status().ToString().c_str());
+    return 2;
+  }
+  auto model = args->Required("model");
+  auto json = args->Required("json");
+  auto stride = args->Integer("frame-stride", 1, 1, 1000);
+  auto max_demos = args->Integer("max-demos", 0, 0, 100000000);
+  const std::vector<std::string> data = args->List("data");
+  if (!model.ok() || !json.ok() || data.empty() || !stride.ok() || !max_demos.ok()) {
+    std::fprintf(stderr,
+                 "curb eval: usage: curb eval --model DIR --data FILE... --json OUT [--frame-stride N] "
+                 "[--max-demos N] [--rule-config FILE]\n");
+    if (!stride.ok()) std::fprintf(stderr, "curb eval: %s\n", stride.status().ToString().c_str());
+    if (!max_demos.ok()) std::fprintf(stderr, "curb eval: %s\n", max_demos.status().ToString().c_str());
+    return 2;
+  }
+  learning::EvalOptions options;
+  options.model_dir = *model;
+  options.data_paths = data;
+  options.frame_stride = static_cast<int>(*stride);
+  options.max_demos = static_cast<int>(*max_demos);
+  if (args->Has("rule-config")) {
+    auto path = args->Required("rule-config");
+    if (!path.ok()) {
+      std::fprintf(stderr, "curb eval: %s\n", path.status().ToString().c_str());
+      return 2;
+    }
+    auto rule = LoadRuleBasedConfig(*path);
+    if (!rule.ok()) {
+      std::fprintf(stderr, "curb eval: %s\n", rule.status().ToString().c_str());
+      return 2;
+    }
+    options.rule_based = *rule;
+  }
+  auto report = learning::RunEvaluation(options);
+  if (!report.ok()) {
+    std::fprintf(stderr, "curb eval: %s\n", report.status().ToString().c_str());
+    return 1;
+  }
+  std::string windows;
+  for (const auto& w : report->windows) windows += " " + w;
+  std::printf("\nwindows:%s; %d demonstrations (frame stride %d), %d skipped%s%s\n\n%s", windows.c_str(),
+              report->demonstrations, options.frame_stride, report->skipped,
+              report->skipped ? ", first: " : "", report->first_skip_reason.c_str(),
+              learning::EvalMarkdown(*report).c_str());
+  std::ofstream f(*json);
+  f << learning::EvalJson(*report);
+  if (!f) {
+    std::fprintf(stderr, "curb eval: %s: cannot write\n", json->c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace curb::cli

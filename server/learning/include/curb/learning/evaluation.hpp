@@ -1,0 +1,55 @@
+// `curb eval`: the paper's Table II on held-out windows. Every demonstration of the given
+// windows is planned once (a single horizon; the others replayed from the log) with each
+// oracle in the same run: the learned g ("learned"), the dense model ("learned_dense"), the
+// rule-based baseline, no constraints at all ("unconstrained"), and the human trajectory
+// itself ("human": the logged future evaluated with the same metrics).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "curb/core/status.hpp"
+#include "curb/planner/frenet_planner.hpp"
+#include "curb/planner/metrics.hpp"
+#include "curb/planner/rule_based_oracle.hpp"
+
+namespace curb::learning {
+
+/// Inputs of an evaluation run.
+struct EvalOptions {
+  std::string model_dir;
+  std::vector<std::string> data_paths;
+  int frame_stride = 1;           ///< Every n-th frame starts a demonstration (1 = every one).
+  int max_demos = 0;              ///< Stop after this many demonstrations (0 = all).
+  RuleBasedConfig rule_based;     ///< The baseline's config.
+  std::function<void(const std::string&)> log;  ///< Progress lines (stdout when empty).
+};
+
+/// One row of the table.
+struct MethodResult {
+  std::string name;
+  EvalSummary summary;
+  double seconds = 0.0;  ///< Planning time of this method over all demonstrations.
+};
+
+/// The whole evaluation.
+struct EvalReport {
+  std::vector<MethodResult> methods;  ///< learned, learned_dense, rule_based, unconstrained, human.
+  std::vector<std::string> windows;
+  int demonstrations = 0;
+  int skipped = 0;                    ///< Demonstrations the planner could not set up (no lanes ...).
+  std::string first_skip_reason;
+};
+
+/// Runs it. The planner config is the one the model was trained with (from model.yaml's
+/// training_config); the demonstration cut (horizon, step, neighbour radius) too.
+Result<EvalReport> RunEvaluation(const EvalOptions& options);
+
+/// The table as markdown (one row per method).
+std::string EvalMarkdown(const EvalReport& report);
+
+/// {"methods": {"<name>": {"collision_pct":..,"offroad_pct":..,"no_solution_pct":..,"ade_m":..,"fde_m":..,"n":..}}}
+std::string EvalJson(const EvalReport& report);
+
+}  // namespace curb::learning

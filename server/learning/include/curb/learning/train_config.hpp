@@ -1,0 +1,102 @@
+// The typed configuration of `curb train` (config/train.yaml): data selection, the density
+// model, Algorithm 1 for the constraint function g, and the dense drivable-area model.
+#pragma once
+
+#include <string>
+
+#include "curb/core/config_reader.hpp"
+#include "curb/core/status.hpp"
+#include "curb/data/demonstrations.hpp"
+#include "curb/grid/grid_encoder.hpp"
+#include "curb/learning/beta_schedule.hpp"
+#include "curb/model/network_config.hpp"
+#include "curb/planner/frenet_planner.hpp"
+
+namespace curb::learning {
+
+/// Which demonstrations are used and how windows are split.
+struct DataConfig {
+  int frame_stride = 5;              ///< Every n-th frame starts a demonstration (10 Hz data).
+  double validation_fraction = 0.2;  ///< Share of the training windows used for validation.
+  double neighbour_radius_m = 60.0;  ///< Others farther from the ego are left out of a scene.
+};
+
+/// The density model p: a VAE trained with a cyclical beta schedule.
+struct VaeTrainConfig {
+  model::VaeArchitecture arch;
+  int epochs = 6;
+  int batch_size = 64;
+  double learning_rate = 1e-3;
+  int beta_cycles = 3;               ///< Cycles of the schedule over all training steps.
+  double beta_ramp_proportion = 0.5; ///< R: share of each cycle with a rising beta.
+  double beta_max = 1.0;
+  /// The KL term is the sum over latent dimensions divided by this (the reconstruction term
+  /// is a per-element mean), so that beta_max = 1 weighs them like a per-element ELBO.
+  double kl_normaliser = 28672.0;
+  double ood_quantile = 0.99;        ///< p_th = this quantile of the validation experts' scores.
+};
+
+/// The "too close" samples of Figure 2: the nearest other is moved in front of the ego.
+struct Figure2Config {
+  double gap_m = 1.0;                ///< Bumper-to-bumper gap to the ego's front, m.
+  double reference_quantile = 0.95;  ///< Separation = share of too-close scores above this quantile of experts.
+  int max_samples = 2000;            ///< Validation pairs scored (seeded subset).
+};
+
+/// Algorithm 1: the constraint function g.
+struct ConstraintTrainConfig {
+  model::ClassifierArchitecture classifier;
+  int max_iterations = 8;
+  int min_iterations = 3;
+  /// Training demonstrations planned per iteration (a seeded random subset; 0 = all).
+  int demos_per_iteration = 300;
+  int steps_per_iteration = 150;     ///< Gradient steps on g after each labelling pass.
+  int batch_size = 64;               ///< Pairs per step: half expert (free), half constrained.
+  double learning_rate = 5e-4;
+  double reconstruction_weight = 1.0;  ///< Weight of the RMSE term (expert pairs only).
+  double kl_weight = 1.0;              ///< Weight of the normalised KL term (expert pairs only).
+  /// Convergence: stop after min_iterations once the planner's no-solution, collision and
+  /// off-road rates (percent) each changed by less than this from the previous iteration and
+  /// fewer than label_tolerance new constrained labels per planned demonstration were found.
+  double rate_tolerance_pct = 0.5;
+  double label_tolerance = 0.2;
+  /// Beyond the paper: add physically obvious constrained pairs (the ego placed onto another
+  /// vehicle or beyond a road edge), this many per training demonstration (0 = off).
+  int obvious_per_demo = 2;
+};
+
+/// The dense drivable-area model (beyond the paper).
+struct DenseTrainConfig {
+  model::DenseArchitecture arch;
+  int epochs = 4;
+  int batch_size = 64;
+  double learning_rate = 1e-3;
+  /// Speed bins of the dense Check (m/s): candidate pairs share a map per slice and bin.
+  double check_vs_bin_mps = 1.0;
+};
+
+/// Everything of config/train.yaml.
+struct TrainConfig {
+  int seed = 7;
+  int torch_threads = 1;
+  bool checkpoints = true;           ///< Write OUT/checkpoint/ after every epoch/iteration and resume from it.
+  DataConfig data;
+  grid::GridConfig grid;
+  PlannerConfig planner;
+  VaeTrainConfig vae;
+  Figure2Config figure2;
+  ConstraintTrainConfig constraint;
+  DenseTrainConfig dense;
+  std::string source_text;           ///< The YAML text it was read from.
+};
+
+/// Loads a TrainConfig strictly (unknown keys, wrong types and out-of-range values are
+/// kInvalidArgument naming the file and key; a missing file is kNotFound).
+Result<TrainConfig> LoadTrainConfig(const std::string& path);
+/// Same from text; `origin` names it in messages.
+Result<TrainConfig> ParseTrainConfig(const std::string& yaml_text, const std::string& origin);
+
+/// The DemonstrationConfig the data section implies (horizon and step from the grid config).
+DemonstrationConfig MakeDemonstrationConfig(const TrainConfig& config);
+
+}  // namespace curb::learning

@@ -1,0 +1,82 @@
+// Gradient steps and scoring of the three networks. Includes torch (via curb/model/networks.hpp):
+// used by the training pipeline, the figures and the tests only.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "curb/grid/grid_encoder.hpp"
+#include "curb/learning/demo_store.hpp"
+#include "curb/model/networks.hpp"
+
+namespace curb::learning {
+
+/// Losses of a VAE batch: total = reconstruction + beta * kl; reconstruction is the batch
+/// mean of the per-pair RMSE, kl the batch mean of KL / kl_normaliser.
+struct VaeLosses {
+  double total = 0.0;
+  double reconstruction = 0.0;
+  double kl = 0.0;
+  double beta = 0.0;
+};
+
+/// One Adam step of the density VAE on a batch [N, 7, rows, cols] (reparameterised sample).
+VaeLosses VaeStep(model::ConvVae& vae, torch::optim::Optimizer& optimizer, const torch::Tensor& x, double beta,
+                  double kl_normaliser);
+
+/// The same losses without a gradient step, decoding the latent mean (deterministic).
+VaeLosses VaeEvaluate(model::ConvVae& vae, const torch::Tensor& x, double beta, double kl_normaliser);
+
+/// OOD scores (reconstruction RMSE) of labelled pairs, encoded in batches.
+Result<std::vector<double>> ScorePairs(model::ConvVae& vae, const DemoStore& store, const grid::GridEncoder& encoder,
+                                       std::span<const LabelledPair> pairs, int batch_size);
+
+/// Losses of a g batch (the paper's Eq. 2, batch-averaged): classification = binary cross
+/// entropy of the free-logit (expert pairs free, constrained pairs constrained; the two
+/// halves weighted equally); reconstruction and kl on the expert pairs only.
+struct ConstraintLosses {
+  double total = 0.0;
+  double classification = 0.0;
+  double reconstruction = 0.0;
+  double kl = 0.0;
+  double expert_free_rate = 0.0;        ///< Share of the expert pairs g calls free.
+  double constrained_caught_rate = 0.0; ///< Share of the constrained pairs g calls constrained.
+};
+
+/// Weights of the auxiliary terms of g's loss.
+struct ConstraintLossWeights {
+  double reconstruction = 1.0;
+  double kl = 1.0;
+  double kl_normaliser = 28672.0;
+  double free_logit_threshold = 0.0;
+};
+
+/// One Adam step of g on expert pairs (free) and constrained pairs (either may be empty).
+ConstraintLosses ConstraintStep(model::ConstraintNet& g, torch::optim::Optimizer& optimizer,
+                                const torch::Tensor& expert, const torch::Tensor& constrained,
+                                const ConstraintLossWeights& weights);
+
+/// g's free-logits of labelled pairs, encoded in batches.
+Result<std::vector<double>> FreeLogits(model::ConstraintNet& g, const DemoStore& store,
+                                       const grid::GridEncoder& encoder, std::span<const LabelledPair> pairs,
+                                       int batch_size);
+
+/// Losses of a dense batch: class-balanced binary cross entropy of the logit at each sample's
+/// target cell, and the share of samples classified correctly.
+struct DenseLosses {
+  double bce = 0.0;
+  double accuracy = 0.0;
+};
+
+/// One Adam step of the dense model: inputs [N, 6, rows, cols], flat target cells [N] (int64),
+/// labels [N] (1 = free).
+DenseLosses DenseStep(model::DenseNet& dense, torch::optim::Optimizer& optimizer, const torch::Tensor& inputs,
+                      const torch::Tensor& cells, const torch::Tensor& labels);
+
+/// The dense model's logit at each pair's target cell (NaN when the ego lies outside its
+/// slice's mask); inputs use the pair's own speed.
+Result<std::vector<double>> DenseLogits(model::DenseNet& dense, const DemoStore& store,
+                                        const grid::GridEncoder& encoder, std::span<const LabelledPair> pairs,
+                                        int batch_size);
+
+}  // namespace curb::learning

@@ -1,0 +1,144 @@
+#include "curb/learning/evaluation.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+
+#include "curb/learning/demo_store.hpp"
+#include "curb/learning/train_config.hpp"
+#include "curb/model/learned_oracle.hpp"
+#include "curb/model/model_metadata.hpp"
+#include "curb/planner/unconstrained_oracle.hpp"
+
+namespace curb::learning {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string Num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.4f", v);
+  return buf;
+}
+
+}  // namespace
+
+Result<EvalReport> RunEvaluation(const EvalOptions& options) {
+  auto log = [&](const std::string& s) {
+    if (options.log) {
+      options.log(s);
+    } else {
+      std::printf("%s\n", s.c_str());
+      std::fflush(stdout);
+    }
+  };
+  CURB_ASSIGN_OR_RETURN(model::ModelMetadata md, model::ReadModelMetadata(options.model_dir));
+  CURB_ASSIGN_OR_RETURN(TrainConfig train, ParseTrainConfig(md.training_config, options.model_dir + "/model.yaml: training_config"));
+  CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(train.planner));
+  std::vector<std::pair<std::string, std::unique_ptr<ConstraintOracle>>> oracles;
+  for (const char* variant : {"learned", "learned_dense"}) {
+    CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> o,
+                          model::LoadLearnedOracle(options.model_dir, variant, train.grid));
+    oracles.emplace_back(variant, std::move(o));
+  }
+  CURB_ASSIGN_OR_RETURN(RuleBasedOracle rule, RuleBasedOracle::Create(options.rule_based));
+  oracles.emplace_back("rule_based", std::make_unique<RuleBasedOracle>(std::move(rule)));
+  oracles.emplace_back("unconstrained", std::make_unique<UnconstrainedOracle>());
+
+  DemonstrationConfig dc = MakeDemonstrationConfig(train);
+  dc.frame_stride = options.frame_stride;
+  EvalReport report;
+  std::vector<MetricsAccumulator> acc(oracles.size() + 1);
+  std::vector<double> seconds(oracles.size() + 1, 0.0);
+  const auto start = Clock::now();
+  int total = 0;
+  for (const auto& path : options.data_paths) {
+    CURB_ASSIGN_OR_RETURN(Recording rec, LoadRecording(path));
+    report.windows.push_back(rec.window_name);
+    const std::vector<Demonstration> demos = BuildDemonstrations(rec, dc);
+    for (const Demonstration& demo : demos) {
+      if (options.max_demos > 0 && total >= options.max_demos) break;
+      // Plan with every oracle first: a demonstration the planner cannot set up is skipped
+      // for all methods alike.
+      std::vector<Result<PlanResult>> plans;
+      bool skip = false;
+      for (std::size_t m = 0; m < oracles.size(); ++m) {
+        const auto t0 = Clock::now();
+        plans.push_back(planner.Plan(demo.scene, rec.road, *oracles[m].second));
+        seconds[m] += std::chrono::duration<double>(Clock::now() - t0).count();
+        if (!plans.back().ok()) {
+          if (plans.back().status().code() != StatusCode::kFailedPrecondition &&
+              plans.back().status().code() != StatusCode::kInvalidArgument) {
+            return plans.back().status().WithContext(rec.window_name + " vehicle " + std::to_string(demo.ego_id) +
+                                                     " frame " + std::to_string(demo.frame) + ": " +
+                                                     oracles[m].first);
+          }
+          if (report.skipped == 0) report.first_skip_reason = plans.back().status().ToString();
+          skip = true;
+          break;
+        }
+      }
+      if (skip) {
+        ++report.skipped;
+        continue;
+      }
+      for (std::size_t m = 0; m < oracles.size(); ++m) {
+        const PlanResult& plan = *plans[m];
+        if (!plan.has_solution) {
+          acc[m].AddNoSolution();
+          continue;
+        }
+        const Trajectory& tr = plan.chosen().trajectory;
+        CURB_ASSIGN_OR_RETURN(TrajectoryOutcome outcome, EvaluateOutcome(tr, demo.scene, rec.road, train.planner.metrics));
+        auto errors = ComputeDisplacementErrors(tr, demo.expert);
+        acc[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
+      }
+      CURB_ASSIGN_OR_RETURN(TrajectoryOutcome human,
+                            EvaluateOutcome(demo.expert, demo.scene, rec.road, train.planner.metrics));
+      auto errors = ComputeDisplacementErrors(demo.expert, demo.expert);
+      acc.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
+      ++total;
+      if (total % 200 == 0) {
+        const double el = std::chrono::duration<double>(Clock::now() - start).count();
+        log("[eval] " + std::to_string(total) + " demonstrations (" + rec.window_name + "), " + Num(total / el) +
+            " per s");
+      }
+    }
+  }
+  report.demonstrations = total;
+  for (std::size_t m = 0; m < oracles.size(); ++m) {
+    report.methods.push_back({oracles[m].first, acc[m].Summary(), seconds[m]});
+  }
+  report.methods.push_back({"human", acc.back().Summary(), 0.0});
+  return report;
+}
+
+std::string EvalMarkdown(const EvalReport& report) {
+  std::ostringstream os;
+  os << "| method | collision % | off-road % | no solution % | ADE m | FDE m | n | planning s |\n";
+  os << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& m : report.methods) {
+    char buf[256];
+    std::snprintf(buf, sizeof(buf), "| %s | %.2f | %.2f | %.2f | %.2f | %.2f | %d | %.1f |\n", m.name.c_str(),
+                  m.summary.collision_pct, m.summary.offroad_pct, m.summary.no_solution_pct, m.summary.ade_m,
+                  m.summary.fde_m, m.summary.n, m.seconds);
+    os << buf;
+  }
+  return os.str();
+}
+
+std::string EvalJson(const EvalReport& report) {
+  std::ostringstream os;
+  os << "{\"methods\": {";
+  for (std::size_t i = 0; i < report.methods.size(); ++i) {
+    const auto& m = report.methods[i];
+    os << (i ? ", " : "") << "\"" << m.name << "\": {\"collision_pct\": " << Num(m.summary.collision_pct)
+       << ", \"offroad_pct\": " << Num(m.summary.offroad_pct) << ", \"no_solution_pct\": "
+       << Num(m.summary.no_solution_pct) << ", \"ade_m\": " << Num(m.summary.ade_m) << ", \"fde_m\": "
+       << Num(m.summary.fde_m) << ", \"n\": " << m.summary.n << "}";
+  }
+  os << "}}\n";
+  return os.str();
+}
+
+}  // namespace curb::learning

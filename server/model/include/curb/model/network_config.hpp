@@ -1,0 +1,64 @@
+// Architectures of Curb's learned models, as plain structs (no torch): the density model p
+// (a convolutional VAE), the constraint function g (the same VAE plus a classifier on the
+// latent, the paper's Fig. 1) and the dense drivable-area model (fully convolutional).
+// They are part of the model directory's model.yaml and of config/train.yaml.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "curb/core/config_reader.hpp"
+#include "curb/core/status.hpp"
+
+namespace curb::model {
+
+/// The convolutional VAE over C x rows x cols state-action grids.
+/// Encoder: a patchifying convolution (kernel = stride = patch) to channels[0], then one
+/// 3x3 stride-2 convolution per further entry of `channels`, then a linear layer to the mean
+/// and log-variance of a Gaussian latent. Decoder: the mirror image with transposed
+/// convolutions. rows and cols must be divisible by patch * 2^(channels.size() - 1).
+struct VaeArchitecture {
+  int in_channels = 7;
+  int rows = 32;
+  int cols = 128;
+  int patch = 4;
+  std::vector<int> channels = {32, 64, 64};
+  int latent_dim = 32;
+};
+
+/// The fully connected classifier of g on the latent mean: hidden layers (ReLU) then one
+/// logit of "free" (not constrained).
+struct ClassifierArchitecture {
+  std::vector<int> hidden = {64};
+};
+
+/// The dense drivable-area model: input = the 4 state channels of a mask slice plus the ego's
+/// (vs, vd) as constant planes (6 channels); encoder of stride-2 convolutions (channels),
+/// `context_layers` dilated 3x3 convolutions at the coarsest scale, decoder of transposed
+/// convolutions with skip connections back to full resolution; output 1 x rows x cols logits
+/// of "free" for an ego centred on each cell.
+struct DenseArchitecture {
+  int in_channels = 6;
+  int rows = 32;
+  int cols = 128;
+  std::vector<int> channels = {16, 32, 32};
+  int context_layers = 2;
+};
+
+/// Reads an architecture from a YAML section (keys as the field names); errors name the key.
+void ReadVaeArchitecture(ConfigReader& reader, VaeArchitecture& arch);
+void ReadClassifierArchitecture(ConfigReader& reader, ClassifierArchitecture& arch);
+void ReadDenseArchitecture(ConfigReader& reader, DenseArchitecture& arch);
+
+/// Checks the divisibility and positivity rules above; kInvalidArgument naming the field.
+Status ValidateVaeArchitecture(const VaeArchitecture& arch);
+Status ValidateClassifierArchitecture(const ClassifierArchitecture& arch);
+Status ValidateDenseArchitecture(const DenseArchitecture& arch);
+
+/// YAML flow text of an architecture (e.g. "{in_channels: 7, rows: 32, ...}"), readable by
+/// the Read functions.
+std::string ToYaml(const VaeArchitecture& arch);
+std::string ToYaml(const ClassifierArchitecture& arch);
+std::string ToYaml(const DenseArchitecture& arch);
+
+}  // namespace curb::model

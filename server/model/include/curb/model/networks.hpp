@@ -1,0 +1,127 @@
+// The libtorch modules of Curb's learned models and the model directory I/O.
+// Includes <torch/torch.h>: include this header only from the few .cpp files that run or
+// train the networks (compile cost ~20 s per translation unit), never from public headers.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <memory>
+#include <string>
+
+#include "curb/core/status.hpp"
+#include "curb/model/model_metadata.hpp"
+#include "curb/model/network_config.hpp"
+
+namespace curb::model {
+
+/// Encoder output of the VAE: mean and log-variance of the Gaussian latent, [N, latent].
+struct LatentGaussian {
+  torch::Tensor mean;
+  torch::Tensor log_var;
+};
+
+/// The density model p (and the core of g): a convolutional VAE over [N, C, rows, cols].
+class ConvVaeImpl : public torch::nn::Module {
+ public:
+  explicit ConvVaeImpl(const VaeArchitecture& arch);
+
+  /// q(z | x).
+  LatentGaussian Encode(const torch::Tensor& x);
+  /// The reconstruction (linear output, same shape as the input) of latent codes [N, latent].
+  torch::Tensor Decode(const torch::Tensor& z);
+  /// z = mean + exp(log_var / 2) * eps (eps from torch's generator).
+  static torch::Tensor Sample(const LatentGaussian& q);
+
+  const VaeArchitecture& arch() const { return arch_; }
+
+ private:
+  VaeArchitecture arch_;
+  torch::nn::Sequential encoder_{nullptr};
+  torch::nn::Linear to_latent_{nullptr};
+  torch::nn::Linear from_latent_{nullptr};
+  torch::nn::Sequential decoder_{nullptr};
+  int coarse_rows_ = 0;
+  int coarse_cols_ = 0;
+};
+TORCH_MODULE(ConvVae);
+
+/// KL(q(z|x) || N(0, I)) per sample, [N].
+torch::Tensor KlToStandardNormal(const LatentGaussian& q);
+
+/// Per-sample reconstruction RMSE over all elements, [N]: the OOD score of the density model.
+torch::Tensor ReconstructionRmse(const torch::Tensor& x, const torch::Tensor& reconstruction);
+
+/// The OOD score of pairs [N, C, rows, cols] under a VAE (deterministic: decodes the latent
+/// mean), [N]. Larger = lower density.
+torch::Tensor OodScore(ConvVae& vae, const torch::Tensor& x);
+
+/// The constraint function g: the VAE plus a fully connected classifier on the latent mean
+/// giving one logit of "free" (not constrained) per pair.
+class ConstraintNetImpl : public torch::nn::Module {
+ public:
+  ConstraintNetImpl(const VaeArchitecture& vae, const ClassifierArchitecture& classifier);
+
+  /// Logit of "free" from a latent mean, [N].
+  torch::Tensor ClassifyLatent(const torch::Tensor& latent_mean);
+  /// Logit of "free" for pairs [N, C, rows, cols], [N].
+  torch::Tensor FreeLogit(const torch::Tensor& x);
+
+  ConvVae& vae() { return vae_; }
+  /// Copies the trained density model's weights into this g's VAE (the paper's initialisation).
+  void InitialiseFrom(ConvVae& trained);
+
+ private:
+  ConvVae vae_{nullptr};
+  torch::nn::Sequential classifier_{nullptr};
+};
+TORCH_MODULE(ConstraintNet);
+
+/// The dense drivable-area model: [N, 6, rows, cols] (state channels + ego speed planes) to
+/// [N, rows, cols] logits of "free" for an ego centred on each cell.
+class DenseNetImpl : public torch::nn::Module {
+ public:
+  explicit DenseNetImpl(const DenseArchitecture& arch);
+  torch::Tensor forward(const torch::Tensor& x);
+
+  const DenseArchitecture& arch() const { return arch_; }
+
+ private:
+  DenseArchitecture arch_;
+  torch::nn::ModuleList down_{nullptr};
+  torch::nn::ModuleList context_{nullptr};
+  torch::nn::ModuleList up_{nullptr};
+  torch::nn::ConvTranspose2d to_full_{nullptr};
+  torch::nn::Conv2d head_{nullptr};
+};
+TORCH_MODULE(DenseNet);
+
+/// A loaded (or freshly trained) model: metadata and the three networks, in eval mode.
+struct LearnedModel {
+  ModelMetadata metadata;
+  ConvVae density{nullptr};
+  ConstraintNet constraint{nullptr};
+  DenseNet dense{nullptr};
+};
+
+/// Builds the three networks of `metadata`'s architectures (random initialisation).
+Result<std::shared_ptr<LearnedModel>> CreateModel(const ModelMetadata& metadata);
+
+/// torch::save / torch::load of one module; torch errors become kDataLoss naming the file
+/// (a file from another architecture does not load: its tensor shapes differ).
+Status SaveModule(torch::nn::Module& module, const std::string& path);
+Status LoadModule(torch::nn::Module& module, const std::string& path);
+
+/// Writes the weights of the three networks and model.yaml (with their checksums) into DIR,
+/// creating it. kDataLoss / kInternal on I/O failure.
+Status SaveModelDirectory(const std::string& dir, LearnedModel& model);
+
+/// Reads model.yaml, checks it against `expected` (kFailedPrecondition on a mismatch),
+/// verifies the weight checksums and loads the weights (kDataLoss for a missing, corrupt or
+/// mismatched file). Never throws.
+Result<std::shared_ptr<LearnedModel>> LoadModelDirectory(const std::string& dir, const ExpectedInputs& expected);
+
+/// Sets libtorch's intra-op threads to `threads` (Curb uses 1: the convolutions run in
+/// oneDNN/OpenBLAS; more torch threads oversubscribe a 2-core machine).
+void ConfigureTorchThreads(int threads);
+
+}  // namespace curb::model

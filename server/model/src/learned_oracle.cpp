@@ -1,0 +1,373 @@
+#include "curb/model/learned_oracle.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <tuple>
+
+#include "curb/model/networks.hpp"
+#include "curb/road/frenet_scene.hpp"
+
+namespace curb::model {
+namespace {
+
+constexpr double kTimeEps = 1e-6;
+
+// The ego at one slice time of one trajectory.
+struct SlicePose {
+  int trajectory = 0;
+  int slice = 0;
+  int point_index = 0;  // first trajectory point at or after t_k
+  FrenetAgentState ego;
+};
+
+bool Finite(const TrajectoryPoint& p) {
+  return std::isfinite(p.t_s) && std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.yaw_rad) &&
+         std::isfinite(p.speed_mps);
+}
+
+// Interpolates `tr` at the slice times it covers. Returns kNone, or the reason it cannot be
+// evaluated (kInvalidInput: malformed; kOutsideGrid: covers no slice time).
+ViolationReason SlicesOf(const AgentState& ego, const Trajectory& tr, const RoadModel& road,
+                         const grid::GridConfig& cfg, int index, std::vector<SlicePose>& out) {
+  const auto& pts = tr.points;
+  if (pts.empty()) return ViolationReason::kInvalidInput;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (!Finite(pts[i])) return ViolationReason::kInvalidInput;
+    if (i > 0 && !(pts[i].t_s > pts[i - 1].t_s)) return ViolationReason::kInvalidInput;
+  }
+  const std::size_t before = out.size();
+  std::size_t seg = 0;
+  for (int k = 0; k < cfg.num_slices; ++k) {
+    const double t = k * cfg.slice_dt_s;
+    if (t < pts.front().t_s - kTimeEps || t > pts.back().t_s + kTimeEps) continue;
+    while (seg + 1 < pts.size() && pts[seg + 1].t_s < t - kTimeEps) ++seg;
+    const TrajectoryPoint& a = pts[seg];
+    const TrajectoryPoint& b = seg + 1 < pts.size() ? pts[seg + 1] : pts[seg];
+    const double span = b.t_s - a.t_s;
+    const double alpha = span > 0.0 ? std::clamp((t - a.t_s) / span, 0.0, 1.0) : 0.0;
+    AgentState s = ego;
+    s.future.points.clear();
+    s.center_m = Vec2(a.x_m + alpha * (b.x_m - a.x_m), a.y_m + alpha * (b.y_m - a.y_m));
+    s.yaw_rad = WrapAngle(a.yaw_rad + alpha * WrapAngle(b.yaw_rad - a.yaw_rad));
+    const double speed = a.speed_mps + alpha * (b.speed_mps - a.speed_mps);
+    s.velocity_mps = Vec2(std::cos(s.yaw_rad), std::sin(s.yaw_rad)) * speed;
+    std::size_t first_at = seg;
+    while (first_at < pts.size() && pts[first_at].t_s < t - kTimeEps) ++first_at;
+    SlicePose sp;
+    sp.trajectory = index;
+    sp.slice = k;
+    sp.point_index = static_cast<int>(std::min(first_at, pts.size() - 1));
+    sp.ego = ToFrenet(s, road);
+    out.push_back(sp);
+  }
+  return out.size() == before ? ViolationReason::kOutsideGrid : ViolationReason::kNone;
+}
+
+class LearnedOracle final : public ConstraintOracle {
+ public:
+  LearnedOracle(std::shared_ptr<LearnedModel> model, grid::GridEncoder encoder, std::string variant,
+                LearnedOracleOptions options)
+      : model_(std::move(model)), encoder_(std::move(encoder)), variant_(std::move(variant)), options_(options) {}
+
+  std::string name() const override { return variant_; }
+
+  Result<std::vector<TrajectoryVerdict>> Check(const Scene& scene, const RoadModel& road,
+                                              const std::vector<Trajectory>& trajectories,
+                                              const CheckOptions& options) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      return CheckLocked(scene, road, trajectories, options);
+    } catch (const c10::Error& e) {
+      return InternalError(std::string("learned oracle: torch error: ") + e.what_without_backtrace());
+    }
+  }
+
+  Result<DrivableMask> DrivableArea(const Scene& scene, const RoadModel& road) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      return DrivableAreaLocked(scene, road);
+    } catch (const c10::Error& e) {
+      return InternalError(std::string("learned oracle: torch error: ") + e.what_without_backtrace());
+    }
+  }
+
+ private:
+  const grid::GridConfig& cfg() const { return encoder_.config(); }
+  int rows() const { return cfg().spec.rows; }
+  int cols() const { return cfg().spec.cols; }
+
+  Result<std::vector<TrajectoryVerdict>> CheckLocked(const Scene& scene, const RoadModel& road,
+                                                    const std::vector<Trajectory>& trajectories,
+                                                    const CheckOptions& options) {
+    std::vector<TrajectoryVerdict> verdicts(trajectories.size());
+    std::vector<SlicePose> poses;
+    for (std::size_t i = 0; i < trajectories.size(); ++i) {
+      const ViolationReason r = SlicesOf(scene.ego, trajectories[i], road, cfg(), static_cast<int>(i), poses);
+      if (r != ViolationReason::kNone) {
+        verdicts[i].is_valid = false;
+        verdicts[i].reason = r;
+        verdicts[i].first_violation_index = 0;
+        verdicts[i].first_violation_time_s = trajectories[i].points.empty() ? 0.0 : trajectories[i].points[0].t_s;
+        verdicts[i].margin = 0.0;
+      }
+    }
+    if (poses.empty()) return verdicts;
+    const auto others = grid::OthersAtSlices(scene, road, cfg());
+    std::vector<double> logits(poses.size(), std::numeric_limits<double>::quiet_NaN());
+    if (variant_ == "learned") {
+      CURB_RETURN_IF_ERROR(PairLogits(poses, others, road, verdicts, options, logits));
+    } else {
+      CURB_RETURN_IF_ERROR(DenseLogits(scene, poses, others, road, logits));
+    }
+    // Poses are grouped by trajectory and ordered by slice.
+    const double threshold = model_->metadata.free_logit_threshold;
+    std::vector<double> margin(trajectories.size(), std::numeric_limits<double>::infinity());
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      const SlicePose& sp = poses[p];
+      TrajectoryVerdict& v = verdicts[static_cast<std::size_t>(sp.trajectory)];
+      const double logit = logits[p];
+      if (std::isnan(logit)) continue;  // not evaluated: an earlier slice already failed
+      const bool outside = std::isinf(logit) && logit < 0;
+      if (!outside) margin[static_cast<std::size_t>(sp.trajectory)] = std::min(margin[sp.trajectory], logit);
+      if (v.is_valid && (outside || logit < threshold)) {
+        v.is_valid = false;
+        v.reason = outside ? ViolationReason::kOutsideGrid : ViolationReason::kLearnedConstraint;
+        v.first_violation_index = sp.point_index;
+        v.first_violation_time_s = trajectories[sp.trajectory].points[sp.point_index].t_s;
+      }
+    }
+    for (std::size_t i = 0; i < verdicts.size(); ++i) {
+      if (verdicts[i].reason == ViolationReason::kInvalidInput) continue;
+      if (std::isfinite(margin[i])) verdicts[i].margin = margin[i] - threshold;
+    }
+    return verdicts;
+  }
+
+  // g on every pose, slice by slice; with stop_at_first_violation, trajectories that already
+  // failed at an earlier slice are not evaluated further (their logits stay NaN).
+  Status PairLogits(const std::vector<SlicePose>& poses, const std::vector<std::vector<FrenetAgentState>>& others,
+                    const RoadModel& road, const std::vector<TrajectoryVerdict>& verdicts, const CheckOptions& options,
+                    std::vector<double>& logits) {
+    torch::InferenceMode guard;
+    const std::size_t per_grid = encoder_.floats_per_grid();
+    const double threshold = model_->metadata.free_logit_threshold;
+    std::vector<char> failed(verdicts.size(), 0);
+    std::vector<std::vector<std::size_t>> by_slice(static_cast<std::size_t>(cfg().num_slices));
+    for (std::size_t p = 0; p < poses.size(); ++p) by_slice[static_cast<std::size_t>(poses[p].slice)].push_back(p);
+    std::vector<float> buffer;
+    for (const auto& level : by_slice) {
+      std::vector<std::size_t> todo;
+      for (std::size_t p : level) {
+        if (!(options.stop_at_first_violation && failed[static_cast<std::size_t>(poses[p].trajectory)])) todo.push_back(p);
+      }
+      for (std::size_t start = 0; start < todo.size(); start += static_cast<std::size_t>(options_.batch_size)) {
+        const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(options_.batch_size), todo.size() - start);
+        buffer.resize(n * per_grid);
+        for (std::size_t j = 0; j < n; ++j) {
+          const SlicePose& sp = poses[todo[start + j]];
+          CURB_RETURN_IF_ERROR(encoder_.Encode(sp.ego, others[static_cast<std::size_t>(sp.slice)], road,
+                                               buffer.data() + j * per_grid));
+        }
+        const torch::Tensor x =
+            torch::from_blob(buffer.data(), {static_cast<long>(n), grid::kNumChannels, rows(), cols()});
+        const torch::Tensor out = model_->constraint->FreeLogit(x).contiguous();
+        const float* o = out.data_ptr<float>();
+        for (std::size_t j = 0; j < n; ++j) {
+          const std::size_t p = todo[start + j];
+          logits[p] = o[j];
+          if (o[j] < threshold) failed[static_cast<std::size_t>(poses[p].trajectory)] = 1;
+        }
+      }
+    }
+    return Status::Ok();
+  }
+
+  // The dense model's maps for the (slice, speed bin) combinations the poses need; poses
+  // outside their slice's map get -inf.
+  Status DenseLogits(const Scene& scene, const std::vector<SlicePose>& poses,
+                     const std::vector<std::vector<FrenetAgentState>>& others, const RoadModel& road,
+                     std::vector<double>& logits) {
+    torch::InferenceMode guard;
+    const FrenetAgentState ego_now = ToFrenet(scene.ego, road);
+    using Key = std::tuple<int, long, long>;
+    std::map<Key, int> maps;
+    std::vector<std::pair<int, std::pair<int, int>>> lookup(poses.size(), {-1, {0, 0}});
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      const SlicePose& sp = poses[p];
+      const FrenetAgentState centre = MaskCentreAt(ego_now, sp.slice * cfg().slice_dt_s);
+      const auto cell = MaskCellOf(cfg().spec, centre, sp.ego.s_m, sp.ego.d_m);
+      if (!cell) {
+        logits[p] = -std::numeric_limits<double>::infinity();
+        continue;
+      }
+      const Key key{sp.slice, std::lround(sp.ego.vs_mps / options_.dense_vs_bin_mps),
+                    std::lround(sp.ego.vd_mps / options_.dense_vd_bin_mps)};
+      const auto it = maps.emplace(key, static_cast<int>(maps.size())).first;
+      lookup[p] = {it->second, *cell};
+    }
+    if (maps.empty()) return Status::Ok();
+    const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels + 2) * encoder_.floats_per_channel();
+    std::vector<float> buffer(maps.size() * per_input);
+    for (const auto& [key, index] : maps) {
+      const int slice = std::get<0>(key);
+      const FrenetAgentState centre = MaskCentreAt(ego_now, slice * cfg().slice_dt_s);
+      CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centre, std::get<1>(key) * options_.dense_vs_bin_mps,
+                                            std::get<2>(key) * options_.dense_vd_bin_mps,
+                                            others[static_cast<std::size_t>(slice)], road,
+                                            buffer.data() + static_cast<std::size_t>(index) * per_input));
+    }
+    const torch::Tensor x = torch::from_blob(
+        buffer.data(), {static_cast<long>(maps.size()), grid::kNumStateChannels + 2, rows(), cols()});
+    const torch::Tensor out = model_->dense->forward(x).contiguous();
+    const float* o = out.data_ptr<float>();
+    const std::size_t plane = encoder_.floats_per_channel();
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      if (lookup[p].first < 0) continue;
+      const auto [r, c] = lookup[p].second;
+      logits[p] = o[static_cast<std::size_t>(lookup[p].first) * plane + static_cast<std::size_t>(r * cols() + c)];
+    }
+    return Status::Ok();
+  }
+
+  Result<DrivableMask> DrivableAreaLocked(const Scene& scene, const RoadModel& road) {
+    torch::InferenceMode guard;
+    const FrenetAgentState ego_now = ToFrenet(scene.ego, road);
+    if (!std::isfinite(ego_now.s_m) || !std::isfinite(ego_now.d_m) || !std::isfinite(ego_now.vs_mps)) {
+      return InvalidArgumentError("learned oracle: the scene's ego state is not finite");
+    }
+    const auto others = grid::OthersAtSlices(scene, road, cfg());
+    const int n = cfg().num_slices;
+    const std::size_t plane = encoder_.floats_per_channel();
+    const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels + 2) * plane;
+    std::vector<float> buffer(static_cast<std::size_t>(n) * per_input);
+    std::vector<FrenetAgentState> centres;
+    for (int k = 0; k < n; ++k) {
+      centres.push_back(MaskCentreAt(ego_now, k * cfg().slice_dt_s));
+      CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centres.back(), ego_now.vs_mps, ego_now.vd_mps,
+                                            others[static_cast<std::size_t>(k)], road,
+                                            buffer.data() + static_cast<std::size_t>(k) * per_input));
+    }
+    const torch::Tensor x =
+        torch::from_blob(buffer.data(), {static_cast<long>(n), grid::kNumStateChannels + 2, rows(), cols()});
+    const torch::Tensor prob = torch::sigmoid(model_->dense->forward(x) - model_->metadata.free_logit_threshold)
+                                   .mul(255.0)
+                                   .round()
+                                   .to(torch::kUInt8)
+                                   .contiguous();
+    DrivableMask mask;
+    mask.stamp_s = scene.stamp_s;
+    mask.frame_id = scene.frame_id;
+    mask.spec = cfg().spec;
+    const std::uint8_t* pr = prob.data_ptr<std::uint8_t>();
+    for (int k = 0; k < n; ++k) {
+      MaskSlice s;
+      s.t_s = k * cfg().slice_dt_s;
+      const Vec2 xy = road.reference().ToCartesian({centres[k].s_m, centres[k].d_m});
+      s.origin = {xy.x(), xy.y(), road.reference().HeadingAt(centres[k].s_m)};
+      s.free_probability.assign(pr + static_cast<std::size_t>(k) * plane, pr + static_cast<std::size_t>(k + 1) * plane);
+      mask.slices.push_back(std::move(s));
+    }
+    std::vector<float> pair(encoder_.floats_per_grid());
+    CURB_RETURN_IF_ERROR(encoder_.Encode(ego_now, others[0], road, pair.data()));
+    const torch::Tensor px = torch::from_blob(pair.data(), {1, grid::kNumChannels, rows(), cols()});
+    mask.ood_score = OodScore(model_->density, px).item<double>();
+    mask.out_of_distribution = mask.ood_score > model_->metadata.ood_threshold;
+    return mask;
+  }
+
+  std::shared_ptr<LearnedModel> model_;
+  grid::GridEncoder encoder_;
+  std::string variant_;
+  LearnedOracleOptions options_;
+  std::mutex mutex_;
+};
+
+}  // namespace
+
+const std::vector<std::string>& PairChannelNames() {
+  static const std::vector<std::string> names = {"others_occupancy", "others_vs",      "others_vd", "lane_markings",
+                                                 "ego_occupancy",    "ego_vs",         "ego_vd"};
+  return names;
+}
+
+ExpectedInputs ExpectedInputsFor(const grid::GridConfig& grid) {
+  ExpectedInputs e;
+  e.grid = grid.spec;
+  e.channels = PairChannelNames();
+  e.normalisation = {{"vs_scale_mps", grid.vs_scale_mps},
+                     {"vd_scale_mps", grid.vd_scale_mps},
+                     {"road_edge_value", grid.road_edge_value},
+                     {"divider_value", grid.divider_value},
+                     {"max_extrapolation_s", grid.max_extrapolation_s}};
+  e.horizon_s = (grid.num_slices - 1) * grid.slice_dt_s;
+  e.slice_dt_s = grid.slice_dt_s;
+  return e;
+}
+
+FrenetAgentState MaskCentreAt(const FrenetAgentState& ego_now, double t_s) {
+  FrenetAgentState c = ego_now;
+  c.s_m = ego_now.s_m + ego_now.vs_mps * t_s;
+  c.d_m = ego_now.d_m;
+  c.heading_rad = 0.0;
+  return c;
+}
+
+std::optional<std::pair<int, int>> MaskCellOf(const GridSpec& spec, const FrenetAgentState& centre, double s_m,
+                                              double d_m) {
+  const double c = std::floor((s_m - centre.s_m) / spec.resolution_m + spec.cols / 2.0);
+  const double r = std::floor(spec.rows / 2.0 - (d_m - centre.d_m) / spec.resolution_m);
+  if (!(c >= 0 && c < spec.cols && r >= 0 && r < spec.rows)) return std::nullopt;
+  return std::make_pair(static_cast<int>(r), static_cast<int>(c));
+}
+
+Status EncodeDenseInput(const grid::GridEncoder& encoder, const FrenetAgentState& centre, double ego_vs_mps,
+                        double ego_vd_mps, std::span<const FrenetAgentState> others, const RoadModel& road,
+                        float* out) {
+  if (!std::isfinite(ego_vs_mps) || !std::isfinite(ego_vd_mps)) {
+    return InvalidArgumentError("dense input: ego speed is not finite");
+  }
+  CURB_RETURN_IF_ERROR(encoder.EncodeState(centre, others, road, out));
+  const std::size_t plane = encoder.floats_per_channel();
+  std::fill_n(out + grid::kNumStateChannels * plane, plane, static_cast<float>(ego_vs_mps / encoder.config().vs_scale_mps));
+  std::fill_n(out + (grid::kNumStateChannels + 1) * plane, plane,
+              static_cast<float>(ego_vd_mps / encoder.config().vd_scale_mps));
+  return Status::Ok();
+}
+
+Result<std::unique_ptr<ConstraintOracle>> MakeLearnedOracle(std::shared_ptr<LearnedModel> model,
+                                                            const std::string& variant,
+                                                            const grid::GridConfig& grid,
+                                                            const LearnedOracleOptions& options) {
+  if (variant != "learned" && variant != "learned_dense") {
+    return InvalidArgumentError("unknown learned oracle variant '" + variant + "' (expected learned | learned_dense)");
+  }
+  if (!model || !model->constraint || !model->dense || !model->density) {
+    return FailedPreconditionError("learned oracle: the model has no networks");
+  }
+  if (options.batch_size < 1 || !(options.dense_vs_bin_mps > 0) || !(options.dense_vd_bin_mps > 0)) {
+    return InvalidArgumentError("learned oracle: batch_size and speed bins must be positive");
+  }
+  CURB_RETURN_IF_ERROR(CheckCompatible(model->metadata, ExpectedInputsFor(grid)));
+  CURB_ASSIGN_OR_RETURN(grid::GridEncoder encoder, grid::GridEncoder::Create(grid));
+  return std::unique_ptr<ConstraintOracle>(
+      std::make_unique<LearnedOracle>(std::move(model), std::move(encoder), variant, options));
+}
+
+Result<std::unique_ptr<ConstraintOracle>> LoadLearnedOracle(const std::string& model_dir, const std::string& variant,
+                                                            const grid::GridConfig& grid,
+                                                            const LearnedOracleOptions& options) {
+  if (variant != "learned" && variant != "learned_dense") {
+    return InvalidArgumentError("unknown learned oracle variant '" + variant + "' (expected learned | learned_dense)");
+  }
+  ConfigureTorchThreads(1);
+  CURB_ASSIGN_OR_RETURN(std::shared_ptr<LearnedModel> model, LoadModelDirectory(model_dir, ExpectedInputsFor(grid)));
+  return MakeLearnedOracle(std::move(model), variant, grid, options);
+}
+
+Result<std::unique_ptr<ConstraintOracle>> LoadLearnedOracle(const std::string& model_dir, const std::string& variant) {
+  return LoadLearnedOracle(model_dir, variant, grid::GridConfig{});
+}
+
+}  // namespace curb::model

@@ -1,0 +1,213 @@
+#include "curb/model/networks.hpp"
+
+#include <filesystem>
+
+namespace curb::model {
+
+namespace nn = torch::nn;
+
+ConvVaeImpl::ConvVaeImpl(const VaeArchitecture& arch) : arch_(arch) {
+  const auto& ch = arch.channels;
+  nn::Sequential enc;
+  enc->push_back(nn::Conv2d(nn::Conv2dOptions(arch.in_channels, ch[0], arch.patch).stride(arch.patch)));
+  enc->push_back(nn::ReLU());
+  for (std::size_t i = 1; i < ch.size(); ++i) {
+    enc->push_back(nn::Conv2d(nn::Conv2dOptions(ch[i - 1], ch[i], 3).stride(2).padding(1)));
+    enc->push_back(nn::ReLU());
+  }
+  const int factor = arch.patch << (ch.size() - 1);
+  coarse_rows_ = arch.rows / factor;
+  coarse_cols_ = arch.cols / factor;
+  const int flat = ch.back() * coarse_rows_ * coarse_cols_;
+  encoder_ = register_module("encoder", enc);
+  to_latent_ = register_module("to_latent", nn::Linear(flat, 2 * arch.latent_dim));
+  from_latent_ = register_module("from_latent", nn::Linear(arch.latent_dim, flat));
+  nn::Sequential dec;
+  for (std::size_t i = ch.size() - 1; i >= 1; --i) {
+    dec->push_back(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(ch[i], ch[i - 1], 4).stride(2).padding(1)));
+    dec->push_back(nn::ReLU());
+  }
+  dec->push_back(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(ch[0], arch.in_channels, arch.patch).stride(arch.patch)));
+  decoder_ = register_module("decoder", dec);
+}
+
+LatentGaussian ConvVaeImpl::Encode(const torch::Tensor& x) {
+  const torch::Tensor h = to_latent_->forward(encoder_->forward(x).flatten(1));
+  return {h.narrow(1, 0, arch_.latent_dim), h.narrow(1, arch_.latent_dim, arch_.latent_dim)};
+}
+
+torch::Tensor ConvVaeImpl::Decode(const torch::Tensor& z) {
+  const torch::Tensor h = torch::relu(from_latent_->forward(z))
+                              .view({z.size(0), arch_.channels.back(), coarse_rows_, coarse_cols_});
+  return decoder_->forward(h);
+}
+
+torch::Tensor ConvVaeImpl::Sample(const LatentGaussian& q) {
+  return q.mean + torch::exp(0.5 * q.log_var) * torch::randn_like(q.mean);
+}
+
+torch::Tensor KlToStandardNormal(const LatentGaussian& q) {
+  return 0.5 * (q.mean.pow(2) + q.log_var.exp() - 1.0 - q.log_var).sum(1);
+}
+
+torch::Tensor ReconstructionRmse(const torch::Tensor& x, const torch::Tensor& reconstruction) {
+  return (x - reconstruction).pow(2).flatten(1).mean(1).sqrt();
+}
+
+torch::Tensor OodScore(ConvVae& vae, const torch::Tensor& x) {
+  return ReconstructionRmse(x, vae->Decode(vae->Encode(x).mean));
+}
+
+ConstraintNetImpl::ConstraintNetImpl(const VaeArchitecture& vae, const ClassifierArchitecture& classifier) {
+  vae_ = register_module("vae", ConvVae(vae));
+  nn::Sequential head;
+  int width = vae.latent_dim;
+  for (int h : classifier.hidden) {
+    head->push_back(nn::Linear(width, h));
+    head->push_back(nn::ReLU());
+    width = h;
+  }
+  head->push_back(nn::Linear(width, 1));
+  classifier_ = register_module("classifier", head);
+}
+
+torch::Tensor ConstraintNetImpl::ClassifyLatent(const torch::Tensor& latent_mean) {
+  return classifier_->forward(latent_mean).squeeze(1);
+}
+
+torch::Tensor ConstraintNetImpl::FreeLogit(const torch::Tensor& x) { return ClassifyLatent(vae_->Encode(x).mean); }
+
+void ConstraintNetImpl::InitialiseFrom(ConvVae& trained) {
+  torch::NoGradGuard no_grad;
+  auto dst = vae_->named_parameters(true);
+  for (const auto& p : trained->named_parameters(true)) dst[p.key()].copy_(p.value());
+}
+
+DenseNetImpl::DenseNetImpl(const DenseArchitecture& arch) : arch_(arch) {
+  const auto& ch = arch.channels;
+  down_ = register_module("down", nn::ModuleList());
+  int prev = arch.in_channels;
+  for (int c : ch) {
+    down_->push_back(nn::Conv2d(nn::Conv2dOptions(prev, c, 4).stride(2).padding(1)));
+    prev = c;
+  }
+  context_ = register_module("context", nn::ModuleList());
+  for (int j = 0; j < arch.context_layers; ++j) {
+    const int dil = 1 << (j + 1);
+    context_->push_back(nn::Conv2d(
+        nn::Conv2dOptions(ch.back(), ch.back(), 3).padding({1, dil}).dilation({1, dil})));
+  }
+  up_ = register_module("up", nn::ModuleList());
+  for (std::size_t i = ch.size() - 1; i >= 1; --i) {
+    up_->push_back(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(ch[i], ch[i - 1], 4).stride(2).padding(1)));
+  }
+  to_full_ = register_module("to_full", nn::ConvTranspose2d(nn::ConvTranspose2dOptions(ch[0], 8, 4).stride(2).padding(1)));
+  head_ = register_module("head", nn::Conv2d(nn::Conv2dOptions(8 + arch.in_channels, 1, 3).padding(1)));
+}
+
+torch::Tensor DenseNetImpl::forward(const torch::Tensor& x) {
+  std::vector<torch::Tensor> skips;
+  torch::Tensor h = x;
+  for (const auto& m : *down_) {
+    h = torch::relu(m->as<nn::Conv2d>()->forward(h));
+    skips.push_back(h);
+  }
+  for (const auto& m : *context_) h = torch::relu(h + m->as<nn::Conv2d>()->forward(h));
+  std::size_t level = skips.size() - 1;
+  for (const auto& m : *up_) {
+    --level;
+    h = torch::relu(m->as<nn::ConvTranspose2d>()->forward(h)) + skips[level];
+  }
+  h = torch::relu(to_full_->forward(h));
+  return head_->forward(torch::cat({h, x}, 1)).squeeze(1);
+}
+
+Result<std::shared_ptr<LearnedModel>> CreateModel(const ModelMetadata& metadata) {
+  CURB_RETURN_IF_ERROR(ValidateVaeArchitecture(metadata.vae));
+  CURB_RETURN_IF_ERROR(ValidateClassifierArchitecture(metadata.classifier));
+  CURB_RETURN_IF_ERROR(ValidateDenseArchitecture(metadata.dense));
+  auto model = std::make_shared<LearnedModel>();
+  model->metadata = metadata;
+  try {
+    model->density = ConvVae(metadata.vae);
+    model->constraint = ConstraintNet(metadata.vae, metadata.classifier);
+    model->dense = DenseNet(metadata.dense);
+  } catch (const c10::Error& e) {
+    return InternalError(std::string("cannot build the networks: ") + e.what_without_backtrace());
+  }
+  model->density->eval();
+  model->constraint->eval();
+  model->dense->eval();
+  return model;
+}
+
+Status SaveModule(torch::nn::Module& module, const std::string& path) {
+  try {
+    torch::serialize::OutputArchive archive;
+    module.save(archive);
+    archive.save_to(path);
+  } catch (const c10::Error& e) {
+    return DataLossError(path + ": cannot save weights: " + e.what_without_backtrace());
+  }
+  return Status::Ok();
+}
+
+Status LoadModule(torch::nn::Module& module, const std::string& path) {
+  if (!std::filesystem::exists(path)) return DataLossError(path + ": weight file missing");
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    module.load(archive);
+  } catch (const c10::Error& e) {
+    std::string what = e.what_without_backtrace();
+    if (const auto nl = what.find('\n'); nl != std::string::npos) what = what.substr(0, nl);
+    return DataLossError(path + ": corrupt or mismatched weight file: " + what);
+  } catch (const std::exception& e) {
+    return DataLossError(path + ": corrupt weight file: " + e.what());
+  }
+  return Status::Ok();
+}
+
+Status SaveModelDirectory(const std::string& dir, LearnedModel& model) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return DataLossError(dir + ": cannot create model directory: " + ec.message());
+  const std::filesystem::path d(dir);
+  const std::pair<const char*, nn::Module*> files[] = {{kVaeWeightsFile, model.density.get()},
+                                                      {kConstraintWeightsFile, model.constraint.get()},
+                                                      {kDenseWeightsFile, model.dense.get()}};
+  model.metadata.weight_checksums.clear();
+  for (const auto& [name, module] : files) {
+    const std::string path = (d / name).string();
+    CURB_RETURN_IF_ERROR(SaveModule(*module, path));
+    CURB_ASSIGN_OR_RETURN(DataFileFingerprint fp, FingerprintFile(path));
+    model.metadata.weight_checksums[name] = fp.hash;
+  }
+  return WriteModelMetadata(dir, model.metadata);
+}
+
+Result<std::shared_ptr<LearnedModel>> LoadModelDirectory(const std::string& dir, const ExpectedInputs& expected) {
+  CURB_ASSIGN_OR_RETURN(ModelMetadata md, ReadModelMetadata(dir));
+  CURB_RETURN_IF_ERROR(CheckCompatible(md, expected).WithContext(dir));
+  for (const char* f : {kVaeWeightsFile, kConstraintWeightsFile, kDenseWeightsFile}) {
+    if (md.weight_checksums.count(f) == 0) {
+      return DataLossError(dir + ": model.yaml lists no checksum for " + std::string(f));
+    }
+  }
+  CURB_RETURN_IF_ERROR(VerifyWeightChecksums(dir, md));
+  CURB_ASSIGN_OR_RETURN(std::shared_ptr<LearnedModel> model, CreateModel(md));
+  const std::filesystem::path d(dir);
+  CURB_RETURN_IF_ERROR(LoadModule(*model->density, (d / kVaeWeightsFile).string()));
+  CURB_RETURN_IF_ERROR(LoadModule(*model->constraint, (d / kConstraintWeightsFile).string()));
+  CURB_RETURN_IF_ERROR(LoadModule(*model->dense, (d / kDenseWeightsFile).string()));
+  model->density->eval();
+  model->constraint->eval();
+  model->dense->eval();
+  return model;
+}
+
+void ConfigureTorchThreads(int threads) {
+  if (at::get_num_threads() != threads) torch::set_num_threads(threads);
+}
+
+}  // namespace curb::model
