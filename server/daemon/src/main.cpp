@@ -1,0 +1,174 @@
+// curbd: serves Curb's driving constraints over DDS.
+//
+//   curbd --config config/curbd.yaml [--domain N] [--profile FILE] [--backend NAME]
+//         [--model-dir DIR] [--log-level LEVEL]
+//
+// Lifecycle (like a ROS 2 lifecycle node): configure (read the config, load the backend: a
+// missing, corrupt or incompatible model is reported on stderr and exits 1 BEFORE any DDS entity
+// exists), activate (create the DDS entities, serve, tell systemd READY=1 when NOTIFY_SOCKET is
+// set), and on SIGTERM/SIGINT stop serving, answer what is queued and exit 0.
+// Exit codes: 0 clean shutdown, 1 configuration/model/DDS error, 2 usage error.
+#include <signal.h>
+#include <systemd/sd-daemon.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "curb/daemon/backends.hpp"
+#include "curb/daemon/curbd_config.hpp"
+#include "curb/dds/log.hpp"
+#include "curb/dds/server.hpp"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: curbd --config FILE [--domain N] [--profile FILE] [--backend rule_based|learned|learned_dense]\n"
+    "             [--model-dir DIR] [--log-level debug|info|warning|error]\n";
+
+struct Flags {
+  std::string config = "config/curbd.yaml";
+  std::string domain, profile, backend, model_dir, log_level;
+  bool help = false;
+};
+
+bool ParseFlags(int argc, char** argv, Flags* f, std::string* error) {
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    std::string value;
+    const auto eq = a.find('=');
+    bool has_inline = false;
+    if (a.rfind("--", 0) == 0 && eq != std::string::npos) {
+      value = a.substr(eq + 1);
+      a = a.substr(0, eq);
+      has_inline = true;
+    }
+    if (a == "--help" || a == "-h") {
+      f->help = true;
+      continue;
+    }
+    std::string* target = nullptr;
+    if (a == "--config") target = &f->config;
+    else if (a == "--domain") target = &f->domain;
+    else if (a == "--profile") target = &f->profile;
+    else if (a == "--backend") target = &f->backend;
+    else if (a == "--model-dir") target = &f->model_dir;
+    else if (a == "--log-level") target = &f->log_level;
+    if (target == nullptr) {
+      *error = "unknown argument '" + a + "'";
+      return false;
+    }
+    if (!has_inline) {
+      if (i + 1 >= argc) {
+        *error = a + ": missing value";
+        return false;
+      }
+      value = argv[++i];
+    }
+    *target = value;
+  }
+  return true;
+}
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "curbd: %s\n", message.c_str());
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Signals are taken synchronously by sigwait below; block them before any thread exists so
+  // that every thread (Fast DDS's included) inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  Flags flags;
+  std::string error;
+  if (!ParseFlags(argc, argv, &flags, &error)) {
+    std::fprintf(stderr, "curbd: %s\n%s", error.c_str(), kUsage);
+    return 2;
+  }
+  if (flags.help) {
+    std::printf("%s", kUsage);
+    return 0;
+  }
+
+  // ---- configure ------------------------------------------------------------------------
+  auto loaded = curb::daemon::LoadCurbdConfig(flags.config);
+  if (!loaded.ok()) return Fail(loaded.status().ToString());
+  curb::daemon::CurbdConfig config = std::move(loaded).value();
+  if (!flags.domain.empty()) {
+    char* end = nullptr;
+    const long d = std::strtol(flags.domain.c_str(), &end, 10);
+    if (end == flags.domain.c_str() || *end != '\0' || d < 0 || d > 232) {
+      std::fprintf(stderr, "curbd: --domain: '%s' is not an integer in 0..232\n%s", flags.domain.c_str(), kUsage);
+      return 2;
+    }
+    config.domain_id = static_cast<int>(d);
+  }
+  if (!flags.profile.empty()) config.fastdds_profile_file = flags.profile;
+  if (!flags.backend.empty()) config.backend = flags.backend;
+  if (!flags.model_dir.empty()) config.model_dir = flags.model_dir;
+  if (!flags.log_level.empty()) config.log_level = flags.log_level;
+  if (auto st = curb::daemon::ValidateCurbdConfig(config); !st.ok()) return Fail(st.ToString());
+  curb::dds::LogLevel level;
+  if (!curb::dds::ParseLogLevel(config.log_level, &level)) {
+    return Fail("log_level: '" + config.log_level + "' is not debug, info, warning or error");
+  }
+  curb::dds::SetLogLevel(level);
+  using curb::dds::LogInfo;
+  LogInfo("curbd", "configuring from " + flags.config + ": backend " + config.backend +
+                       (config.backend == "rule_based" ? " (" + config.rule_based_config + ")"
+                                                       : " (model " + config.model_dir + ")"));
+
+  std::vector<std::unique_ptr<curb::ConstraintOracle>> workers;
+  for (int i = 0; i < config.worker_threads; ++i) {
+    auto oracle = curb::daemon::MakeBackend(config);
+    if (!oracle.ok()) return Fail("cannot load backend " + config.backend + ": " + oracle.status().ToString());
+    workers.push_back(std::move(oracle).value());
+  }
+  auto scene_oracle = curb::daemon::MakeBackend(config);
+  if (!scene_oracle.ok()) return Fail("cannot load backend " + config.backend + ": " + scene_oracle.status().ToString());
+  LogInfo("curbd", "backend " + workers.front()->name() + " loaded (" + std::to_string(config.worker_threads + 1) +
+                       " instances)");
+
+  // ---- activate -------------------------------------------------------------------------
+  curb::dds::ServerOptions options;
+  options.participant.domain_id = config.domain_id;
+  options.participant.profile_file = config.fastdds_profile_file;
+  options.participant.participant_profile = config.participant_profile;
+  options.participant.name = "curbd";
+  options.limits = config.limits;
+  options.worker_threads = config.worker_threads;
+  options.queue_capacity = config.queue_capacity;
+  options.default_deadline_s = config.default_deadline_s;
+  options.health_period_s = config.health_period_s;
+  options.reply_match_timeout_s = config.reply_match_timeout_s;
+  options.backend = config.backend;
+  options.model = config.backend == "rule_based" ? "" : config.model_dir;
+  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value());
+  if (!server.ok()) return Fail("cannot activate: " + server.status().ToString());
+  LogInfo("curbd", "active on domain " + std::to_string(config.domain_id) + " (profile " +
+                       (config.fastdds_profile_file.empty() ? std::string("Fast DDS defaults")
+                                                            : config.fastdds_profile_file) +
+                       ")");
+  sd_notifyf(0, "READY=1\nSTATUS=serving %s on domain %d", config.backend.c_str(), config.domain_id);
+
+  // ---- serve until a signal -------------------------------------------------------------
+  int sig = 0;
+  sigwait(&signals, &sig);
+  LogInfo("curbd", std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down");
+  sd_notify(0, "STOPPING=1");
+  (*server)->Stop();
+  const auto stats = (*server)->stats();
+  LogInfo("curbd", "served " + std::to_string(stats.requests_ok) + " requests OK, " +
+                       std::to_string(stats.requests_failed) + " failed, " + std::to_string(stats.areas_published) +
+                       " drivable areas; exiting");
+  return 0;
+}
