@@ -7,7 +7,7 @@
 namespace curb {
 namespace {
 
-constexpr double kDensifyStep = 0.25;
+constexpr double kDensifyStep = 1.0;
 constexpr double kResampleStep = 1.0;
 
 Status CheckFinite(const Polyline& line, const std::string& what) {

@@ -100,7 +100,7 @@ class RoadModel {
 std::optional<double> InterpolateD(const FrenetPolyline& line, double s_m);
 
 /// Converts a Cartesian polyline to a Frenet polyline of `path`, resampled every `step_m`
-/// of s (plus its exact first and last points). Points are densified to 0.25 m before the
+/// of s (plus its exact first and last points). Points are densified to 1 m before the
 /// conversion; parts that run backwards in s (a polyline folding back) are dropped so the
 /// result is sorted by s.
 FrenetPolyline ToFrenetPolyline(const ReferencePath& path, const Polyline& line, double step_m = 1.0);
