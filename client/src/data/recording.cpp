@@ -71,12 +71,14 @@ Result<Recording> LoadRecordingFromString(const std::string& content, const std:
 }
 
 Result<Recording> LoadRecording(const std::string& path, const LoadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) return NotFoundError(path + ": cannot open file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) return DataLossError(path + ": read error");
-  return LoadRecordingFromString(buffer.str(), path, options);
+  const std::streamoff size = in.tellg();
+  if (size < 0) return DataLossError(path + ": cannot determine the file size");
+  std::string content(static_cast<std::size_t>(size), '\0');
+  in.seekg(0);
+  if (!in.read(content.data(), size)) return DataLossError(path + ": read error");
+  return LoadRecordingFromString(content, path, options);
 }
 
 std::optional<AgentState> MissingEgoAt(const Recording& recording, int frame) {

@@ -174,6 +174,11 @@ TEST(Recording, NgsimRoadModelFromLaneStatistics) {
   ASSERT_EQ(centers.size(), 6u);
   for (std::size_t i = 0; i < centers.size(); ++i) EXPECT_NEAR(centers[i], -(i + 0.5) * 3.45, 0.5) << i;
   EXPECT_NEAR(road.RightEdgeD(150.0), -20.9, 0.6);
+  // The aux lane 6 spans the s range of its samples only (it starts at ~105 m in this window).
+  ASSERT_EQ(road.lanes_frenet().size(), 6u);
+  EXPECT_GT(road.lanes_frenet()[5].s_begin_m, 80.0);
+  EXPECT_NEAR(road.RightEdgeD(30.0), -17.2, 0.6);
+  EXPECT_EQ(road.LaneCentersD(30.0).size(), 5u);
   EXPECT_EQ(road.geometry().markings.size(), 5u);
   for (const LaneMarking& m : road.geometry().markings) EXPECT_EQ(m.type, MarkingType::kDashed);
   EXPECT_NEAR(road.speed_limit_mps(), 29.06, 0.01);
@@ -375,6 +380,12 @@ TEST(Recording, MalformedNgsimInputIsRejectedWithFileLineAndField) {
     EXPECT_NE(rec.status().message().find(c.expected), std::string::npos) << rec.status().message();
   }
   EXPECT_EQ(LoadRecording(dir.path() + "/does_not_exist.csv").status().code(), StatusCode::kNotFound);
+  LoadOptions bad_options;
+  bad_options.smoothing_half_window = -1;
+  auto bad = LoadRecording(dir.Write("good.txt", ok), bad_options);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("smoothing_half_window"), std::string::npos);
+  EXPECT_TRUE(LoadRecording(dir.path() + "/good.txt").ok());
 }
 
 TEST(Recording, MalformedCommonRoadInputIsRejectedWithFileLineAndElement) {
