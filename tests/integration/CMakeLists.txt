@@ -1,1 +1,11 @@
-# integration tests
+# Integration tests: curbd as a child process, real DDS traffic on loopback
+# (config/fastdds_loopback.xml), one domain id per test.
+add_library(curb_test_support STATIC curbd_process.cpp)
+target_include_directories(curb_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(curb_test_support PUBLIC curb::core curb::data curb::planner curb::road)
+target_compile_definitions(curb_test_support PRIVATE
+  CURB_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CURB_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+curb_add_gtest(NAME curb_integration_service SOURCES service_test.cpp
+               LIBS curb_test_support curb::client curb::planner LABELS integration)
+add_dependencies(curb_integration_service curbd)

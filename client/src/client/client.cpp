@@ -86,8 +86,10 @@ class Requester {
   }
 
   // Sends a request; the future is fulfilled by the reply or by Expire at `give_up`.
-  std::future<Result<Value>> Send(Request& request, SteadyClock::time_point give_up) {
+  // `probe`: only the arrival of a reply matters (its content is ignored; the result is OK).
+  std::future<Result<Value>> Send(Request& request, SteadyClock::time_point give_up, bool probe = false) {
     Pending p;
+    p.probe = probe;
     p.give_up = give_up;
     p.sent = SteadyClock::now();
     std::future<Result<Value>> future = p.promise.get_future();
@@ -136,6 +138,7 @@ class Requester {
     std::promise<Result<Value>> promise;
     SteadyClock::time_point give_up;
     SteadyClock::time_point sent;
+    bool probe = false;
   };
 
   void OnReplies(fdds::DataReader* reader) {
@@ -153,7 +156,11 @@ class Requester {
         pending_.erase(it);
       }
       const double rtt = std::chrono::duration<double>(SteadyClock::now() - p->sent).count();
-      p->promise.set_value(decode_(response, rtt));
+      if (p->probe) {
+        p->promise.set_value(Value{});
+      } else {
+        p->promise.set_value(decode_(response, rtt));
+      }
     }
   }
 
@@ -344,14 +351,34 @@ Client::~Client() {
 
 Status Client::WaitForServer(std::chrono::nanoseconds timeout) {
   const auto until = SteadyClock::now() + timeout;
-  for (;;) {
-    if (impl_->check->Matched() && impl_->area->Matched()) return Status::Ok();
-    if (SteadyClock::now() >= until) {
-      return UnavailableError("no curbd server answered on domain " + std::to_string(impl_->options.domain_id) +
-                              " within " +
-                              std::to_string(std::chrono::duration<double>(timeout).count()) + " s");
-    }
+  const auto unavailable = [&] {
+    return UnavailableError("no curbd server answered on domain " + std::to_string(impl_->options.domain_id) +
+                            " within " + std::to_string(std::chrono::duration<double>(timeout).count()) + " s");
+  };
+  // 1. Both services matched from this side.
+  while (!(impl_->check->Matched() && impl_->area->Matched())) {
+    if (SteadyClock::now() >= until) return unavailable();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  // 2. A handshake per service: a request whose deadline has already passed (1 ns after the
+  // epoch) is answered DEADLINE_EXCEEDED at once; its arrival proves that the server's reply
+  // writer reaches this client too (discovery is not symmetric in time).
+  const msgs::wire::Time past = msgs::TimeToWire(1e-9);
+  for (;;) {
+    const auto attempt_until = std::min(until, SteadyClock::now() + std::chrono::milliseconds(500));
+    CheckRequest check_probe;
+    check_probe.request_id(impl_->NextId() + "-probe");
+    check_probe.deadline(past);
+    AreaRequest area_probe;
+    area_probe.request_id(impl_->NextId() + "-probe");
+    area_probe.deadline(past);
+    auto a = impl_->check->Send(check_probe, attempt_until, true);
+    auto b = impl_->area->Send(area_probe, attempt_until, true);
+    impl_->WakeReaper();
+    const bool ok_a = a.get().ok();
+    const bool ok_b = b.get().ok();
+    if (ok_a && ok_b) return Status::Ok();
+    if (SteadyClock::now() >= until) return unavailable();
   }
 }
 

@@ -1,0 +1,377 @@
+// curbd end to end over real DDS traffic on loopback: every test starts its own curbd on its own
+// domain (config/fastdds_loopback.xml) and talks to it through curb::client.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include "curb/client/client.hpp"
+#include "curb/planner/frenet_planner.hpp"
+#include "curb/planner/rule_based_oracle.hpp"
+#include "curbd_process.hpp"
+
+namespace curb {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::CurbdProcess;
+using testing::SceneCase;
+
+std::unique_ptr<client::Client> Connect(int domain) {
+  client::ClientOptions o;
+  o.domain_id = domain;
+  o.profile_file = testing::LoopbackProfile();
+  auto c = client::Client::Create(o);
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  if (!c.ok()) return nullptr;
+  return std::move(c).value();
+}
+
+RuleBasedOracle LocalOracle() {
+  auto cfg = LoadRuleBasedConfig(std::string(CURB_SOURCE_DIR) + "/config/rule_based.yaml");
+  EXPECT_TRUE(cfg.ok()) << cfg.status().ToString();
+  auto o = RuleBasedOracle::Create(*cfg);
+  EXPECT_TRUE(o.ok());
+  return std::move(o).value();
+}
+
+const std::vector<SceneCase>& Cases() {
+  static const std::vector<SceneCase> cases = [] {
+    auto c = testing::LoadSceneCases(120);
+    EXPECT_TRUE(c.ok()) << c.status().ToString();
+    return c.ok() ? std::move(c).value() : std::vector<SceneCase>{};
+  }();
+  return cases;
+}
+
+void ExpectSameVerdicts(const std::vector<TrajectoryVerdict>& remote, const std::vector<TrajectoryVerdict>& local,
+                        const std::string& what) {
+  ASSERT_EQ(remote.size(), local.size()) << what;
+  for (size_t i = 0; i < local.size(); ++i) {
+    EXPECT_EQ(remote[i].is_valid, local[i].is_valid) << what << " candidate " << i;
+    EXPECT_EQ(remote[i].first_violation_index, local[i].first_violation_index) << what << " candidate " << i;
+    EXPECT_EQ(remote[i].reason, local[i].reason) << what << " candidate " << i;
+    EXPECT_DOUBLE_EQ(remote[i].first_violation_time_s, local[i].first_violation_time_s) << what << " " << i;
+    if (std::isfinite(local[i].margin)) {
+      EXPECT_DOUBLE_EQ(remote[i].margin, local[i].margin) << what << " candidate " << i;
+    } else {
+      EXPECT_EQ(remote[i].margin, local[i].margin) << what << " candidate " << i;
+    }
+  }
+}
+
+class Service : public ::testing::Test {
+ protected:
+  void StartServer(int domain, const std::string& config = "config/curbd.yaml",
+                   const std::vector<std::string>& extra = {}) {
+    domain_ = domain;
+    std::vector<std::string> args = extra;
+    args.insert(args.end(), {"--log-level", "debug"});
+    auto p = CurbdProcess::Start(domain, config, args);
+    ASSERT_TRUE(p.ok()) << p.status().ToString();
+    server_.emplace(std::move(p).value());
+    client_ = Connect(domain);
+    ASSERT_NE(client_, nullptr);
+    const Status st = client_->WaitForServer(10s);
+    ASSERT_TRUE(st.ok()) << st.ToString() << "\ncurbd log:\n" << server_->Log();
+  }
+  void TearDown() override {
+    client_.reset();
+    if (server_) {
+      const int rc = server_->Stop(SIGTERM);
+      EXPECT_EQ(rc, 0) << "curbd log:\n" << server_->Log();
+    }
+  }
+  int domain_ = 0;
+  std::optional<CurbdProcess> server_;
+  std::unique_ptr<client::Client> client_;
+};
+
+TEST_F(Service, VerdictsEqualTheInProcessOracleOnRealScenes) {
+  ASSERT_GE(Cases().size(), 100u);
+  StartServer(110);
+  RuleBasedOracle local = LocalOracle();
+  int invalid = 0;
+  int valid = 0;
+  for (const auto& c : Cases()) {
+    const std::string what = c.window + " vehicle " + std::to_string(c.vehicle_id) + " frame " +
+                             std::to_string(c.frame);
+    auto road = RoadModel::Create(c.scene.road);
+    ASSERT_TRUE(road.ok());
+    auto expected = local.Check(c.scene, *road, c.candidates, CheckOptions{});
+    ASSERT_TRUE(expected.ok()) << what << ": " << expected.status().ToString();
+    auto reply = client_->Check(c.scene, c.candidates, 2s);
+    ASSERT_TRUE(reply.ok()) << what << ": " << reply.status().ToString();
+    ExpectSameVerdicts(reply->verdicts, *expected, what);
+    for (const auto& v : reply->verdicts) (v.is_valid ? valid : invalid) += 1;
+  }
+  // Real traffic: the rule-based constraints reject some candidates and allow others.
+  EXPECT_GT(valid, 0);
+  EXPECT_GT(invalid, 0);
+}
+
+TEST_F(Service, RemotePlannerChoosesWhatTheLocalPlannerChooses) {
+  StartServer(111);
+  auto pc = LoadPlannerConfig(std::string(CURB_SOURCE_DIR) + "/config/planner.yaml");
+  ASSERT_TRUE(pc.ok());
+  auto planner = FrenetPlanner::Create(*pc);
+  ASSERT_TRUE(planner.ok());
+  RuleBasedOracle local = LocalOracle();
+  std::shared_ptr<client::Client> shared = std::move(client_);
+  client::RemoteOracle remote(shared, 2s);
+  for (size_t i = 0; i < Cases().size(); i += 6) {
+    const auto& c = Cases()[i];
+    auto road = RoadModel::Create(c.scene.road);
+    ASSERT_TRUE(road.ok());
+    auto a = planner->Plan(c.scene, *road, local);
+    auto b = planner->Plan(c.scene, *road, remote);
+    ASSERT_TRUE(a.ok() && b.ok()) << a.status().ToString() << " / " << b.status().ToString();
+    EXPECT_EQ(a->has_solution, b->has_solution);
+    EXPECT_EQ(a->chosen_index, b->chosen_index);
+  }
+}
+
+TEST_F(Service, AMaskArrivesForEveryPublishedScene) {
+  StartServer(112);
+  RuleBasedOracle local = LocalOracle();
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<DrivableMask> received;
+  auto sub = client_->SubscribeDrivableArea([&](const DrivableMask& m) {
+    std::lock_guard<std::mutex> lock(mu);
+    received.push_back(m);
+    cv.notify_all();
+  });
+  ASSERT_TRUE(sub.ok());
+  std::this_thread::sleep_for(300ms);  // let the new reader be discovered by curbd's writer
+  const int n = 25;
+  for (int i = 0; i < n; ++i) {
+    const auto& c = Cases()[static_cast<size_t>(i * 4)];
+    ASSERT_TRUE(client_->PublishScene(c.scene).ok());
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, 5s, [&] { return received.size() == static_cast<size_t>(i + 1); }))
+        << "no drivable area for published scene " << i << "\ncurbd log:\n"
+        << server_->Log();
+    const DrivableMask& got = received.back();
+    auto road = RoadModel::Create(c.scene.road);
+    ASSERT_TRUE(road.ok());
+    auto expected = local.DrivableArea(c.scene, *road);
+    ASSERT_TRUE(expected.ok());
+    EXPECT_NEAR(got.stamp_s, c.scene.stamp_s, 1e-6);
+    EXPECT_EQ(got.spec.rows, expected->spec.rows);
+    EXPECT_EQ(got.spec.cols, expected->spec.cols);
+    ASSERT_EQ(got.slices.size(), expected->slices.size());
+    for (size_t k = 0; k < got.slices.size(); ++k) {
+      EXPECT_EQ(got.slices[k].free_probability, expected->slices[k].free_probability) << "slice " << k;
+      EXPECT_DOUBLE_EQ(got.slices[k].origin.x_m, expected->slices[k].origin.x_m);
+    }
+  }
+  auto health = client_->GetHealth(3s);
+  ASSERT_TRUE(health.ok());
+  EXPECT_EQ(health->backend, "rule_based");
+  EXPECT_EQ(health->state, client::ServerHealth::State::kActive);
+}
+
+TEST_F(Service, GetDrivableAreaEqualsInProcess) {
+  StartServer(113);
+  RuleBasedOracle local = LocalOracle();
+  for (size_t i = 0; i < 10; ++i) {
+    const auto& c = Cases()[i * 7];
+    auto mask = client_->GetDrivableArea(c.scene, 2s);
+    ASSERT_TRUE(mask.ok()) << mask.status().ToString();
+    auto road = RoadModel::Create(c.scene.road);
+    auto expected = local.DrivableArea(c.scene, *road);
+    ASSERT_TRUE(expected.ok());
+    ASSERT_EQ(mask->slices.size(), expected->slices.size());
+    for (size_t k = 0; k < mask->slices.size(); ++k) {
+      EXPECT_EQ(mask->slices[k].free_probability, expected->slices[k].free_probability);
+    }
+  }
+}
+
+TEST_F(Service, DeadlinesAndStatusCodes) {
+  StartServer(114);
+  const auto& c = Cases()[3];
+  // A 1 us deadline has passed when curbd takes the request: the server says so.
+  auto late = client_->Check(c.scene, c.candidates, 1us);
+  ASSERT_FALSE(late.ok());
+  EXPECT_EQ(late.status().code(), StatusCode::kDeadlineExceeded);
+  EXPECT_NE(late.status().message().find("curbd: the deadline passed"), std::string::npos)
+      << late.status().message();
+  auto late_area = client_->GetDrivableArea(c.scene, 1us);
+  EXPECT_EQ(late_area.status().code(), StatusCode::kDeadlineExceeded);
+
+  // NaN in a scene field: INVALID_ARGUMENT naming it.
+  Scene bad = c.scene;
+  ASSERT_FALSE(bad.objects.empty());
+  bad.objects[0].center_m.x() = std::numeric_limits<double>::quiet_NaN();
+  auto r = client_->Check(bad, c.candidates, 2s);
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("scene.objects[0].x_m"), std::string::npos) << r.status().message();
+
+  // NaN in a candidate point.
+  auto bad_candidates = c.candidates;
+  bad_candidates[3].points[2].y_m = std::numeric_limits<double>::infinity();
+  r = client_->Check(c.scene, bad_candidates, 2s);
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("candidates[3].points[2].y_m"), std::string::npos) << r.status().message();
+
+  // A road without a reference line.
+  bad = c.scene;
+  bad.road.reference_line_m.resize(1);
+  r = client_->Check(bad, c.candidates, 2s);
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("scene.road.reference_line"), std::string::npos) << r.status().message();
+
+  // Too many candidates (limit 1024 in config/curbd.yaml).
+  std::vector<Trajectory> many;
+  while (many.size() < 1100) many.insert(many.end(), c.candidates.begin(), c.candidates.end());
+  r = client_->Check(c.scene, many, 5s);
+  EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(r.status().message().find("candidates"), std::string::npos) << r.status().message();
+
+  // The server is still fine afterwards.
+  auto ok = client_->Check(c.scene, c.candidates, 2s);
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  EXPECT_EQ(ok->verdicts.size(), c.candidates.size());
+  EXPECT_FALSE(ok->request_id.empty());
+}
+
+TEST_F(Service, AFullQueueAnswersResourceExhausted) {
+  const std::string cfg = testing::WriteTempFile(
+      "curbd_small_queue.yaml", testing::CurbdConfigWith({{"worker_threads", "1"}, {"queue_capacity", "1"}}));
+  StartServer(115, cfg);
+  const auto& c = Cases()[5];
+  std::vector<std::future<Result<client::CheckReply>>> futures;
+  for (int i = 0; i < 40; ++i) futures.push_back(client_->CheckAsync(c.scene, c.candidates, 5s));
+  int ok = 0;
+  int exhausted = 0;
+  for (auto& f : futures) {
+    auto r = f.get();
+    if (r.ok()) {
+      ++ok;
+    } else {
+      EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted) << r.status().ToString();
+      EXPECT_NE(r.status().message().find("queue is full"), std::string::npos);
+      ++exhausted;
+    }
+  }
+  EXPECT_GT(ok, 0);
+  EXPECT_GT(exhausted, 0);
+  EXPECT_EQ(ok + exhausted, 40);
+}
+
+TEST_F(Service, ManyClientsEachGetTheirOwnReplies) {
+  StartServer(116);
+  RuleBasedOracle local = LocalOracle();
+  const int kClients = 6;
+  const int kRequests = 8;
+  std::vector<std::unique_ptr<client::Client>> clients;
+  for (int i = 0; i < kClients; ++i) {
+    clients.push_back(Connect(domain_));
+    ASSERT_TRUE(clients.back()->WaitForServer(10s).ok());
+  }
+  // Expected verdicts computed up front (the local oracle is used from this thread only).
+  std::vector<std::vector<TrajectoryVerdict>> expected(static_cast<size_t>(kClients * kRequests));
+  for (int i = 0; i < kClients * kRequests; ++i) {
+    const auto& c = Cases()[static_cast<size_t>(i) % Cases().size()];
+    auto road = RoadModel::Create(c.scene.road);
+    auto v = local.Check(c.scene, *road, c.candidates, CheckOptions{});
+    ASSERT_TRUE(v.ok());
+    expected[static_cast<size_t>(i)] = *v;
+  }
+  std::atomic<int> failures{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kClients; ++t) {
+    threads.emplace_back([&, t] {
+      for (int k = 0; k < kRequests; ++k) {
+        const int i = t * kRequests + k;
+        const auto& c = Cases()[static_cast<size_t>(i) % Cases().size()];
+        auto r = clients[static_cast<size_t>(t)]->Check(c.scene, c.candidates, 5s);
+        if (!r.ok() || r->verdicts.size() != expected[static_cast<size_t>(i)].size()) {
+          ADD_FAILURE() << "client " << t << " request " << k << ": " << r.status().ToString();
+          ++failures;
+          continue;
+        }
+        for (size_t j = 0; j < r->verdicts.size(); ++j) {
+          if (r->verdicts[j].is_valid != expected[static_cast<size_t>(i)][j].is_valid ||
+              r->verdicts[j].first_violation_index != expected[static_cast<size_t>(i)][j].first_violation_index) {
+            ++failures;
+            break;
+          }
+        }
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0) << server_->Log();
+  if (std::getenv("CURB_SHOW_LOG")) std::fprintf(stderr, "%s", server_->Log().c_str());
+  auto health = client_->GetHealth(2s);
+  ASSERT_TRUE(health.ok());
+}
+
+TEST(Curbd, SigintAlsoExitsZero) {
+  auto p = CurbdProcess::Start(117);
+  ASSERT_TRUE(p.ok());
+  auto c = Connect(117);
+  ASSERT_TRUE(c->WaitForServer(10s).ok()) << p->Log();
+  c.reset();
+  EXPECT_EQ(p->Stop(SIGINT), 0) << p->Log();
+  EXPECT_NE(p->Log().find("received SIGINT"), std::string::npos);
+}
+
+TEST(Curbd, WithoutServerTheClientSaysUnavailable) {
+  auto c = Connect(118);
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->WaitForServer(200ms).code(), StatusCode::kUnavailable);
+  const auto& sc = Cases()[0];
+  EXPECT_EQ(c->Check(sc.scene, sc.candidates, 100ms).status().code(), StatusCode::kUnavailable);
+}
+
+TEST(Curbd, BadConfigExitsNonZeroNamingTheKey) {
+  const std::string unknown = testing::WriteTempFile("unknown_key.yaml", testing::CurbdConfigWith({{"wrker_threads", "2"}}));
+  auto p = CurbdProcess::Start(119, unknown);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->Wait(10s), 1);
+  EXPECT_NE(p->Log().find("wrker_threads"), std::string::npos) << p->Log();
+
+  const std::string range = testing::WriteTempFile("range.yaml", testing::CurbdConfigWith({{"worker_threads", "0"}}));
+  auto q = CurbdProcess::Start(119, range);
+  EXPECT_EQ(q->Wait(10s), 1);
+  EXPECT_NE(q->Log().find("worker_threads"), std::string::npos) << q->Log();
+
+  const std::string type = testing::WriteTempFile("type.yaml", testing::CurbdConfigWith({{"default_deadline_s", "soon"}}));
+  auto r = CurbdProcess::Start(119, type);
+  EXPECT_EQ(r->Wait(10s), 1);
+  EXPECT_NE(r->Log().find("default_deadline_s"), std::string::npos) << r->Log();
+
+  auto s = CurbdProcess::Start(119, "config/does_not_exist.yaml");
+  EXPECT_EQ(s->Wait(10s), 1);
+  EXPECT_NE(s->Log().find("does_not_exist.yaml"), std::string::npos) << s->Log();
+
+  auto u = CurbdProcess::Start(119, "config/curbd.yaml", {"--domain", "999"});
+  EXPECT_EQ(u->Wait(10s), 2);
+}
+
+TEST(Curbd, MissingModelExitsBeforeCreatingDdsEntities) {
+  auto p = CurbdProcess::Start(120, "config/curbd.yaml", {"--backend", "learned", "--model-dir", "/nonexistent/model"});
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->Wait(30s), 1);
+  const std::string log = p->Log();
+  EXPECT_NE(log.find("cannot load backend learned"), std::string::npos) << log;
+  EXPECT_NE(log.find("/nonexistent/model"), std::string::npos) << log;
+  EXPECT_EQ(log.find("serving on domain"), std::string::npos) << log;
+
+  // A corrupt model directory: a file where the weights should be.
+  const std::string dir = testing::WriteTempFile("corrupt_model", "");
+  auto q = CurbdProcess::Start(120, "config/curbd.yaml", {"--backend", "learned_dense", "--model-dir", dir});
+  EXPECT_EQ(q->Wait(30s), 1);
+  EXPECT_NE(q->Log().find("cannot load backend learned_dense"), std::string::npos) << q->Log();
+}
+
+}  // namespace
+}  // namespace curb
