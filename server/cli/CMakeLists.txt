@@ -4,7 +4,10 @@ add_executable(curb
   args.cpp
   cmd_stats.cpp
   cmd_render.cpp
+  cmd_train.cpp
+  cmd_eval.cpp
+  cmd_figures.cpp
 )
 target_include_directories(curb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(curb PRIVATE curb::core curb::data curb::grid curb_warnings)
+target_link_libraries(curb PRIVATE curb::core curb::data curb::grid curb::learning curb_warnings)
 install(TARGETS curb RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

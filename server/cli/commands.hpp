@@ -20,5 +20,8 @@ const std::vector<Command>& Commands();
 
 int RunStats(const std::vector<std::string>& args);
 int RunRender(const std::vector<std::string>& args);
+int RunTrain(const std::vector<std::string>& args);
+int RunEval(const std::vector<std::string>& args);
+int RunFigures(const std::vector<std::string>& args);
 
 }  // namespace curb::cli

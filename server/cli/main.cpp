@@ -12,6 +12,13 @@ const std::vector<Command>& Commands() {
       {"stats", "per-window counts and speed/gap distributions", "curb stats --data FILE...", RunStats},
       {"render", "write a picture of a demonstration's occupancy grid",
        "curb render --data FILE --vehicle ID --frame N --out FILE.png [--t SECONDS] [--scale K]", RunRender},
+      {"train", "learn the density model, g (Algorithm 1) and the dense model; write a model directory",
+       "curb train --config config/train.yaml --data FILE... --out DIR [--no-resume]", RunTrain},
+      {"eval", "plan held-out demonstrations with every oracle; print the paper's table",
+       "curb eval --model DIR --data FILE... --json OUT [--frame-stride N] [--max-demos N] [--rule-config FILE]",
+       RunEval},
+      {"figures", "PNGs of Figure 2 (VAE reconstructions) and Figure 3 (drivable region)",
+       "curb figures --model DIR --data FILE --out DIR [--vehicle ID [--frame N]] [--scale K]", RunFigures},
   };
   return commands;
 }

@@ -1,0 +1,64 @@
+# `curb train` configuration (server/learning/include/curb/learning/train_config.hpp).
+# Shipped model: curb train --config config/train.yaml --data <training windows> --out models/default
+seed: 7
+torch_threads: 1        # intra-op threads of libtorch; oneDNN/OpenBLAS do the heavy lifting
+checkpoints: true       # OUT/checkpoint/ after every epoch / iteration; a rerun resumes
+
+data:
+  frame_stride: 5             # every 0.5 s of the 10 Hz log starts a demonstration
+  validation_fraction: 0.2    # share of the windows (SplitWindows, seeded) used for validation
+  neighbour_radius_m: 60.0
+
+grid: {}                      # the paper's grid: 7 x 32 x 128, 0.5 m, 11 slices of 0.5 s
+
+planner:                      # the paper's planner (same values as config/planner.yaml)
+  horizon_s: 5.0
+  trajectory_dt_s: 0.1
+  slice_dt_s: 0.5
+  num_lateral_targets: 7
+  num_speed_targets: 13
+  min_target_speed_mps: 0.0
+  max_target_speed_mps: 24.0
+  lateral_jerk_weight: 1.0
+  longitudinal_jerk_weight: 1.0
+  speed_weight: 1.0
+  lane_offset_weight: 1.0
+  fallback_lane_width_m: 3.7
+  metrics: {max_extrapolation_s: 0.5}
+
+vae:
+  arch: {in_channels: 7, rows: 32, cols: 128, patch: 4, channels: [32, 64, 64], latent_dim: 32}
+  epochs: 6
+  batch_size: 64
+  learning_rate: 0.001
+  beta_cycles: 3              # Fu et al. 2019: M cycles over all steps
+  beta_ramp_proportion: 0.5   # R: beta rises linearly over this share of each cycle, then stays
+  beta_max: 1.0
+  kl_normaliser: 28672.0      # KL / (7*32*128): per-element ELBO weighting
+  ood_quantile: 0.95          # p_th = this quantile of the validation experts' reconstruction RMSE
+
+figure2:
+  gap_m: 1.0                  # the nearest other moved to 1 m in front of the ego's bumper
+  reference_quantile: 0.95
+  max_samples: 2000
+
+constraint:
+  classifier: {hidden: [64]}
+  max_iterations: 8
+  min_iterations: 3
+  demos_per_iteration: 300    # seeded random subset of the training demonstrations per iteration
+  steps_per_iteration: 150
+  batch_size: 64              # half expert (free), half constrained
+  learning_rate: 0.0005
+  reconstruction_weight: 1.0
+  kl_weight: 1.0
+  rate_tolerance_pct: 0.5
+  label_tolerance: 0.2
+  obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
+
+dense:
+  arch: {in_channels: 6, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2}
+  epochs: 4
+  batch_size: 64
+  learning_rate: 0.001
+  check_vs_bin_mps: 1.0

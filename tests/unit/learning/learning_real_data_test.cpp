@@ -1,0 +1,202 @@
+// Training steps and the learned oracles on real NGSIM US-101 grids (data/ngsim).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "curb/learning/demo_store.hpp"
+#include "curb/learning/trainers.hpp"
+#include "curb/model/learned_oracle.hpp"
+#include "curb/planner/frenet_planner.hpp"
+
+namespace curb::learning {
+namespace {
+
+std::string DataPath(const std::string& name) { return std::string(CURB_SOURCE_DIR) + "/data/ngsim/" + name; }
+
+model::ModelMetadata SmallMetadata() {
+  model::ModelMetadata md;
+  const model::ExpectedInputs e = model::ExpectedInputsFor(grid::GridConfig{});
+  md.grid = e.grid;
+  md.channels = e.channels;
+  md.normalisation = e.normalisation;
+  md.vae.channels = {16, 32};
+  md.vae.latent_dim = 8;
+  md.classifier.hidden = {16};
+  md.dense.channels = {8, 16};
+  md.dense.context_layers = 1;
+  md.ood_threshold = 0.05;
+  return md;
+}
+
+class LearningRealDataTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    DemonstrationConfig dc;
+    dc.frame_stride = 10;
+    auto s = LoadDemoStore({DataPath("us101_crwin_02.csv")}, dc, grid::GridConfig{});
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    store_ = new DemoStore(std::move(*s));
+  }
+  static void TearDownTestSuite() {
+    delete store_;
+    store_ = nullptr;
+  }
+  void SetUp() override {
+    ASSERT_NE(store_, nullptr);
+    model::ConfigureTorchThreads(1);
+    torch::manual_seed(11);
+    auto m = model::CreateModel(SmallMetadata());
+    ASSERT_TRUE(m.ok());
+    model_ = *m;
+  }
+  torch::Tensor Encode(const std::vector<LabelledPair>& pairs) {
+    buffer_.resize(pairs.size() * encoder_.floats_per_grid());
+    EXPECT_TRUE(EncodePairs(*store_, encoder_, pairs, buffer_.data()).ok());
+    return torch::from_blob(buffer_.data(), {static_cast<long>(pairs.size()), 7, 32, 128}).clone();
+  }
+
+  static DemoStore* store_;
+  grid::GridEncoder encoder_;
+  std::shared_ptr<model::LearnedModel> model_;
+  std::vector<float> buffer_;
+};
+DemoStore* LearningRealDataTest::store_ = nullptr;
+
+TEST_F(LearningRealDataTest, StoreHoldsSlicedDemonstrations) {
+  ASSERT_GT(store_->demos.size(), 20u);
+  for (std::size_t d = 0; d < store_->demos.size(); ++d) {
+    ASSERT_EQ(store_->expert[d].size(), 11u);
+    ASSERT_EQ(store_->others[d].size(), 11u);
+    EXPECT_NEAR(store_->expert[d][0].s_m, store_->ego_now[d].s_m, 1e-6);
+  }
+}
+
+TEST_F(LearningRealDataTest, FewVaeStepsReduceTheLossOnRealGrids) {
+  std::vector<int> demos;
+  for (int i = 0; i < 8; ++i) demos.push_back(i);
+  const std::vector<LabelledPair> pairs = ExpertPairs(*store_, demos);
+  const torch::Tensor x = Encode(std::vector<LabelledPair>(pairs.begin(), pairs.begin() + 48));
+  torch::optim::Adam opt(model_->density->parameters(), torch::optim::AdamOptions(3e-3));
+  const double before = VaeEvaluate(model_->density, x, 0.1, 28672.0).total;
+  for (int s = 0; s < 40; ++s) VaeStep(model_->density, opt, x, 0.1, 28672.0);
+  const double after = VaeEvaluate(model_->density, x, 0.1, 28672.0).total;
+  EXPECT_LT(after, 0.85 * before) << "before " << before << " after " << after;
+}
+
+TEST_F(LearningRealDataTest, FewConstraintStepsSeparateExpertsFromObviousViolations) {
+  std::vector<int> demos;
+  for (int i = 0; i < 8; ++i) demos.push_back(i);
+  std::vector<LabelledPair> experts = ExpertPairs(*store_, demos);
+  experts.resize(32);
+  std::mt19937_64 rng(5);
+  std::vector<LabelledPair> bad = ObviousConstrainedPairs(*store_, demos, 4, rng);
+  ASSERT_GE(bad.size(), 32u);
+  bad.resize(32);
+  for (const auto& p : bad) EXPECT_FALSE(p.free);
+  const torch::Tensor ex = Encode(experts);
+  const torch::Tensor cx = Encode(bad);
+  model_->constraint->InitialiseFrom(model_->density);
+  torch::optim::Adam opt(model_->constraint->parameters(), torch::optim::AdamOptions(2e-3));
+  const ConstraintLossWeights w;
+  const double first = ConstraintStep(model_->constraint, opt, ex, cx, w).classification;
+  ConstraintLosses last;
+  for (int s = 0; s < 30; ++s) last = ConstraintStep(model_->constraint, opt, ex, cx, w);
+  EXPECT_LT(last.classification, 0.7 * first) << "first " << first << " last " << last.classification;
+  EXPECT_GT(last.expert_free_rate, 0.8);
+  EXPECT_GT(last.constrained_caught_rate, 0.8);
+}
+
+TEST_F(LearningRealDataTest, TooCloseMovesTheNearestOtherInFrontOfTheEgo) {
+  std::vector<FrenetAgentState> others;
+  ASSERT_TRUE(TooCloseOthers(*store_, 0, 0, 1.0, others));
+  const FrenetAgentState& ego = store_->expert[0][0];
+  int in_front = 0;
+  for (const auto& o : others) {
+    if (std::abs(o.d_m - ego.d_m) < 1e-9 &&
+        std::abs(o.s_m - (ego.s_m + 0.5 * ego.length_m + 1.0 + 0.5 * o.length_m)) < 1e-9) {
+      ++in_front;
+    }
+  }
+  EXPECT_EQ(in_front, 1);
+  EXPECT_EQ(others.size(), store_->others[0][0].size());
+}
+
+TEST_F(LearningRealDataTest, OracleVerdictsHaveTheRightShapeOnARealScene) {
+  auto planner = FrenetPlanner::Create(PlannerConfig{});
+  ASSERT_TRUE(planner.ok());
+  const Demonstration& demo = store_->demos[0];
+  const RoadModel& road = store_->road(0);
+  auto cands = planner->Candidates(demo.scene, road);
+  ASSERT_TRUE(cands.ok()) << cands.status().ToString();
+  ASSERT_EQ(cands->size(), 91u);
+  std::vector<Trajectory> trajectories;
+  for (const auto& c : *cands) trajectories.push_back(c.trajectory);
+  trajectories.push_back(demo.expert);
+  Trajectory nan_traj = demo.expert;
+  nan_traj.points[3].x_m = std::nan("");
+  trajectories.push_back(nan_traj);
+  trajectories.push_back(Trajectory{});
+  Trajectory short_traj;
+  short_traj.points = {{0.1, demo.scene.ego.center_m.x(), demo.scene.ego.center_m.y(), 0.0, 10.0},
+                       {0.3, demo.scene.ego.center_m.x() + 2, demo.scene.ego.center_m.y(), 0.0, 10.0}};
+  trajectories.push_back(short_traj);
+  for (const char* variant : {"learned", "learned_dense"}) {
+    auto oracle = model::MakeLearnedOracle(model_, variant, grid::GridConfig{});
+    ASSERT_TRUE(oracle.ok()) << oracle.status().ToString();
+    EXPECT_EQ((*oracle)->name(), variant);
+    for (bool stop : {true, false}) {
+      auto verdicts = (*oracle)->Check(demo.scene, road, trajectories, CheckOptions{stop});
+      ASSERT_TRUE(verdicts.ok()) << verdicts.status().ToString();
+      ASSERT_EQ(verdicts->size(), trajectories.size());
+      for (std::size_t i = 0; i < 92; ++i) {
+        const TrajectoryVerdict& v = (*verdicts)[i];
+        if (v.is_valid) {
+          EXPECT_EQ(v.reason, ViolationReason::kNone);
+          EXPECT_EQ(v.first_violation_index, -1);
+          EXPECT_GE(v.margin, 0.0);
+        } else {
+          EXPECT_TRUE(v.reason == ViolationReason::kLearnedConstraint || v.reason == ViolationReason::kOutsideGrid)
+              << ViolationReasonName(v.reason);
+          ASSERT_GE(v.first_violation_index, 0);
+          ASSERT_LT(v.first_violation_index, static_cast<int>(trajectories[i].points.size()));
+          const double t = v.first_violation_time_s;
+          EXPECT_DOUBLE_EQ(t, trajectories[i].points[static_cast<std::size_t>(v.first_violation_index)].t_s);
+          EXPECT_NEAR(t / 0.5, std::round(t / 0.5), 1e-6) << "violations are found at slice times";
+          if (v.reason == ViolationReason::kLearnedConstraint) EXPECT_LT(v.margin, 0.0);
+        }
+      }
+      EXPECT_EQ((*verdicts)[92].reason, ViolationReason::kInvalidInput);
+      EXPECT_EQ((*verdicts)[93].reason, ViolationReason::kInvalidInput);
+      EXPECT_EQ((*verdicts)[94].reason, ViolationReason::kOutsideGrid);
+      EXPECT_FALSE((*verdicts)[92].is_valid);
+    }
+    auto mask = (*oracle)->DrivableArea(demo.scene, road);
+    ASSERT_TRUE(mask.ok()) << mask.status().ToString();
+    ASSERT_EQ(mask->slices.size(), 11u);
+    for (std::size_t k = 0; k < 11; ++k) {
+      EXPECT_DOUBLE_EQ(mask->slices[k].t_s, 0.5 * k);
+      EXPECT_EQ(mask->slices[k].free_probability.size(), 32u * 128u);
+    }
+    EXPECT_TRUE(std::isfinite(mask->ood_score));
+    EXPECT_GT(mask->ood_score, 0.0);
+    EXPECT_EQ(mask->out_of_distribution, mask->ood_score > 0.05);
+  }
+}
+
+TEST_F(LearningRealDataTest, DenseSamplesPutTheExpertNearTheMaskCentre) {
+  const std::vector<LabelledPair> pairs = ExpertPairs(*store_, std::vector<int>{0});
+  std::vector<float> inputs(pairs.size() * 6 * 32 * 128);
+  std::vector<int> cells;
+  ASSERT_TRUE(EncodeDenseSamples(*store_, encoder_, pairs, inputs.data(), cells).ok());
+  // At t = 0 the expert is the mask centre: one of the four cells around the centre corner.
+  const int r0 = cells[0] / 128, c0 = cells[0] % 128;
+  EXPECT_TRUE((r0 == 15 || r0 == 16) && (c0 == 63 || c0 == 64)) << r0 << "," << c0;
+  for (int c : cells) EXPECT_GE(c, 0);
+  // The speed planes hold the pair's speed.
+  const float vs = inputs[4 * 4096];
+  EXPECT_NEAR(vs, pairs[0].ego.vs_mps / 30.0, 1e-5);
+}
+
+}  // namespace
+}  // namespace curb::learning

@@ -1,0 +1,164 @@
+// Model directory: save/load round trip, and refusal of mismatched or corrupt models.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "curb/model/learned_oracle.hpp"
+#include "curb/model/networks.hpp"
+
+namespace curb::model {
+namespace {
+
+namespace fs = std::filesystem;
+
+ModelMetadata SmallMetadata() {
+  ModelMetadata md;
+  const ExpectedInputs e = ExpectedInputsFor(grid::GridConfig{});
+  md.grid = e.grid;
+  md.channels = e.channels;
+  md.normalisation = e.normalisation;
+  md.vae.channels = {8, 16};
+  md.vae.latent_dim = 8;
+  md.classifier.hidden = {8};
+  md.dense.channels = {8, 8};
+  md.dense.context_layers = 1;
+  md.ood_threshold = 0.05;
+  md.ood_quantile = 0.95;
+  md.data_fingerprint = "0123456789abcdef";
+  md.source_revision = "test";
+  md.training_config = "seed: 1\n";
+  return md;
+}
+
+class ModelDirTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = (fs::temp_directory_path() / ("curb_model_dir_test_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name()))
+               .string();
+    fs::remove_all(dir_);
+    torch::manual_seed(3);
+    auto m = CreateModel(SmallMetadata());
+    ASSERT_TRUE(m.ok()) << m.status().ToString();
+    model_ = *m;
+    ASSERT_TRUE(SaveModelDirectory(dir_, *model_).ok());
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  void RewriteYaml(const std::string& from, const std::string& to) {
+    const std::string path = dir_ + "/model.yaml";
+    std::ifstream in(path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    const auto pos = text.find(from);
+    ASSERT_NE(pos, std::string::npos) << from;
+    text.replace(pos, from.size(), to);
+    std::ofstream(path) << text;
+  }
+
+  std::string dir_;
+  std::shared_ptr<LearnedModel> model_;
+};
+
+TEST_F(ModelDirTest, RoundTripGivesIdenticalOutputs) {
+  auto loaded = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::rand({3, 7, 32, 128});
+  EXPECT_TRUE(torch::equal(OodScore(model_->density, x), OodScore((*loaded)->density, x)));
+  EXPECT_TRUE(torch::equal(model_->constraint->FreeLogit(x), (*loaded)->constraint->FreeLogit(x)));
+  const torch::Tensor xd = torch::rand({2, 6, 32, 128});
+  EXPECT_TRUE(torch::equal(model_->dense->forward(xd), (*loaded)->dense->forward(xd)));
+  EXPECT_EQ((*loaded)->metadata.vae.channels, (std::vector<int>{8, 16}));
+  EXPECT_DOUBLE_EQ((*loaded)->metadata.ood_threshold, 0.05);
+  EXPECT_EQ((*loaded)->metadata.training_config, "seed: 1\n");
+  EXPECT_EQ((*loaded)->metadata.weight_checksums.size(), 3u);
+}
+
+TEST_F(ModelDirTest, RefusesAnotherFormatVersion) {
+  RewriteYaml("format_version: 1", "format_version: 99");
+  auto r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("format_version 99"), std::string::npos) << r.status().message();
+}
+
+TEST_F(ModelDirTest, RefusesAnotherGridSpec) {
+  grid::GridConfig other;
+  other.spec.resolution_m = 0.25;
+  auto r = LoadModelDirectory(dir_, ExpectedInputsFor(other));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("grid spec"), std::string::npos) << r.status().message();
+}
+
+TEST_F(ModelDirTest, RefusesAnotherChannelOrderOrNormalisation) {
+  RewriteYaml("others_vs, others_vd", "others_vd, others_vs");
+  auto r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("channel order"), std::string::npos) << r.status().message();
+  RewriteYaml("others_vd, others_vs", "others_vs, others_vd");
+  grid::GridConfig other;
+  other.vs_scale_mps = 40.0;
+  r = LoadModelDirectory(dir_, ExpectedInputsFor(other));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("vs_scale_mps"), std::string::npos) << r.status().message();
+}
+
+TEST_F(ModelDirTest, RefusesCorruptOrMissingWeights) {
+  {
+    std::fstream f(dir_ + "/g.pt", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(100);
+    f.put('\x5a');
+  }
+  auto r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(r.status().message().find("g.pt"), std::string::npos) << r.status().message();
+  fs::remove(dir_ + "/dense.pt");
+  fs::remove(dir_ + "/g.pt");
+  r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(r.status().message().find("missing"), std::string::npos) << r.status().message();
+}
+
+TEST_F(ModelDirTest, TruncatedWeightsWithMatchingChecksumAreDataLossNotACrash) {
+  // A file that is not a torch archive at all, with model.yaml updated to its checksum: the
+  // torch loader itself must fail cleanly.
+  std::ofstream(dir_ + "/vae.pt", std::ios::binary | std::ios::trunc) << "not a zip archive";
+  auto fp = FingerprintFile(dir_ + "/vae.pt");
+  ASSERT_TRUE(fp.ok());
+  RewriteYaml(model_->metadata.weight_checksums.at("vae.pt"), fp->hash);
+  auto r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(r.status().message().find("vae.pt"), std::string::npos) << r.status().message();
+}
+
+TEST_F(ModelDirTest, CorruptMetadataIsDataLossAndMissingKeysAreNamed) {
+  RewriteYaml("grid:", "grid: [unclosed");
+  auto r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(r.status().message().find("model.yaml"), std::string::npos) << r.status().message();
+  fs::remove(dir_ + "/model.yaml");
+  r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  EXPECT_EQ(r.status().code(), StatusCode::kNotFound);
+}
+
+TEST_F(ModelDirTest, LoadLearnedOracleRefusesUnknownVariant) {
+  auto o = LoadLearnedOracle(dir_, "learned_fancy");
+  ASSERT_FALSE(o.ok());
+  EXPECT_EQ(o.status().code(), StatusCode::kInvalidArgument);
+  auto ok = LoadLearnedOracle(dir_, "learned_dense");
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  EXPECT_EQ((*ok)->name(), "learned_dense");
+}
+
+}  // namespace
+}  // namespace curb::model
