@@ -7,7 +7,13 @@ add_executable(curb
   cmd_train.cpp
   cmd_eval.cpp
   cmd_figures.cpp
+  cmd_replay.cpp
+  cmd_query.cpp
+  cmd_check.cpp
+  dds_options.cpp
 )
 target_include_directories(curb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(curb PRIVATE curb::core curb::data curb::grid curb::learning curb_warnings)
+# replay, query, check: talk to curbd through the client library.
+target_link_libraries(curb PRIVATE curb::client curb::daemon curb::planner)
 install(TARGETS curb RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

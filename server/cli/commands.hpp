@@ -23,5 +23,8 @@ int RunRender(const std::vector<std::string>& args);
 int RunTrain(const std::vector<std::string>& args);
 int RunEval(const std::vector<std::string>& args);
 int RunFigures(const std::vector<std::string>& args);
+int RunReplay(const std::vector<std::string>& args);
+int RunQuery(const std::vector<std::string>& args);
+int RunCheck(const std::vector<std::string>& args);
 
 }  // namespace curb::cli

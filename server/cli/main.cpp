@@ -19,6 +19,14 @@ const std::vector<Command>& Commands() {
        RunEval},
       {"figures", "PNGs of Figure 2 (VAE reconstructions) and Figure 3 (drivable region)",
        "curb figures --model DIR --data FILE --out DIR [--vehicle ID [--frame N]] [--scale K]", RunFigures},
+      {"replay", "publish a vehicle's scenes on rt/curb/scene (curbd answers with drivable areas)",
+       "curb replay --data FILE --vehicle ID [--rate HZ] [--from N] [--to N] [--domain N] [--profile FILE]",
+       RunReplay},
+      {"query", "ask the running curbd for a scene's drivable area and write it as a PNG",
+       "curb query --data FILE --vehicle ID --frame N --out MASK.png [--slice K] [--domain N] [--profile FILE]",
+       RunQuery},
+      {"check", "check the 91 planner candidates of a scene against the running curbd; print the verdicts",
+       "curb check --data FILE --vehicle ID --frame N [--domain N] [--profile FILE]", RunCheck},
   };
   return commands;
 }

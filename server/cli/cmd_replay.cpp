@@ -1,0 +1,85 @@
+// `curb replay`: publishes the scenes of one vehicle of a recording on rt/curb/scene, as a
+// planner would, at a fixed rate; counts the drivable areas curbd publishes in return.
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <limits>
+#include <thread>
+
+#include "args.hpp"
+#include "commands.hpp"
+#include "dds_options.hpp"
+
+namespace curb::cli {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: curb replay --data FILE --vehicle ID [--rate HZ] [--from N] [--to N] [DDS flags]\n"
+    "  --data     NGSIM trajectory file or CommonRoad 2020a XML scenario\n"
+    "  --vehicle  vehicle id used as the ego\n"
+    "  --rate     scenes per second, 0.1..1000 (default 10, the recording's rate)\n"
+    "  --from     first frame (default: the vehicle's first), --to last frame (default: its last)\n";
+
+int Usage(const Status& s) {
+  std::fprintf(stderr, "curb replay: %s\n%s%s", s.message().c_str(), kUsage, kDdsUsage);
+  return 2;
+}
+
+int Fail(const Status& s) {
+  std::fprintf(stderr, "curb replay: %s\n", s.ToString().c_str());
+  return 1;
+}
+
+}  // namespace
+
+int RunReplay(const std::vector<std::string>& argv) {
+  std::vector<std::string> flags = {"data", "vehicle", "rate", "from", "to"};
+  for (const auto& f : DdsFlags()) flags.push_back(f);
+  const auto args = Args::Parse(argv, flags);
+  if (!args.ok()) return Usage(args.status());
+  const auto data = args->Required("data");
+  if (!data.ok()) return Usage(data.status());
+  const auto vehicle = args->RequiredInteger("vehicle", std::numeric_limits<long long>::min(),
+                                             std::numeric_limits<long long>::max());
+  if (!vehicle.ok()) return Usage(vehicle.status());
+  const auto rate = args->Number("rate", 10.0, 0.1, 1000.0);
+  if (!rate.ok()) return Usage(rate.status());
+
+  auto recording = LoadRecording(*data);
+  if (!recording.ok()) return Fail(recording.status());
+  const Track* track = recording->FindTrack(*vehicle);
+  if (track == nullptr) {
+    return Fail(NotFoundError(*data + ": no vehicle " + std::to_string(*vehicle)));
+  }
+  const auto from = args->Integer("from", track->first_frame(), track->first_frame(), track->last_frame());
+  if (!from.ok()) return Usage(from.status());
+  const auto to = args->Integer("to", track->last_frame(), *from, track->last_frame());
+  if (!to.ok()) return Usage(to.status());
+
+  auto client = ConnectFromArgs(*args, "curb_replay");
+  if (!client.ok()) return Fail(client.status());
+  std::atomic<int> areas{0};
+  auto sub = (*client)->SubscribeDrivableArea([&areas](const DrivableMask&) { ++areas; });
+  if (!sub.ok()) return Fail(sub.status());
+
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(1.0 / *rate));
+  auto next = std::chrono::steady_clock::now();
+  int published = 0;
+  for (long long frame = *from; frame <= *to; ++frame) {
+    auto scene = SceneOf(*recording, *vehicle, static_cast<int>(frame));
+    if (!scene.ok()) return Fail(scene.status());
+    const Status st = (*client)->PublishScene(*scene);
+    if (!st.ok()) return Fail(st);
+    ++published;
+    next += period;
+    std::this_thread::sleep_until(next);
+  }
+  // Give curbd one more period to answer the last scene.
+  std::this_thread::sleep_for(std::max(period, std::chrono::steady_clock::duration(std::chrono::milliseconds(500))));
+  std::printf("published %d scenes of vehicle %lld (frames %lld..%lld) at %.1f Hz; received %d drivable areas\n",
+              published, *vehicle, *from, *to, *rate, areas.load());
+  return 0;
+}
+
+}  // namespace curb::cli

@@ -1,0 +1,42 @@
+#include "dds_options.hpp"
+
+#include "curb/daemon/curbd_config.hpp"
+#include "curb/data/demonstrations.hpp"
+
+namespace curb::cli {
+
+std::vector<std::string> DdsFlags() { return {"config", "domain", "profile", "wait"}; }
+
+const char* const kDdsUsage =
+    "  --config   curbd config whose domain_id and fastdds_profile_file are the defaults\n"
+    "             (default config/curbd.yaml)\n"
+    "  --domain   DDS domain id, 0..232\n"
+    "  --profile  Fast DDS XML profile file (tests use config/fastdds_loopback.xml)\n"
+    "  --wait     seconds to wait for curbd (default 10)\n";
+
+Result<client::ClientOptions> DdsOptionsFromArgs(const Args& args, const std::string& client_name) {
+  CURB_ASSIGN_OR_RETURN(std::string config_path, args.Optional("config", "config/curbd.yaml"));
+  CURB_ASSIGN_OR_RETURN(daemon::CurbdConfig config, daemon::LoadCurbdConfig(config_path));
+  client::ClientOptions o;
+  CURB_ASSIGN_OR_RETURN(long long domain, args.Integer("domain", config.domain_id, 0, 232));
+  o.domain_id = static_cast<int>(domain);
+  CURB_ASSIGN_OR_RETURN(o.profile_file, args.Optional("profile", config.fastdds_profile_file));
+  o.participant_profile = config.participant_profile;
+  o.name = client_name;
+  return o;
+}
+
+Result<std::unique_ptr<client::Client>> ConnectFromArgs(const Args& args, const std::string& client_name) {
+  CURB_ASSIGN_OR_RETURN(client::ClientOptions options, DdsOptionsFromArgs(args, client_name));
+  CURB_ASSIGN_OR_RETURN(double wait_s, args.Number("wait", 10.0, 0.0, 3600.0));
+  CURB_ASSIGN_OR_RETURN(std::unique_ptr<client::Client> c, client::Client::Create(options));
+  CURB_RETURN_IF_ERROR(c->WaitForServer(std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double>(wait_s))));
+  return c;
+}
+
+Result<Scene> SceneOf(const Recording& recording, long long vehicle_id, int frame) {
+  return SceneAt(recording, static_cast<std::int64_t>(vehicle_id), frame, DemonstrationConfig{});
+}
+
+}  // namespace curb::cli
