@@ -309,9 +309,21 @@ TEST_F(Service, ManyClientsEachGetTheirOwnReplies) {
   }
   for (auto& th : threads) th.join();
   EXPECT_EQ(failures.load(), 0) << server_->Log();
-  if (std::getenv("CURB_SHOW_LOG")) std::fprintf(stderr, "%s", server_->Log().c_str());
-  auto health = client_->GetHealth(2s);
-  ASSERT_TRUE(health.ok());
+  // Health counts the served requests (handshakes are not counted).
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  std::optional<client::ServerHealth> health;
+  while (std::chrono::steady_clock::now() < until) {
+    auto h = client_->GetHealth(2s);
+    ASSERT_TRUE(h.ok());
+    health = *h;
+    if (health->requests_ok >= static_cast<std::uint64_t>(kClients * kRequests)) break;
+    std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_TRUE(health.has_value());
+  EXPECT_EQ(health->requests_ok, static_cast<std::uint64_t>(kClients * kRequests));
+  EXPECT_EQ(health->requests_failed, 0u);
+  EXPECT_EQ(health->queue_capacity, 64u);
+  EXPECT_EQ(health->state, client::ServerHealth::State::kActive);
 }
 
 TEST(Curbd, SigintAlsoExitsZero) {

@@ -360,9 +360,9 @@ Status Client::WaitForServer(std::chrono::nanoseconds timeout) {
     if (SteadyClock::now() >= until) return unavailable();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  // 2. A handshake per service: a request whose deadline has already passed (1 ns after the
-  // epoch) is answered DEADLINE_EXCEEDED at once; its arrival proves that the server's reply
-  // writer reaches this client too (discovery is not symmetric in time).
+  // 2. A handshake per service (deadline 0 s 1 ns, see the .srv files): curbd answers it at once;
+  // its arrival proves that the server's reply writer reaches this client too (discovery is not
+  // symmetric in time).
   const msgs::wire::Time past = msgs::TimeToWire(1e-9);
   for (;;) {
     const auto attempt_until = std::min(until, SteadyClock::now() + std::chrono::milliseconds(500));

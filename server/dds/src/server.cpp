@@ -247,6 +247,19 @@ struct DdsServer::Impl {
       if (reader->take_next_sample(req.get(), &info) != ReturnCode_t::RETCODE_OK) return;
       if (!info.valid_data) continue;
       const rtps::SampleIdentity id = info.sample_identity;
+      if (req->deadline().sec() == 0 && req->deadline().nanosec() == 1) {
+        // A handshake (see the .srv files): answered at once, neither queued nor counted.
+        Response resp;
+        resp.request_id(req->request_id());
+        msgs::ToWire(DeadlineExceededError("curbd: handshake"), &resp.status());
+        LogDebug(kComponent, std::string("handshake from ") + GuidText(id.writer_guid()));
+        if (is_check) {
+          SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
+        } else {
+          SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
+        }
+        continue;
+      }
       const auto received = Clock::now();
       const auto deadline = DeadlineOf(req->deadline(), received);
       const bool queued = pool->TryPush([this, req, id, received, deadline, is_check](int worker) {
