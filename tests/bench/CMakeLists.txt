@@ -10,3 +10,6 @@ endfunction()
 
 # Grid encoding throughput on one thread, against a memset of the same bytes.
 curb_add_bench(NAME curb_bench_grid SOURCES grid_bench.cpp LIBS curb::grid curb::data)
+
+# Planner: candidate generation, rule-based Check / DrivableArea and Plan time per real scene.
+curb_add_bench(NAME curb_bench_planner SOURCES planner_bench.cpp LIBS curb::planner curb::data)

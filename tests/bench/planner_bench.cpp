@@ -1,10 +1,11 @@
 // Planner benchmark: per scene of a real NGSIM window, the time to generate the 91
 // candidates, to check them with the rule-based oracle (one Check call), to compute its
-// drivable area (11 slices of 32 x 128) and to plan. Prints numbers; not a test.
+// drivable area (11 slices of 32 x 128) and to plan, in thread CPU time. Prints numbers;
+// not a test.
 //
 // usage: curb_bench_planner [WINDOW.csv|WINDOW.xml] [--max-scenes N]
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -18,11 +19,17 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+// CPU time of this thread: the machine is shared, wall time would count other processes.
+struct Clock {
+  using time_point = double;
+  static double now() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+  }
+};
 
-double MicrosSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::micro>(Clock::now() - start).count();
-}
+double MicrosSince(double start_us) { return Clock::now() - start_us; }
 
 void PrintStats(const char* what, std::vector<double> us) {
   if (us.empty()) return;

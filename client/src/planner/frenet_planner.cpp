@@ -189,6 +189,14 @@ std::vector<double> FrenetPlanner::TargetSpeeds() const {
 namespace {
 // 1 - kappa * d, the ratio of the tangential speed at offset d to ds/dt, kept away from 0.
 double ArcFactor(double kappa, double d) { return std::max(0.1, 1.0 - kappa * d); }
+
+// WrapAngle for angles within a few turns of (-pi, pi] (sums of two wrapped angles).
+double WrapNear(double a) {
+  constexpr double kPi = 3.14159265358979323846;
+  while (a > kPi) a -= 2.0 * kPi;
+  while (a <= -kPi) a += 2.0 * kPi;
+  return a;
+}
 }  // namespace
 
 Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, const RoadModel& road) const {
@@ -243,7 +251,7 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
         const double v_tangent = f.s_dot_mps * ArcFactor(ref.CurvatureAt(f.s_m), f.d_m);
         const double speed = std::hypot(v_tangent, f.d_dot_mps);
         // Standing still the path has no direction: keep the last heading.
-        const double yaw = speed > 1e-3 ? WrapAngle(road_yaw + std::atan2(f.d_dot_mps, v_tangent)) : previous_yaw;
+        const double yaw = speed > 1e-3 ? WrapNear(road_yaw + std::atan2(f.d_dot_mps, v_tangent)) : previous_yaw;
         previous_yaw = yaw;
         const Vec2 p = ref.ToCartesian({f.s_m, f.d_m});
         c.trajectory.points.push_back({t, p.x(), p.y(), yaw, speed});
@@ -252,7 +260,7 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
           e.id = scene.ego.id;
           e.s_m = f.s_m;
           e.d_m = f.d_m;
-          e.heading_rad = WrapAngle(yaw - road_yaw);
+          e.heading_rad = WrapNear(yaw - road_yaw);
           e.vs_mps = v_tangent;
           e.vd_mps = f.d_dot_mps;
           e.length_m = scene.ego.length_m;

@@ -14,6 +14,7 @@ namespace curb {
 using planner_internal::BoundingRadius;
 using planner_internal::FrenetHalfExtents;
 using planner_internal::HalfExtents;
+using planner_internal::PreparedBox;
 using planner_internal::SignedSeparation;
 
 namespace {
@@ -53,6 +54,7 @@ Result<RuleBasedConfig> Finish(ConfigReader& reader) {
 struct Other {
   std::int64_t id = 0;
   OrientedBox box;
+  PreparedBox prepared{OrientedBox{}};
   double radius_m = 0.0;
   double s_m = 0.0, d_m = 0.0, heading_rad = 0.0;
   HalfExtents half{0.0, 0.0};
@@ -77,6 +79,7 @@ class OthersCache {
       o.id = at->id;
       o.box = {at->center_m, at->yaw_rad, at->length_m + 2.0 * m, at->width_m + 2.0 * m};
       o.radius_m = BoundingRadius(o.box.length_m, o.box.width_m);
+      o.prepared = PreparedBox(o.box);
       const FrenetAgentState f = ToFrenet(*at, road_);
       o.s_m = f.s_m;
       o.d_m = f.d_m;
@@ -174,35 +177,45 @@ Result<std::vector<TrajectoryVerdict>> RuleBasedOracle::Check(const Scene& scene
       const Vec2 xy(p.x_m, p.y_m);
       const FrenetPoint f = std::isnan(previous_s) ? ref.ToFrenet(xy) : ref.ToFrenet(xy, previous_s);
       previous_s = f.s_m;
-      const double heading = WrapAngle(p.yaw_rad - ref.HeadingAt(f.s_m));
-      const double ch = std::cos(heading), sh = std::sin(heading);
+      // cos and sin of the heading relative to the road tangent, from the two unit vectors.
+      const Vec2 tangent = ref.TangentAt(f.s_m);
+      const Vec2 forward(std::cos(p.yaw_rad), std::sin(p.yaw_rad));
+      const double ch = tangent.dot(forward);
+      const double sh = tangent.x() * forward.y() - tangent.y() * forward.x();
+      // The two corners of the left side (b = +w/2) are the leftmost ones for |heading| <
+      // pi/2 (and the rightmost ones beyond it): test each against the nearer edge.
+      const double side = ch >= 0.0 ? 1.0 : -1.0;
       double edge_clearance = std::numeric_limits<double>::infinity();
       for (const double a : {0.5 * ego_length, -0.5 * ego_length}) {
-        for (const double b : {0.5 * ego_width, -0.5 * ego_width}) {
-          const double s = f.s_m + a * ch - b * sh;
-          const double d = f.d_m + a * sh + b * ch;
-          edge_clearance = std::min({edge_clearance, road.LeftEdgeD(s) - d, d - road.RightEdgeD(s)});
-        }
+        const double s_left = f.s_m + a * ch - side * 0.5 * ego_width * sh;
+        const double d_left = f.d_m + a * sh + side * 0.5 * ego_width * ch;
+        const double s_right = f.s_m + a * ch + side * 0.5 * ego_width * sh;
+        const double d_right = f.d_m + a * sh - side * 0.5 * ego_width * ch;
+        edge_clearance = std::min({edge_clearance, road.LeftEdgeD(s_left) - d_left, d_right - road.RightEdgeD(s_right)});
       }
       edge_clearance -= config_.road_edge_margin_m;
       const bool off_road = !(edge_clearance >= 0.0);
 
       // Other vehicles.
       const std::vector<Other>& others = others_at.At(p.t_s);
-      const OrientedBox ego_box{Vec2(p.x_m, p.y_m), p.yaw_rad, ego_length, ego_width};
+      const OrientedBox ego_box{xy, p.yaw_rad, ego_length, ego_width};
+      std::optional<PreparedBox> ego_prepared;  // built for the first nearby other only
       double collision_clearance = std::numeric_limits<double>::infinity();
       for (const Other& o : others) {
-        const double circle_gap = (ego_box.center - o.box.center).norm() - ego_radius - o.radius_m;
-        const double clearance =
-            circle_gap > kExactSeparationRange_m ? circle_gap : SignedSeparation(ego_box, o.box);
-        collision_clearance = std::min(collision_clearance, clearance);
+        const double circle_gap = (xy - o.box.center).norm() - ego_radius - o.radius_m;
+        if (circle_gap > kExactSeparationRange_m) {
+          collision_clearance = std::min(collision_clearance, circle_gap);
+          continue;
+        }
+        if (!ego_prepared) ego_prepared.emplace(ego_box);
+        collision_clearance = std::min(collision_clearance, SignedSeparation(*ego_prepared, o.prepared));
       }
       const bool collision = collision_clearance < 0.0;
 
       // Time gap to the vehicles ahead whose lateral extent overlaps the ego's.
       double gap_clearance = std::numeric_limits<double>::infinity();
       if (p.t_s >= config_.time_gap_enforced_from_s) {
-        const HalfExtents ego_half = FrenetHalfExtents(ego_length, ego_width, heading);
+        const HalfExtents ego_half = FrenetHalfExtents(ego_length, ego_width, ch, sh);
         const double required =
             config_.standstill_distance_m + config_.time_gap_s * std::max(0.0, p.speed_mps * ch);
         for (const Other& o : others) {

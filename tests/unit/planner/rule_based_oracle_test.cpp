@@ -162,10 +162,14 @@ TEST(RuleBasedOracleTest, TimeGapIsEnforcedFromTheConfiguredTime) {
   const RoadModel road = StraightRoad();
   Scene scene = EgoScene(0.0, kLane2, 15.0);
   scene.objects = {Car(4, 15.0, kLane2, 15.0)};  // 10.5 m bumper gap, 17 m required
-  RuleBasedOracle from_one = MakeOracle(ShippedRules());
-  const TrajectoryVerdict late = CheckOne(from_one, scene, road, Line(0.0, kLane2, 15.0, 0.0, 51));
+  RuleBasedOracle from_three = MakeOracle(ShippedRules());  // enforced from 3 s
+  const TrajectoryVerdict late = CheckOne(from_three, scene, road, Line(0.0, kLane2, 15.0, 0.0, 51));
   EXPECT_EQ(late.reason, ViolationReason::kTimeGap);
-  EXPECT_EQ(late.first_violation_index, 10);
+  EXPECT_EQ(late.first_violation_index, 30);
+  RuleBasedConfig from_one_config = ShippedRules();
+  from_one_config.time_gap_enforced_from_s = 1.0;
+  RuleBasedOracle from_one = MakeOracle(from_one_config);
+  EXPECT_EQ(CheckOne(from_one, scene, road, Line(0.0, kLane2, 15.0, 0.0, 51)).first_violation_index, 10);
   RuleBasedConfig always = ShippedRules();
   always.time_gap_enforced_from_s = 0.0;
   RuleBasedOracle from_zero = MakeOracle(always);

@@ -19,7 +19,7 @@ struct RuleBasedConfig {
   /// The time gap is enforced for points with t_s >= this (earlier points are only checked
   /// for collisions and road edges), so that a start state that already follows closely
   /// (common in dense traffic) can still be planned out of. 0 enforces it everywhere.
-  double time_gap_enforced_from_s = 1.0;
+  double time_gap_enforced_from_s = 3.0;
   /// Extra clearance required between the ego footprint and the road edges, m.
   double road_edge_margin_m = 0.0;
   /// Footprints of others are inflated by this on every side for the collision check, m.
