@@ -9,3 +9,9 @@ target_compile_definitions(curb_test_support PRIVATE
 curb_add_gtest(NAME curb_integration_service SOURCES service_test.cpp
                LIBS curb_test_support curb::client curb::planner LABELS integration)
 add_dependencies(curb_integration_service curbd)
+
+# find_package(curb) from an install prefix: a separate planner project built and run against the
+# installed curbd (needs the whole tree built, as after deploy/build.sh).
+add_test(NAME curb_integration_install
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} 121)
+set_tests_properties(curb_integration_install PROPERTIES LABELS integration TIMEOUT 300)
