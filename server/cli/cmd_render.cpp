@@ -51,6 +51,9 @@ int Render(const std::vector<std::string>& argv) {
   if (!frame.ok()) return UsageError(frame.status());
   const auto out = args->Required("out");
   if (!out.ok()) return UsageError(out.status());
+  if (out->size() < 5 || out->compare(out->size() - 4, 4, ".png") != 0) {
+    return UsageError(InvalidArgumentError("flag --out: '" + *out + "' must name a .png file"));
+  }
   const auto scale = args->Integer("scale", 4, 1, grid::kMaxImageScale);
   if (!scale.ok()) return UsageError(scale.status());
 
@@ -61,8 +64,9 @@ int Render(const std::vector<std::string>& argv) {
   if (!t.ok()) return UsageError(t.status());
   const double slices = *t / config.slice_dt_s;
   if (std::abs(slices - std::round(slices)) > 1e-6) {
-    return UsageError(InvalidArgumentError("flag --t: " + std::to_string(*t) + " s is not a multiple of " +
-                                           std::to_string(config.slice_dt_s) + " s"));
+    char message[128];
+    std::snprintf(message, sizeof(message), "flag --t: %g s is not a multiple of %g s", *t, config.slice_dt_s);
+    return UsageError(InvalidArgumentError(message));
   }
   const double t_s = std::round(slices) * config.slice_dt_s;
 

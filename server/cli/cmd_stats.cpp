@@ -1,20 +1,23 @@
-// `curb stats`: per-window counts of the recordings given with --data.
+// `curb stats`: per-window counts (vehicles, frames, demonstrations) and the speed and gap
+// distributions of the recordings given with --data, as computed by curb/data/stats.hpp.
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "args.hpp"
 #include "commands.hpp"
 #include "curb/data/demonstrations.hpp"
 #include "curb/data/recording.hpp"
+#include "curb/data/stats.hpp"
 
 namespace curb::cli {
 namespace {
 
 constexpr const char* kUsage =
     "usage: curb stats --data FILE...\n"
-    "  --data  NGSIM trajectory files and/or CommonRoad 2020a XML scenarios\n";
+    "  --data  NGSIM trajectory files and/or CommonRoad 2020a XML scenarios (one window each)\n";
 
 int Stats(const std::vector<std::string>& argv) {
   const auto args = Args::Parse(argv, {"data"});
@@ -27,23 +30,21 @@ int Stats(const std::vector<std::string>& argv) {
     std::fprintf(stderr, "curb stats: missing required flag --data\n%s", kUsage);
     return 2;
   }
-  const DemonstrationConfig demo_config;
-  std::printf("%-28s %9s %7s %15s\n", "window", "vehicles", "frames", "demonstrations");
-  std::size_t total_vehicles = 0, total_frames = 0, total_demos = 0;
+  std::vector<Recording> recordings;
+  recordings.reserve(files.size());
   for (const std::string& file : files) {
-    const auto recording = LoadRecording(file);
+    auto recording = LoadRecording(file);
     if (!recording.ok()) {
       std::fprintf(stderr, "curb stats: %s\n", recording.status().ToString().c_str());
       return 1;
     }
-    const std::size_t demos = BuildDemonstrations(*recording, demo_config).size();
-    std::printf("%-28s %9zu %7d %15zu\n", recording->window_name.c_str(), recording->tracks.size(),
-                recording->num_frames, demos);
-    total_vehicles += recording->tracks.size();
-    total_frames += static_cast<std::size_t>(recording->num_frames);
-    total_demos += demos;
+    recordings.push_back(std::move(*recording));
   }
-  std::printf("%-28s %9zu %7zu %15zu\n", "total", total_vehicles, total_frames, total_demos);
+  const DemonstrationConfig demo_config;
+  const StatsTable table = ComputeStatsTable(recordings, demo_config);
+  std::printf("demonstrations: ego with >= %.1f s of logged future, grids every %.1f s, neighbours within %.0f m\n",
+              demo_config.horizon_s, demo_config.dt_s, demo_config.neighbour_radius_m);
+  std::fputs(FormatStatsTable(table).c_str(), stdout);
   return 0;
 }
 

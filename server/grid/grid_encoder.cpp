@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -18,6 +19,9 @@ constexpr double kShiftScale = 1 << kShiftBits;
 // Polyline points farther than this from the grid (in cells) are clamped before the
 // fixed-point conversion so that no coordinate can overflow an int.
 constexpr double kMaxPixelCoordinate = 1.0e6;
+// Points of a marking closer than this to the straight line through their neighbours are
+// dropped before drawing, in cells (vertically; the fixed-point resolution is 1/256 cell).
+constexpr double kSimplifyTolerancePx = 1.0 / 32.0;
 
 std::string AgentName(const char* role, std::ptrdiff_t index, const FrenetAgentState& a) {
   std::string name = role;
@@ -191,11 +195,33 @@ void GridEncoder::DrawMarkings(double ego_s_m, double ego_d_m, const RoadModel& 
   const double s_lo = ego_s_m - half_s;
   const double s_hi = ego_s_m + half_s;
   cv::Mat image(spec.rows, spec.cols, CV_32F, channel);
-  std::vector<cv::Point> points;
-  points.reserve(128);
 
-  auto draw = [&](const FrenetPolyline& line, double value) {
+  // Polylines of one value are collected in a stack buffer and drawn by one cv::polylines
+  // call (no allocation per grid; OpenCV's per-call overhead is paid once per batch).
+  constexpr int kMaxPoints = 1024;
+  constexpr int kMaxLines = 64;
+  cv::Point points[kMaxPoints];
+  const cv::Point* starts[kMaxLines];
+  int counts[kMaxLines];
+  int num_points = 0;
+  int num_lines = 0;
+  double batch_value = 0.0;
+  const auto flush = [&] {
+    if (num_lines > 0) {
+      cv::polylines(image, starts, counts, num_lines, false, cv::Scalar(batch_value), 1, cv::LINE_8, kShiftBits);
+    }
+    num_points = 0;
+    num_lines = 0;
+  };
+  const auto to_fixed = [](double px) {
+    const double v = std::clamp(px, -kMaxPixelCoordinate, kMaxPixelCoordinate) * kShiftScale;
+    return static_cast<int>(v >= 0.0 ? v + 0.5 : v - 0.5);
+  };
+
+  const auto add = [&](const FrenetPolyline& line, double value) {
     if (line.size() < 2) return;
+    if (value != batch_value) flush();
+    batch_value = value;
     const auto by_s = [](const FrenetPoint& p, double s) { return p.s_m < s; };
     auto first = std::lower_bound(line.begin(), line.end(), s_lo, by_s);
     auto last = std::lower_bound(first, line.end(), s_hi, by_s);
@@ -203,31 +229,76 @@ void GridEncoder::DrawMarkings(double ego_s_m, double ego_d_m, const RoadModel& 
     if (first != line.begin()) --first;
     if (last != line.end()) ++last;
     if (last - first < 2) return;
-    points.clear();
-    bool any_above = false, any_below = false, any_inside = false;
-    for (auto it = first; it != last; ++it) {
-      const double x = std::clamp(frame.X(it->s_m - ego_s_m), -kMaxPixelCoordinate, kMaxPixelCoordinate);
-      const double y = std::clamp(frame.Y(it->d_m - ego_d_m), -kMaxPixelCoordinate, kMaxPixelCoordinate);
-      if (y < -0.5) {
-        any_above = true;
-      } else if (y > spec.rows - 0.5) {
-        any_below = true;
-      } else {
-        any_inside = true;
+    // Consecutive points that lie on one straight line (within kSimplifyTolerancePx) are
+    // merged, so OpenCV draws a few long segments instead of one per metre of road. x grows
+    // strictly along the polyline (it is sorted by s).
+    const auto emit = [&](double x, double y) {
+      if (num_points == kMaxPoints) {
+        // Buffer full: draw what there is and continue in a new piece from the last point.
+        const cv::Point previous = points[num_points - 1];
+        flush();
+        starts[0] = points;
+        counts[0] = 1;
+        points[0] = previous;
+        num_points = 1;
+        num_lines = 1;
       }
-      points.emplace_back(static_cast<int>(std::lround(x * kShiftScale)),
-                          static_cast<int>(std::lround(y * kShiftScale)));
+      points[num_points++] = cv::Point(to_fixed(x), to_fixed(y));
+      ++counts[num_lines - 1];
+    };
+    if (num_lines == kMaxLines || kMaxPoints - num_points < 2) flush();
+    const int saved_points = num_points;
+    const int saved_lines = num_lines;
+    starts[num_lines] = points + num_points;
+    counts[num_lines] = 0;
+    ++num_lines;
+    const double top = -0.5;
+    const double bottom = spec.rows - 0.5;
+    double ax = frame.X(first->s_m - ego_s_m);
+    double ay = frame.Y(first->d_m - ego_d_m);
+    bool any_above = ay < top, any_below = ay > bottom, any_inside = ay >= top && ay <= bottom;
+    bool flushed = false;
+    emit(ax, ay);
+    double lx = ax, ly = ay;  // last point accepted into the current run
+    double lo = -std::numeric_limits<double>::infinity();
+    double hi = std::numeric_limits<double>::infinity();
+    for (auto it = first + 1; it != last; ++it) {
+      const double x = frame.X(it->s_m - ego_s_m);
+      const double y = frame.Y(it->d_m - ego_d_m);
+      any_above |= y < top;
+      any_below |= y > bottom;
+      any_inside |= y >= top && y <= bottom;
+      double inv_dx = 1.0 / (x - ax);
+      const double slope = (y - ay) * inv_dx;
+      if (!(slope >= lo && slope <= hi)) {
+        // The run anchor..last cannot reach this point: close it at the last point.
+        flushed |= num_points == kMaxPoints;
+        emit(lx, ly);
+        ax = lx;
+        ay = ly;
+        lo = -std::numeric_limits<double>::infinity();
+        hi = std::numeric_limits<double>::infinity();
+        inv_dx = 1.0 / (x - ax);
+      }
+      lo = std::max(lo, (y - kSimplifyTolerancePx - ay) * inv_dx);
+      hi = std::min(hi, (y + kSimplifyTolerancePx - ay) * inv_dx);
+      lx = x;
+      ly = y;
     }
-    // Wholly on one side of the window: nothing to draw.
-    if (!any_inside && !(any_above && any_below)) return;
-    const cv::Point* pts = points.data();
-    const int npts = static_cast<int>(points.size());
-    cv::polylines(image, &pts, &npts, 1, false, cv::Scalar(value), 1, cv::LINE_8, kShiftBits);
+    emit(lx, ly);
+    // Wholly above or below the window: nothing to draw (unless part of it was drawn already
+    // because the buffer filled up, which does no harm: OpenCV clips it).
+    if (!any_inside && !(any_above && any_below) && !flushed) {
+      num_points = saved_points;
+      num_lines = saved_lines;
+    }
   };
 
-  for (const FrenetPolyline& divider : road.markings_frenet()) draw(divider, config_.divider_value);
-  draw(road.left_edge_frenet(), config_.road_edge_value);
-  draw(road.right_edge_frenet(), config_.road_edge_value);
+  for (const FrenetPolyline& divider : road.markings_frenet()) add(divider, config_.divider_value);
+  flush();
+  add(road.left_edge_frenet(), config_.road_edge_value);
+  add(road.right_edge_frenet(), config_.road_edge_value);
+  flush();
 }
 
 Status GridEncoder::EncodeState(const FrenetAgentState& ego, std::span<const FrenetAgentState> others,

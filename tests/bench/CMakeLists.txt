@@ -19,3 +19,6 @@ curb_add_bench(NAME curb_bench_planner SOURCES planner_bench.cpp LIBS curb::plan
 curb_add_bench(NAME curb_bench_service SOURCES service_bench.cpp
                LIBS curb_test_support curb::client curb::msgs fastrtps)
 add_dependencies(curb_bench_service curbd)
+
+# Learned models: g / dense inference (network only and through the oracles), VAE training speed.
+curb_add_bench(NAME curb_bench_learning SOURCES learning_bench.cpp LIBS curb::learning curb::model)

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,35 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// CPU time of the calling thread: on a shared machine the wall clock also counts the time
+// other processes hold the core.
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// A timed phase: runs `pass` (which processes `items` items) until `min_seconds` of wall time
+// have passed; returns items per wall second and per CPU second of this thread.
+struct Rate {
+  double per_wall_s = 0.0;
+  double per_cpu_s = 0.0;
+};
+template <typename Pass>
+Rate Measure(double min_seconds, std::size_t items, Pass&& pass) {
+  std::size_t done = 0;
+  const auto w0 = Clock::now();
+  const double c0 = ThreadCpuSeconds();
+  double wall = 0.0;
+  do {
+    if (!pass()) return {};
+    done += items;
+    wall = Seconds(w0, Clock::now());
+  } while (wall < min_seconds);
+  const double cpu = ThreadCpuSeconds() - c0;
+  return {done / wall, done / cpu};
+}
 
 // The inputs of one demonstration's grids, prepared once (Frenet conversion and OthersAt).
 struct Prepared {
@@ -122,35 +152,38 @@ int main(int argc, char** argv) {
   std::vector<float> batch(kBatch * grid_floats);
   double checksum = 0.0;
 
-  // Encoding from prepared Frenet states: Encode() per slice.
-  std::size_t encoded = 0;
-  const auto t_enc = Clock::now();
-  double enc_s = 0.0;
-  do {
+  // Encoding from prepared Frenet states: Encode() per slice, and its two parts.
+  bool failed = false;
+  const auto report_error = [&](const curb::Status& st) {
+    std::fprintf(stderr, "curb_bench_grid: %s\n", st.ToString().c_str());
+    failed = true;
+    return false;
+  };
+  const auto encode_pass = [&](int part) {
     std::size_t slot = 0;
     for (const Prepared& p : prepared) {
       for (int k = 0; k < slices; ++k) {
         float* out = batch.data() + slot * grid_floats;
-        const curb::Status st = encoder.Encode(p.ego[k], p.others[k], *p.road, out);
-        if (!st.ok()) {
-          std::fprintf(stderr, "curb_bench_grid: %s\n", st.ToString().c_str());
-          return 1;
-        }
+        const curb::Status st = part == 0   ? encoder.Encode(p.ego[k], p.others[k], *p.road, out)
+                                : part == 1 ? encoder.EncodeState(p.ego[k], p.others[k], *p.road, out)
+                                : part == 2 ? encoder.EncodeState(p.ego[k], {}, *p.road, out)
+                                            : encoder.EncodeAction(p.ego[k], out);
+        if (!st.ok()) return report_error(st);
         if (++slot == kBatch) {
           checksum += batch[5 * 4096 + 15 * 128 + 63];
           slot = 0;
         }
       }
     }
-    encoded += num_grids;
-    enc_s = Seconds(t_enc, Clock::now());
-  } while (enc_s < min_seconds);
+    return true;
+  };
+  const Rate enc = Measure(min_seconds, num_grids, [&] { return encode_pass(0); });
+  const Rate state = Measure(min_seconds / 3, num_grids, [&] { return encode_pass(1); });
+  const Rate markings = Measure(min_seconds / 3, num_grids, [&] { return encode_pass(2); });
+  const Rate action = Measure(min_seconds / 3, num_grids, [&] { return encode_pass(3); });
 
   // Baseline: memset of the same bytes into the same buffers.
-  std::size_t cleared = 0;
-  const auto t_mem = Clock::now();
-  double mem_s = 0.0;
-  do {
+  const Rate mem = Measure(min_seconds, num_grids, [&] {
     std::size_t slot = 0;
     for (std::size_t g = 0; g < num_grids; ++g) {
       float* out = batch.data() + slot * grid_floats;
@@ -161,43 +194,39 @@ int main(int argc, char** argv) {
         slot = 0;
       }
     }
-    cleared += num_grids;
-    mem_s = Seconds(t_mem, Clock::now());
-  } while (mem_s < min_seconds);
+    return true;
+  });
 
   // End to end: EncodeDemonstration (Frenet conversion + OthersAt + 11 grids) per demonstration.
-  std::size_t sequences = 0;
   std::vector<float> sequence(encoder.floats_per_sequence());
-  const auto t_e2e = Clock::now();
-  double e2e_s = 0.0;
-  do {
+  const Rate e2e = Measure(min_seconds, num_grids, [&] {
     for (std::size_t w = 0; w < recordings.size(); ++w) {
       for (const curb::Demonstration& d : demos[w]) {
         const curb::Status st = encoder.EncodeDemonstration(d, recordings[w].road, sequence.data());
-        if (!st.ok()) {
-          std::fprintf(stderr, "curb_bench_grid: %s\n", st.ToString().c_str());
-          return 1;
-        }
+        if (!st.ok()) return report_error(st);
         checksum += sequence[4 * 4096 + 15 * 128 + 63];
       }
     }
-    sequences += num_demos;
-    e2e_s = Seconds(t_e2e, Clock::now());
-  } while (e2e_s < min_seconds);
+    return true;
+  });
+  if (failed) return 1;
 
-  const double enc_rate = encoded / enc_s;
-  const double mem_rate = cleared / mem_s;
-  const double e2e_rate = sequences * static_cast<double>(slices) / e2e_s;
+  const auto line = [](const char* what, const Rate& r) {
+    std::printf("%-44s %9.0f grids/s wall  %9.0f grids/s CPU  (%.2f us/grid CPU)\n", what, r.per_wall_s, r.per_cpu_s,
+                1e6 / r.per_cpu_s);
+  };
   std::printf("others per grid (mean): %.1f\n", static_cast<double>(others_total) / num_grids);
   std::printf("scene preparation (EgoAtSlices + OthersAtSlices): %.0f demonstrations/s (%.3f s once)\n",
               num_demos / prep_s, prep_s);
-  std::printf("Encode, prepared inputs, 1 thread : %10.0f grids/s  (%.2f us/grid)\n", enc_rate, 1e6 / enc_rate);
-  std::printf("baseline memset of the same bytes : %10.0f grids/s  (%.2f us/grid, %.1f GB/s)\n", mem_rate,
-              1e6 / mem_rate, mem_rate * grid_floats * sizeof(float) / 1e9);
-  std::printf("Encode / memset time ratio        : %10.2f\n", mem_rate / enc_rate);
-  std::printf("EncodeDemonstration end to end    : %10.0f grids/s  (%.2f us/grid, incl. OthersAt)\n", e2e_rate,
-              1e6 / e2e_rate);
-  std::printf("target >= 20000 grids/s (Encode)  : %s\n", enc_rate >= 20000.0 ? "met" : "NOT met");
+  line("Encode, prepared inputs, 1 thread", enc);
+  line("  EncodeState (channels 0-3)", state);
+  line("  EncodeState without others (markings)", markings);
+  line("  EncodeAction (channels 4-6)", action);
+  line("baseline: memset of the same bytes", mem);
+  std::printf("%-44s %9.2f (wall)  %9.2f (CPU)\n", "Encode time / memset time", mem.per_wall_s / enc.per_wall_s,
+              mem.per_cpu_s / enc.per_cpu_s);
+  line("EncodeDemonstration end to end (+OthersAt)", e2e);
+  std::printf("target >= 20000 grids/s on one core (Encode): %s\n", enc.per_cpu_s >= 20000.0 ? "met" : "NOT met");
   std::printf("(checksum %.3f)\n", checksum);
   return 0;
 }

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -231,6 +233,48 @@ TEST(GridEncoderTest, MarkingEndingInsideTheWindow) {
   // s_rel = +10 m is x = 83.5: cells up to col 83 (rounded end point 84 may be hit).
   for (int c = 0; c <= 83; ++c) EXPECT_EQ(row12[c], 0.5f) << "col " << c;
   for (int c = 85; c < kCols; ++c) EXPECT_EQ(row12[c], 0.0f) << "col " << c;
+}
+
+// More markings than the encoder's batch buffer holds (70 zig-zag lines, nothing to merge):
+// the channel equals OpenCV's drawing of every line, segment by segment.
+TEST(GridEncoderTest, ManyMarkingsMatchADirectDrawing) {
+  RoadGeometry g;
+  g.reference_line_m = {Vec2(0, 0), Vec2(300, 0)};
+  constexpr int kLines = 70;
+  for (int m = 0; m < kLines; ++m) {
+    LaneMarking marking;
+    marking.type = MarkingType::kDashed;
+    const double base = -7.5 + 15.0 * m / (kLines - 1);
+    for (int x = 0; x <= 300; ++x) marking.points_m.push_back(Vec2(x, base + ((x + m) % 2 == 0 ? 0.3 : -0.3)));
+    g.markings.push_back(marking);
+  }
+  const auto road = RoadModel::Create(g);
+  ASSERT_TRUE(road.ok()) << road.status().ToString();
+  const GridEncoder encoder;
+  const FrenetAgentState ego = Agent(1, 150.25, 0.1, 0.0, 20.0, 0.0, 4.4, 1.8);
+  std::vector<float> grid(encoder.floats_per_grid());
+  ASSERT_TRUE(encoder.EncodeState(ego, {}, *road, grid.data()).ok());
+
+  cv::Mat expected(kRows, kCols, CV_32F, cv::Scalar(0));
+  const auto fixed = [](double px) {
+    const double v = px * 256.0;
+    return static_cast<int>(v >= 0.0 ? v + 0.5 : v - 0.5);
+  };
+  for (const FrenetPolyline& line : road->markings_frenet()) {
+    std::vector<cv::Point> pts;
+    for (const FrenetPoint& p : line) pts.emplace_back(fixed(PixelX(p.s_m - ego.s_m)), fixed(PixelY(p.d_m - ego.d_m)));
+    cv::polylines(expected, pts, false, cv::Scalar(0.5), 1, cv::LINE_8, 8);
+  }
+  const cv::Mat actual(kRows, kCols, CV_32F, grid.data() + kLaneMarkings * kPlane);
+  int differ = 0, marked = 0;
+  for (int r = 0; r < kRows; ++r) {
+    for (int c = 0; c < kCols; ++c) {
+      differ += actual.at<float>(r, c) != expected.at<float>(r, c);
+      marked += actual.at<float>(r, c) > 0.0f;
+    }
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(marked, kCols * kRows / 4);
 }
 
 TEST(GridEncoderTest, RotatedVehicleIsTransposed) {

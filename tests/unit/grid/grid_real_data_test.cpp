@@ -20,10 +20,34 @@ constexpr std::size_t kPlane = kRows * kCols;
 
 std::string DataPath(const std::string& name) { return std::string(CURB_SOURCE_DIR) + "/data/ngsim/" + name; }
 
-void CheckSequence(const GridEncoder& encoder, const std::vector<float>& grids, const std::string& what) {
+// Every lane divider of the road crosses column c at the row of its lateral offset there
+// (within one row: 8-connected lines step between rows where they slope).
+void CheckDividerPlacement(const float* markings, const FrenetAgentState& ego, const RoadModel& road,
+                           const std::string& what, int& checked, int& exact) {
+  for (const FrenetPolyline& line : road.markings_frenet()) {
+    if (line.size() < 2) continue;
+    for (int c = 0; c < kCols; ++c) {
+      const double s = ego.s_m - 32.0 + (c + 0.5) * 0.5;
+      if (s < line.front().s_m + 0.5 || s > line.back().s_m - 0.5) continue;
+      const double y = 15.5 - (*InterpolateD(line, s) - ego.d_m) / 0.5;
+      const int r = static_cast<int>(std::lround(y));
+      if (r < 1 || r > kRows - 2) continue;
+      ++checked;
+      exact += markings[r * kCols + c] > 0.0f;
+      const bool near = markings[(r - 1) * kCols + c] > 0.0f || markings[r * kCols + c] > 0.0f ||
+                        markings[(r + 1) * kCols + c] > 0.0f;
+      ASSERT_TRUE(near) << what << ": divider at row " << y << " col " << c << " not drawn";
+    }
+  }
+}
+
+void CheckSequence(const GridEncoder& encoder, const std::vector<float>& grids, const std::vector<FrenetAgentState>& ego,
+                   const RoadModel& road, const std::string& what) {
   int slices_with_others = 0;
+  int checked = 0, exact = 0;
   for (int k = 0; k < encoder.config().num_slices; ++k) {
     const float* g = grids.data() + k * encoder.floats_per_grid();
+    CheckDividerPlacement(g + kLaneMarkings * kPlane, ego[k], road, what, checked, exact);
     double ego_c = 0.0, ego_r = 0.0;
     int ego_cells = 0, others_cells = 0, edge_cells = 0, divider_cells = 0;
     for (int r = 0; r < kRows; ++r) {
@@ -56,6 +80,8 @@ void CheckSequence(const GridEncoder& encoder, const std::vector<float>& grids, 
     slices_with_others += others_cells > 0;
   }
   EXPECT_GT(slices_with_others, 0) << what;
+  EXPECT_GT(checked, kCols) << what;
+  EXPECT_GE(exact, 0.95 * checked) << what << ": dividers off their rounded row";
 }
 
 void CheckWindow(const std::string& file) {
@@ -72,7 +98,9 @@ void CheckWindow(const std::string& file) {
     const std::string what = file + " vehicle " + std::to_string(demo.ego_id) + " frame " + std::to_string(demo.frame);
     const Status st = encoder.EncodeDemonstration(demo, recording->road, grids.data());
     ASSERT_TRUE(st.ok()) << st.ToString();
-    CheckSequence(encoder, grids, what);
+    const auto ego = EgoAtSlices(demo.scene.ego, demo.expert, recording->road, encoder.config());
+    ASSERT_TRUE(ego.ok()) << ego.status().ToString();
+    CheckSequence(encoder, grids, *ego, recording->road, what);
   }
 }
 

@@ -1,0 +1,126 @@
+// Training and inference speed of the learned models (prints numbers; not a timed test).
+//   curb_bench_learning [MODEL_DIR]
+// Uses MODEL_DIR (default models/default) when it loads, else randomly initialised networks of
+// config/train.yaml's architectures. Real scenes from data/ngsim/us101_crwin_02.csv.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "curb/learning/demo_store.hpp"
+#include "curb/learning/train_config.hpp"
+#include "curb/learning/trainers.hpp"
+#include "curb/model/learned_oracle.hpp"
+#include "curb/planner/frenet_planner.hpp"
+
+using namespace curb;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+template <typename F>
+double MedianSeconds(int reps, F&& f) {
+  std::vector<double> t;
+  f();
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = Clock::now();
+    f();
+    t.push_back(Since(t0));
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string src = CURB_SOURCE_DIR;
+  const std::string model_dir = argc > 1 ? argv[1] : src + "/models/default";
+  auto cfg = learning::LoadTrainConfig(src + "/config/train.yaml");
+  if (!cfg.ok()) {
+    std::fprintf(stderr, "%s\n", cfg.status().ToString().c_str());
+    return 1;
+  }
+  model::ConfigureTorchThreads(1);
+  std::shared_ptr<model::LearnedModel> net;
+  if (auto loaded = model::LoadModelDirectory(model_dir, model::ExpectedInputsFor(cfg->grid)); loaded.ok()) {
+    net = *loaded;
+    std::printf("model: %s\n", model_dir.c_str());
+  } else {
+    model::ModelMetadata md;
+    const auto e = model::ExpectedInputsFor(cfg->grid);
+    md.grid = e.grid;
+    md.channels = e.channels;
+    md.normalisation = e.normalisation;
+    md.vae = cfg->vae.arch;
+    md.classifier = cfg->constraint.classifier;
+    md.dense = cfg->dense.arch;
+    md.ood_threshold = 1.0;
+    net = *model::CreateModel(md);
+    std::printf("model: random networks of config/train.yaml (%s)\n", loaded.status().ToString().c_str());
+  }
+  long params_g = 0, params_d = 0, params_v = 0;
+  for (const auto& p : net->constraint->parameters()) params_g += p.numel();
+  for (const auto& p : net->dense->parameters()) params_d += p.numel();
+  for (const auto& p : net->density->parameters()) params_v += p.numel();
+  std::printf("parameters: vae %ld, g %ld, dense %ld; torch threads %d\n", params_v, params_g, params_d,
+              at::get_num_threads());
+
+  {
+    torch::InferenceMode guard;
+    for (int b : {91, 128, 256, 1001}) {
+      const torch::Tensor x = torch::rand({b, 7, 32, 128});
+      const double s = MedianSeconds(5, [&] { net->constraint->FreeLogit(x); });
+      std::printf("g network only, batch %4d: %8.0f pairs/s\n", b, b / s);
+    }
+    const torch::Tensor xd = torch::rand({11, 6, 32, 128});
+    const double s = MedianSeconds(20, [&] { net->dense->forward(xd); });
+    std::printf("dense network only, 11 slices of 32x128: %.2f ms\n", 1e3 * s);
+  }
+
+  DemonstrationConfig dc = learning::MakeDemonstrationConfig(*cfg);
+  dc.frame_stride = 10;
+  auto store = learning::LoadDemoStore({src + "/data/ngsim/us101_crwin_02.csv"}, dc, cfg->grid);
+  if (!store.ok()) {
+    std::fprintf(stderr, "%s\n", store.status().ToString().c_str());
+    return 1;
+  }
+  auto planner = FrenetPlanner::Create(cfg->planner);
+  auto learned = model::MakeLearnedOracle(net, "learned", cfg->grid);
+  auto dense = model::MakeLearnedOracle(net, "learned_dense", cfg->grid);
+  if (!planner.ok() || !learned.ok() || !dense.ok()) return 1;
+  const int scenes = std::min<int>(10, static_cast<int>(store->demos.size()));
+  double check_g = 0, check_g_stop = 0, check_d = 0, area = 0;
+  for (int i = 0; i < scenes; ++i) {
+    const Scene& scene = store->demos[static_cast<std::size_t>(i)].scene;
+    const RoadModel& road = store->road(static_cast<std::size_t>(i));
+    auto cands = planner->Candidates(scene, road);
+    if (!cands.ok()) continue;
+    std::vector<Trajectory> trs;
+    for (const auto& c : *cands) trs.push_back(c.trajectory);
+    check_g += MedianSeconds(3, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{false}); });
+    check_g_stop += MedianSeconds(3, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{true}); });
+    check_d += MedianSeconds(3, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{false}); });
+    area += MedianSeconds(5, [&] { (void)(*dense)->DrivableArea(scene, road); });
+  }
+  std::printf("learned Check, 91 candidates x 11 slices (1001 pairs) incl. encoding: %.1f ms = %.0f pairs/s\n",
+              1e3 * check_g / scenes, 1001 * scenes / check_g);
+  std::printf("learned Check, stop at first violation: %.1f ms\n", 1e3 * check_g_stop / scenes);
+  std::printf("learned_dense Check, 91 candidates: %.1f ms\n", 1e3 * check_d / scenes);
+  std::printf("DrivableArea (dense, 11 slices incl. encoding and OOD score): %.2f ms\n", 1e3 * area / scenes);
+
+  std::vector<int> demos;
+  for (int i = 0; i < scenes; ++i) demos.push_back(i);
+  const auto pairs = learning::ExpertPairs(*store, demos);
+  grid::GridEncoder encoder;
+  std::vector<float> buf(64 * encoder.floats_per_grid());
+  (void)learning::EncodePairs(*store, encoder, std::span(pairs).first(64), buf.data());
+  const torch::Tensor x = torch::from_blob(buf.data(), {64, 7, 32, 128});
+  model::ConvVae vae(cfg->vae.arch);
+  torch::optim::Adam opt(vae->parameters(), torch::optim::AdamOptions(1e-3));
+  const double step = MedianSeconds(5, [&] { learning::VaeStep(vae, opt, x, 1.0, 28672.0); });
+  std::printf("VAE training, batch 64: %.0f pairs/s\n", 64 / step);
+  const auto t0 = Clock::now();
+  (void)learning::EncodePairs(*store, encoder, std::span(pairs).first(64), buf.data());
+  std::printf("grid encoding: %.1f us per pair\n", 1e6 * Since(t0) / 64);
+  return 0;
+}
