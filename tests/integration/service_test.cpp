@@ -345,44 +345,52 @@ TEST(Curbd, WithoutServerTheClientSaysUnavailable) {
 }
 
 TEST(Curbd, BadConfigExitsNonZeroNamingTheKey) {
-  const std::string unknown = testing::WriteTempFile("unknown_key.yaml", testing::CurbdConfigWith({{"wrker_threads", "2"}}));
-  auto p = CurbdProcess::Start(119, unknown);
-  ASSERT_TRUE(p.ok());
-  EXPECT_EQ(p->Wait(10s), 1);
-  EXPECT_NE(p->Log().find("wrker_threads"), std::string::npos) << p->Log();
-
-  const std::string range = testing::WriteTempFile("range.yaml", testing::CurbdConfigWith({{"worker_threads", "0"}}));
-  auto q = CurbdProcess::Start(119, range);
-  EXPECT_EQ(q->Wait(10s), 1);
-  EXPECT_NE(q->Log().find("worker_threads"), std::string::npos) << q->Log();
-
-  const std::string type = testing::WriteTempFile("type.yaml", testing::CurbdConfigWith({{"default_deadline_s", "soon"}}));
-  auto r = CurbdProcess::Start(119, type);
-  EXPECT_EQ(r->Wait(10s), 1);
-  EXPECT_NE(r->Log().find("default_deadline_s"), std::string::npos) << r->Log();
-
-  auto s = CurbdProcess::Start(119, "config/does_not_exist.yaml");
-  EXPECT_EQ(s->Wait(10s), 1);
-  EXPECT_NE(s->Log().find("does_not_exist.yaml"), std::string::npos) << s->Log();
-
-  auto u = CurbdProcess::Start(119, "config/curbd.yaml", {"--domain", "999"});
-  EXPECT_EQ(u->Wait(10s), 2);
+  struct Case {
+    std::string config;
+    std::vector<std::string> extra;
+    int exit_code;
+    std::string named;  // what stderr must name
+  };
+  const std::vector<Case> cases = {
+      {testing::WriteTempFile("unknown_key.yaml", testing::CurbdConfigWith({{"wrker_threads", "2"}})), {}, 1,
+       "wrker_threads"},
+      {testing::WriteTempFile("range.yaml", testing::CurbdConfigWith({{"worker_threads", "0"}})), {}, 1,
+       "worker_threads"},
+      {testing::WriteTempFile("type.yaml", testing::CurbdConfigWith({{"default_deadline_s", "soon"}})), {}, 1,
+       "default_deadline_s"},
+      {testing::WriteTempFile("backend.yaml", testing::CurbdConfigWith({{"backend", "magic"}})), {}, 1, "backend"},
+      {"config/does_not_exist.yaml", {}, 1, "does_not_exist.yaml"},
+      {"config/curbd.yaml", {"--domain", "999"}, 2, "--domain"},
+      {"config/curbd.yaml", {"--bogus", "1"}, 2, "--bogus"},
+  };
+  // Started together: each curbd takes a moment to load its libraries.
+  std::vector<CurbdProcess> procs;
+  for (const auto& c : cases) {
+    auto p = CurbdProcess::Start(119, c.config, c.extra);
+    ASSERT_TRUE(p.ok());
+    procs.push_back(std::move(p).value());
+  }
+  for (size_t i = 0; i < cases.size(); ++i) {
+    EXPECT_EQ(procs[i].Wait(30s), cases[i].exit_code) << cases[i].named << ": " << procs[i].Log();
+    EXPECT_NE(procs[i].Log().find(cases[i].named), std::string::npos) << procs[i].Log();
+    EXPECT_EQ(procs[i].Log().find("serving on domain"), std::string::npos) << procs[i].Log();
+  }
 }
 
 TEST(Curbd, MissingModelExitsBeforeCreatingDdsEntities) {
+  // A missing model directory, and a corrupt one (a file where the directory should be).
+  const std::string corrupt = testing::WriteTempFile("corrupt_model", "");
   auto p = CurbdProcess::Start(120, "config/curbd.yaml", {"--backend", "learned", "--model-dir", "/nonexistent/model"});
-  ASSERT_TRUE(p.ok());
+  auto q = CurbdProcess::Start(120, "config/curbd.yaml", {"--backend", "learned_dense", "--model-dir", corrupt});
+  ASSERT_TRUE(p.ok() && q.ok());
   EXPECT_EQ(p->Wait(30s), 1);
   const std::string log = p->Log();
   EXPECT_NE(log.find("cannot load backend learned"), std::string::npos) << log;
   EXPECT_NE(log.find("/nonexistent/model"), std::string::npos) << log;
   EXPECT_EQ(log.find("serving on domain"), std::string::npos) << log;
-
-  // A corrupt model directory: a file where the weights should be.
-  const std::string dir = testing::WriteTempFile("corrupt_model", "");
-  auto q = CurbdProcess::Start(120, "config/curbd.yaml", {"--backend", "learned_dense", "--model-dir", dir});
   EXPECT_EQ(q->Wait(30s), 1);
   EXPECT_NE(q->Log().find("cannot load backend learned_dense"), std::string::npos) << q->Log();
+  EXPECT_EQ(q->Log().find("serving on domain"), std::string::npos) << q->Log();
 }
 
 }  // namespace
