@@ -247,11 +247,13 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
         f.d_m = d_poly.Eval(t);
         f.d_dot_mps = d_poly.Eval(t, 1);
         f.d_ddot_mps2 = d_poly.Eval(t, 2);
-        const double road_yaw = ref.HeadingAt(f.s_m);
+        const Vec2 tangent = ref.TangentAt(f.s_m);
         const double v_tangent = f.s_dot_mps * ArcFactor(ref.CurvatureAt(f.s_m), f.d_m);
         const double speed = std::hypot(v_tangent, f.d_dot_mps);
+        // Velocity in the scene frame: v_tangent along the tangent, d' along the normal.
+        const Vec2 velocity = v_tangent * tangent + f.d_dot_mps * Vec2(-tangent.y(), tangent.x());
         // Standing still the path has no direction: keep the last heading.
-        const double yaw = speed > 1e-3 ? WrapNear(road_yaw + std::atan2(f.d_dot_mps, v_tangent)) : previous_yaw;
+        const double yaw = speed > 1e-3 ? std::atan2(velocity.y(), velocity.x()) : previous_yaw;
         previous_yaw = yaw;
         const Vec2 p = ref.ToCartesian({f.s_m, f.d_m});
         c.trajectory.points.push_back({t, p.x(), p.y(), yaw, speed});
@@ -260,7 +262,7 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
           e.id = scene.ego.id;
           e.s_m = f.s_m;
           e.d_m = f.d_m;
-          e.heading_rad = WrapNear(yaw - road_yaw);
+          e.heading_rad = WrapNear(yaw - std::atan2(tangent.y(), tangent.x()));
           e.vs_mps = v_tangent;
           e.vd_mps = f.d_dot_mps;
           e.length_m = scene.ego.length_m;

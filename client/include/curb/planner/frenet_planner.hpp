@@ -118,9 +118,11 @@ class FrenetPlanner {
   /// The target speeds, slowest first.
   std::vector<double> TargetSpeeds() const;
 
-  /// Every candidate for the scene's ego on `road`, with its cost. kInvalidArgument when
-  /// the ego state is not finite; kFailedPrecondition when the road has no usable speed
-  /// limit (not finite or <= 0) or no lanes/edges to place the lateral targets.
+  /// Every candidate for the scene's ego on `road`, with its cost. The start is the ego's
+  /// Frenet state (s, d, ds/dt = vs / (1 - kappa d), d' = vd) with zero accelerations (a
+  /// Scene carries none). kInvalidArgument when the scene fails ValidateScene;
+  /// kFailedPrecondition when the road has no usable speed limit (not finite or <= 0) or no
+  /// lane centres at the ego's s to place the lateral targets.
   Result<std::vector<Candidate>> Candidates(const Scene& scene, const RoadModel& road) const;
 
   /// Generates the candidates, asks `oracle` once (all candidates in one Check call, stop at

@@ -32,7 +32,8 @@ struct TrajectoryOutcome {
 /// the box of another at that time (BoxesOverlap; others placed with AgentAt from their
 /// logged futures; others without a state at that time are left out); off-road when a
 /// corner of the ego box, converted exactly to Frenet, lies left of LeftEdgeD or right of
-/// RightEdgeD at its s. kInvalidArgument for an empty or malformed trajectory or scene.
+/// RightEdgeD at its s. kInvalidArgument for an empty or malformed trajectory or scene
+/// (ValidateTrajectory / ValidateScene); kFailedPrecondition when the road has no edges.
 Result<TrajectoryOutcome> EvaluateOutcome(const Trajectory& planned, const Scene& scene,
                                           const RoadModel& road, const MetricsConfig& config);
 
