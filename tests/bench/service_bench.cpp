@@ -261,7 +261,6 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
     ++masks;
     cv.notify_all();
   });
-  std::this_thread::sleep_for(300ms);
   std::vector<double> lat;
   for (int i = 0; i < std::min(100, requests); ++i) {
     const auto& c = cases[static_cast<size_t>(i) % cases.size()];

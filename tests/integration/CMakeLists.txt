@@ -15,3 +15,7 @@ add_dependencies(curb_integration_service curbd)
 add_test(NAME curb_integration_install
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} 121)
 set_tests_properties(curb_integration_install PROPERTIES LABELS integration TIMEOUT 300)
+
+curb_add_gtest(NAME curb_integration_cli SOURCES cli_test.cpp
+               LIBS curb_test_support curb::planner curb::data LABELS integration)
+add_dependencies(curb_integration_cli curbd curb)

@@ -147,7 +147,6 @@ TEST_F(Service, AMaskArrivesForEveryPublishedScene) {
     cv.notify_all();
   });
   ASSERT_TRUE(sub.ok());
-  std::this_thread::sleep_for(300ms);  // let the new reader be discovered by curbd's writer
   const int n = 25;
   for (int i = 0; i < n; ++i) {
     const auto& c = Cases()[static_cast<size_t>(i * 4)];

@@ -98,7 +98,6 @@ TEST(CycloneInterop, CycloneReadsTheLatchedGridAndDrivableArea) {
     cv.notify_all();
   });
   ASSERT_TRUE(sub.ok());
-  std::this_thread::sleep_for(300ms);
   ASSERT_TRUE((*client)->PublishScene(scene).ok());
   {
     std::unique_lock<std::mutex> lock(mu);

@@ -440,6 +440,13 @@ Result<int> Client::SubscribeDrivableArea(std::function<void(const DrivableMask&
       return reader.status();
     }
     s.area_reader = *reader;
+    // Give discovery a moment so that the next area curbd publishes reaches this reader.
+    const auto until = SteadyClock::now() + s.options.subscribe_match_timeout;
+    fdds::SubscriptionMatchedStatus matched;
+    while (s.area_reader->get_subscription_matched_status(matched) == ReturnCode_t::RETCODE_OK &&
+           matched.current_count == 0 && SteadyClock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
   }
   return id;
 }

@@ -34,6 +34,8 @@ struct ClientOptions {
   /// A reply is awaited until the request's deadline plus this grace, so that the server's own
   /// DEADLINE_EXCEEDED answer (which names the cause) arrives before the client gives up.
   std::chrono::milliseconds deadline_grace{50};
+  /// The first SubscribeDrivableArea waits up to this long for curbd's writer to be matched.
+  std::chrono::milliseconds subscribe_match_timeout{1000};
   /// Size limits applied to the messages the client receives.
   int max_grid_cells = 1 << 20;
   int max_slices = 64;
@@ -97,8 +99,10 @@ class Client {
   /// rt/curb/drivable_area (see SubscribeDrivableArea).
   Status PublishScene(const Scene& scene);
 
-  /// Calls `callback` (on a DDS thread; keep it short) for every drivable area curbd publishes.
-  /// Returns an id for Unsubscribe.
+  /// Calls `callback` (on a DDS thread; keep it short) for every drivable area curbd publishes
+  /// (the latest one at once when curbd has published before: the topic is latched). The first
+  /// call creates the reader and waits up to subscribe_match_timeout for curbd's writer to be
+  /// matched. Returns an id for Unsubscribe.
   Result<int> SubscribeDrivableArea(std::function<void(const DrivableMask&)> callback);
   /// Removes a callback; after it returns the callback is not running and will not run again.
   void Unsubscribe(int subscription_id);
