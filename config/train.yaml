@@ -27,15 +27,18 @@ planner:                      # the paper's planner (same values as config/plann
   metrics: {max_extrapolation_s: 0.5}
 
 vae:
-  arch: {in_channels: 7, rows: 32, cols: 128, patch: 4, channels: [32, 64, 64], latent_dim: 32}
-  epochs: 6
+  arch: {in_channels: 7, rows: 32, cols: 128, patch: 4, channels: [32, 64, 64], latent_dim: 32,
+         # beyond the paper: the reconstruction error is weighted towards the ego's surroundings
+         # (weight 1 + 50 * Gaussian of 2 m x 6 m around the grid centre), see docs/learning.md
+         score_centre_weight: 50.0, score_sigma_rows: 4.0, score_sigma_cols: 12.0}
+  epochs: 4
   batch_size: 64
   learning_rate: 0.001
   beta_cycles: 3              # Fu et al. 2019: M cycles over all steps
   beta_ramp_proportion: 0.5   # R: beta rises linearly over this share of each cycle, then stays
   beta_max: 1.0
   kl_normaliser: 28672.0      # KL / (7*32*128): per-element ELBO weighting
-  ood_quantile: 0.95          # p_th = this quantile of the validation experts' reconstruction RMSE
+  ood_quantile: 0.97          # p_th = this quantile of the validation experts' reconstruction RMSE
 
 figure2:
   gap_m: 1.0                  # the nearest other moved to 1 m in front of the ego's bumper
@@ -44,9 +47,9 @@ figure2:
 
 constraint:
   classifier: {hidden: [64]}
-  max_iterations: 8
+  max_iterations: 6
   min_iterations: 3
-  demos_per_iteration: 300    # seeded random subset of the training demonstrations per iteration
+  demos_per_iteration: 250    # seeded random subset of the training demonstrations per iteration
   steps_per_iteration: 150
   batch_size: 64              # half expert (free), half constrained
   learning_rate: 0.0005
@@ -58,7 +61,7 @@ constraint:
 
 dense:
   arch: {in_channels: 6, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2}
-  epochs: 4
+  epochs: 2
   batch_size: 64
   learning_rate: 0.001
   check_vs_bin_mps: 1.0

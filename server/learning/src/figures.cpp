@@ -135,7 +135,7 @@ Result<std::vector<std::string>> WriteFigures(const FigureOptions& options) {
     CURB_RETURN_IF_ERROR(encoder.Encode(store.expert[ci][0], close, road, grids.data() + per));
     const torch::Tensor x = torch::from_blob(grids.data(), {2, grid::kNumChannels, spec.rows, spec.cols});
     const torch::Tensor recon = net->density->Decode(net->density->Encode(x).mean).contiguous();
-    const torch::Tensor score = model::ReconstructionRmse(x, recon);
+    const torch::Tensor score = net->density->Rmse(x, recon);
     std::vector<float> rec(recon.data_ptr<float>(), recon.data_ptr<float>() + 2 * per);
     std::vector<cv::Mat> rows;
     const char* names[2] = {"expert", "too close"};

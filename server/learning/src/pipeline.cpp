@@ -613,7 +613,8 @@ Status Pipeline::MeasureDense() {
   auto t0 = Clock::now();
   CURB_ASSIGN_OR_RETURN(std::vector<double> g_logits, FreeLogits(model_->constraint, store_, *encoder_, pairs, 128));
   const double g_s = Seconds(t0);
-  CURB_ASSIGN_OR_RETURN(std::vector<double> d_logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64));
+  CURB_ASSIGN_OR_RETURN(std::vector<double> d_logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64,
+                                                                            cfg_.dense.check_vs_bin_mps, 0.5));
   const double th = model_->metadata.free_logit_threshold;
   int both = 0, agree = 0, g_free = 0, d_free = 0;
   for (std::size_t i = 0; i < pairs.size(); ++i) {

@@ -2,6 +2,10 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
+#include <tuple>
+
+#include "curb/model/learned_oracle.hpp"
 
 namespace curb::learning {
 namespace {
@@ -19,7 +23,7 @@ VaeLosses VaeStep(model::ConvVae& vae, torch::optim::Optimizer& optimizer, const
   optimizer.zero_grad();
   const model::LatentGaussian q = vae->Encode(x);
   const torch::Tensor recon = vae->Decode(model::ConvVaeImpl::Sample(q));
-  const torch::Tensor rec = model::ReconstructionRmse(x, recon).mean();
+  const torch::Tensor rec = vae->Rmse(x, recon).mean();
   const torch::Tensor kl = model::KlToStandardNormal(q).mean() / kl_normaliser;
   const torch::Tensor loss = rec + beta * kl;
   loss.backward();
@@ -31,7 +35,7 @@ VaeLosses VaeStep(model::ConvVae& vae, torch::optim::Optimizer& optimizer, const
 VaeLosses VaeEvaluate(model::ConvVae& vae, const torch::Tensor& x, double beta, double kl_normaliser) {
   torch::NoGradGuard no_grad;
   const model::LatentGaussian q = vae->Encode(x);
-  const torch::Tensor rec = model::ReconstructionRmse(x, vae->Decode(q.mean)).mean();
+  const torch::Tensor rec = vae->Rmse(x, vae->Decode(q.mean)).mean();
   const torch::Tensor kl = model::KlToStandardNormal(q).mean() / kl_normaliser;
   return {(rec + beta * kl).item<double>(), rec.item<double>(), kl.item<double>(), beta};
 }
@@ -68,7 +72,7 @@ ConstraintLosses ConstraintStep(model::ConstraintNet& g, torch::optim::Optimizer
     // -ln(1 - y) with y = P(constrained) = sigmoid(-logit): softplus(-logit).
     classification = classification + torch::nn::functional::softplus(-logit).mean();
     ++halves;
-    const torch::Tensor rec = model::ReconstructionRmse(expert, g->vae()->Decode(model::ConvVaeImpl::Sample(q))).mean();
+    const torch::Tensor rec = g->vae()->Rmse(expert, g->vae()->Decode(model::ConvVaeImpl::Sample(q))).mean();
     const torch::Tensor kl = model::KlToStandardNormal(q).mean() / w.kl_normaliser;
     loss = loss + w.reconstruction * rec + w.kl * kl;
     out.reconstruction = rec.item<double>();
@@ -138,23 +142,47 @@ DenseLosses DenseStep(model::DenseNet& dense, torch::optim::Optimizer& optimizer
 
 Result<std::vector<double>> DenseLogits(model::DenseNet& dense, const DemoStore& store,
                                         const grid::GridEncoder& encoder, std::span<const LabelledPair> pairs,
-                                        int batch_size) {
+                                        int batch_size, double vs_bin_mps, double vd_bin_mps) {
   torch::NoGradGuard no_grad;
-  std::vector<double> logits;
-  logits.reserve(pairs.size());
+  // One representative pair (at the bin centres) per (demo, slice, vs bin, vd bin).
+  std::map<std::tuple<int, int, long, long>, std::size_t> groups;
+  std::vector<LabelledPair> reps;
+  std::vector<std::size_t> group_of(pairs.size());
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const LabelledPair& p = pairs[i];
+    const long vs = std::lround(p.ego.vs_mps / vs_bin_mps), vd = std::lround(p.ego.vd_mps / vd_bin_mps);
+    const auto [it, inserted] = groups.emplace(std::make_tuple(p.demo, p.slice, vs, vd), reps.size());
+    if (inserted) {
+      LabelledPair r = p;
+      r.ego.vs_mps = vs * vs_bin_mps;
+      r.ego.vd_mps = vd * vd_bin_mps;
+      reps.push_back(r);
+    }
+    group_of[i] = it->second;
+  }
+  const std::size_t plane = encoder.floats_per_channel();
+  std::vector<float> maps(reps.size() * plane);
   std::vector<float> buffer;
   std::vector<int> cells;
-  const std::size_t plane = encoder.floats_per_channel();
-  for (std::size_t start = 0; start < pairs.size(); start += static_cast<std::size_t>(batch_size)) {
-    const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(batch_size), pairs.size() - start);
+  for (std::size_t start = 0; start < reps.size(); start += static_cast<std::size_t>(batch_size)) {
+    const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(batch_size), reps.size() - start);
     buffer.resize(n * (grid::kNumStateChannels + 2) * plane);
-    CURB_RETURN_IF_ERROR(EncodeDenseSamples(store, encoder, pairs.subspan(start, n), buffer.data(), cells));
-    const torch::Tensor maps = dense->forward(Grids(buffer, n, grid::kNumStateChannels + 2, encoder)).contiguous();
-    const float* p = maps.data_ptr<float>();
-    for (std::size_t i = 0; i < n; ++i) {
-      logits.push_back(cells[i] < 0 ? std::numeric_limits<double>::quiet_NaN()
-                                    : static_cast<double>(p[i * plane + static_cast<std::size_t>(cells[i])]));
-    }
+    CURB_RETURN_IF_ERROR(
+        EncodeDenseSamples(store, encoder, std::span(reps).subspan(start, n), buffer.data(), cells));
+    const torch::Tensor out = dense->forward(Grids(buffer, n, grid::kNumStateChannels + 2, encoder)).contiguous();
+    std::copy_n(out.data_ptr<float>(), n * plane, maps.begin() + static_cast<long>(start * plane));
+  }
+  std::vector<double> logits;
+  logits.reserve(pairs.size());
+  const GridSpec& spec = encoder.config().spec;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const LabelledPair& p = pairs[i];
+    const auto d = static_cast<std::size_t>(p.demo);
+    const FrenetAgentState centre = model::MaskCentreAt(store.ego_now[d], p.slice * encoder.config().slice_dt_s);
+    const auto cell = model::MaskCellOf(spec, centre, p.ego.s_m, p.ego.d_m);
+    logits.push_back(cell ? static_cast<double>(maps[group_of[i] * plane +
+                                                     static_cast<std::size_t>(cell->first * spec.cols + cell->second)])
+                          : std::numeric_limits<double>::quiet_NaN());
   }
   return logits;
 }

@@ -39,6 +39,9 @@ void ReadVaeArchitecture(ConfigReader& reader, VaeArchitecture& arch) {
   reader.Get("patch", arch.patch, 1, 64);
   GetIntList(reader, "channels", arch.channels, 1, 4096);
   reader.Get("latent_dim", arch.latent_dim, 1, 4096);
+  reader.Get("score_centre_weight", arch.score_centre_weight, 0.0, 1000.0);
+  reader.Get("score_sigma_rows", arch.score_sigma_rows, 0.1, 4096.0);
+  reader.Get("score_sigma_cols", arch.score_sigma_cols, 0.1, 4096.0);
 }
 
 void ReadClassifierArchitecture(ConfigReader& reader, ClassifierArchitecture& arch) {
@@ -100,7 +103,9 @@ Status ValidateDenseArchitecture(const DenseArchitecture& arch) {
 std::string ToYaml(const VaeArchitecture& a) {
   std::ostringstream os;
   os << "{in_channels: " << a.in_channels << ", rows: " << a.rows << ", cols: " << a.cols << ", patch: " << a.patch
-     << ", channels: " << IntList(a.channels) << ", latent_dim: " << a.latent_dim << "}";
+     << ", channels: " << IntList(a.channels) << ", latent_dim: " << a.latent_dim
+     << ", score_centre_weight: " << a.score_centre_weight << ", score_sigma_rows: " << a.score_sigma_rows
+     << ", score_sigma_cols: " << a.score_sigma_cols << "}";
   return os.str();
 }
 

@@ -29,6 +29,19 @@ ConvVaeImpl::ConvVaeImpl(const VaeArchitecture& arch) : arch_(arch) {
   }
   dec->push_back(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(ch[0], arch.in_channels, arch.patch).stride(arch.patch)));
   decoder_ = register_module("decoder", dec);
+  if (arch.score_centre_weight > 0.0) {
+    const torch::Tensor r = torch::arange(arch.rows, torch::kFloat).sub(arch.rows / 2.0 - 0.5).view({-1, 1});
+    const torch::Tensor c = torch::arange(arch.cols, torch::kFloat).sub(arch.cols / 2.0 - 0.5).view({1, -1});
+    const torch::Tensor bump = torch::exp(-(r.pow(2) / (2 * arch.score_sigma_rows * arch.score_sigma_rows) +
+                                            c.pow(2) / (2 * arch.score_sigma_cols * arch.score_sigma_cols)));
+    const torch::Tensor w = 1.0 + arch.score_centre_weight * bump;
+    score_weight_ = (w / w.mean()).view({1, 1, arch.rows, arch.cols});
+  }
+}
+
+torch::Tensor ConvVaeImpl::Rmse(const torch::Tensor& x, const torch::Tensor& reconstruction) const {
+  if (!score_weight_.defined()) return ReconstructionRmse(x, reconstruction);
+  return ((x - reconstruction).pow(2) * score_weight_).flatten(1).mean(1).sqrt();
 }
 
 LatentGaussian ConvVaeImpl::Encode(const torch::Tensor& x) {
@@ -55,7 +68,7 @@ torch::Tensor ReconstructionRmse(const torch::Tensor& x, const torch::Tensor& re
 }
 
 torch::Tensor OodScore(ConvVae& vae, const torch::Tensor& x) {
-  return ReconstructionRmse(x, vae->Decode(vae->Encode(x).mean));
+  return vae->Rmse(x, vae->Decode(vae->Encode(x).mean));
 }
 
 ConstraintNetImpl::ConstraintNetImpl(const VaeArchitecture& vae, const ClassifierArchitecture& classifier) {

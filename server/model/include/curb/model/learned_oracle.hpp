@@ -16,7 +16,7 @@
 // outside the map gives kOutsideGrid.
 // DrivableArea (both variants): the dense model's 11 maps in the MaskSlice frame (one batched
 // forward pass, speed planes from the ego's current Frenet velocity), free_probability =
-// 255 * sigmoid(logit); ood_score = the density VAE's reconstruction RMSE of the scene's t_0
+// 255 * sigmoid(logit); ood_score = the density VAE's reconstruction error (ConvVaeImpl::Rmse) of the scene's t_0
 // pair (the ego where it is now: no plan needed), out_of_distribution when above the
 // model's p_th.
 #pragma once

@@ -24,6 +24,12 @@ struct VaeArchitecture {
   int patch = 4;
   std::vector<int> channels = {32, 64, 64};
   int latent_dim = 32;
+  /// Weighting of the reconstruction error (training loss and OOD score): per cell weight
+  /// 1 + score_centre_weight * exp(-(dr^2 / (2 sr^2) + dc^2 / (2 sc^2))) around the grid centre
+  /// (the ego), normalised to mean 1. 0 gives the paper's plain RMSE over the grid.
+  double score_centre_weight = 0.0;
+  double score_sigma_rows = 6.0;   ///< sr, cells.
+  double score_sigma_cols = 16.0;  ///< sc, cells.
 };
 
 /// The fully connected classifier of g on the latent mean: hidden layers (ReLU) then one

@@ -31,6 +31,10 @@ class ConvVaeImpl : public torch::nn::Module {
   torch::Tensor Decode(const torch::Tensor& z);
   /// z = mean + exp(log_var / 2) * eps (eps from torch's generator).
   static torch::Tensor Sample(const LatentGaussian& q);
+  /// Per-sample reconstruction error [N]: sqrt of the mean over all elements of
+  /// w * (x - reconstruction)^2 with the architecture's cell weights w (plain RMSE when
+  /// score_centre_weight = 0).
+  torch::Tensor Rmse(const torch::Tensor& x, const torch::Tensor& reconstruction) const;
 
   const VaeArchitecture& arch() const { return arch_; }
 
@@ -42,17 +46,18 @@ class ConvVaeImpl : public torch::nn::Module {
   torch::nn::Sequential decoder_{nullptr};
   int coarse_rows_ = 0;
   int coarse_cols_ = 0;
+  torch::Tensor score_weight_;  // [1, 1, rows, cols], mean 1; undefined for plain RMSE
 };
 TORCH_MODULE(ConvVae);
 
 /// KL(q(z|x) || N(0, I)) per sample, [N].
 torch::Tensor KlToStandardNormal(const LatentGaussian& q);
 
-/// Per-sample reconstruction RMSE over all elements, [N]: the OOD score of the density model.
+/// Per-sample plain reconstruction RMSE over all elements, [N].
 torch::Tensor ReconstructionRmse(const torch::Tensor& x, const torch::Tensor& reconstruction);
 
 /// The OOD score of pairs [N, C, rows, cols] under a VAE (deterministic: decodes the latent
-/// mean), [N]. Larger = lower density.
+/// mean; ConvVaeImpl::Rmse), [N]. Larger = lower density.
 torch::Tensor OodScore(ConvVae& vae, const torch::Tensor& x);
 
 /// The constraint function g: the VAE plus a fully connected classifier on the latent mean
