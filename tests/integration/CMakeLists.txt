@@ -19,3 +19,7 @@ set_tests_properties(curb_integration_install PROPERTIES LABELS integration TIME
 curb_add_gtest(NAME curb_integration_cli SOURCES cli_test.cpp
                LIBS curb_test_support curb::planner curb::data LABELS integration)
 add_dependencies(curb_integration_cli curbd curb)
+
+curb_add_gtest(NAME curb_integration_learned SOURCES learned_service_test.cpp
+               LIBS curb_test_support curb::client curb::model LABELS integration)
+add_dependencies(curb_integration_learned curbd curb)

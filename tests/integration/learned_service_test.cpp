@@ -1,0 +1,121 @@
+// curbd with the learned backends: its verdicts and masks equal those of the in-process learned
+// oracles on real scenes. The model is models/default when present, else a small model trained
+// once with config/train_ci.yaml on two bundled windows (cached in the build directory).
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include "curb/client/client.hpp"
+#include "curb/model/learned_oracle.hpp"
+#include "curbd_process.hpp"
+
+namespace curb {
+namespace {
+
+using namespace std::chrono_literals;
+
+// A model directory both curbd and this process can load, or "" (with a test failure).
+std::string ModelDir() {
+  const std::string default_dir = std::string(CURB_SOURCE_DIR) + "/models/default";
+  if (std::filesystem::exists(default_dir + "/model.yaml") && model::LoadLearnedOracle(default_dir, "learned").ok()) {
+    return default_dir;
+  }
+  const std::string cached = std::string(CURB_BINARY_DIR) + "/test_models/ci_model";
+  if (std::filesystem::exists(cached + "/model.yaml") && model::LoadLearnedOracle(cached, "learned").ok()) {
+    return cached;
+  }
+  std::filesystem::remove_all(cached);
+  std::filesystem::create_directories(std::filesystem::path(cached).parent_path());
+  const std::string cmd = "cd " + std::string(CURB_SOURCE_DIR) + " && " + std::string(CURB_BINARY_DIR) +
+                          "/bin/curb train --config config/train_ci.yaml --data data/ngsim/us101_crwin_02.csv "
+                          "data/ngsim/us101_crwin_03.csv --out " + cached + " > " + cached + ".log 2>&1";
+  const int rc = std::system(cmd.c_str());
+  EXPECT_EQ(rc, 0) << "curb train failed, see " << cached << ".log";
+  return rc == 0 ? cached : "";
+}
+
+void ExpectSame(const std::vector<TrajectoryVerdict>& remote, const std::vector<TrajectoryVerdict>& local,
+                const std::string& what) {
+  ASSERT_EQ(remote.size(), local.size()) << what;
+  for (size_t i = 0; i < local.size(); ++i) {
+    EXPECT_EQ(remote[i].is_valid, local[i].is_valid) << what << " candidate " << i;
+    EXPECT_EQ(remote[i].first_violation_index, local[i].first_violation_index) << what << " candidate " << i;
+    EXPECT_EQ(remote[i].reason, local[i].reason) << what << " candidate " << i;
+    // Same network, same inputs: the logits agree to float precision.
+    EXPECT_NEAR(remote[i].margin, local[i].margin, 1e-4 * (1.0 + std::abs(local[i].margin))) << what << " " << i;
+  }
+}
+
+TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
+  const std::string model_dir = ModelDir();
+  ASSERT_FALSE(model_dir.empty());
+  auto cases = testing::LoadSceneCases(100);
+  ASSERT_TRUE(cases.ok()) << cases.status().ToString();
+
+  struct Variant {
+    const char* name;
+    int domain;
+    size_t scenes;  // learned_dense checks are slower per request
+  };
+  for (const Variant v : {Variant{"learned", 124, 100}, Variant{"learned_dense", 125, 4}}) {
+    SCOPED_TRACE(v.name);
+    auto server = testing::CurbdProcess::Start(v.domain, "config/curbd.yaml",
+                                               {"--backend", v.name, "--model-dir", model_dir});
+    ASSERT_TRUE(server.ok());
+    client::ClientOptions o;
+    o.domain_id = v.domain;
+    o.profile_file = testing::LoopbackProfile();
+    auto client = client::Client::Create(o);
+    ASSERT_TRUE(client.ok());
+    ASSERT_TRUE((*client)->WaitForServer(60s).ok()) << server->Log();
+    auto local = model::LoadLearnedOracle(model_dir, v.name);
+    ASSERT_TRUE(local.ok()) << local.status().ToString();
+    int valid = 0;
+    int total = 0;
+    for (size_t i = 0; i < v.scenes; ++i) {
+      const auto& c = (*cases)[i];
+      const std::string what = c.window + " vehicle " + std::to_string(c.vehicle_id) + " frame " +
+                               std::to_string(c.frame);
+      auto road = RoadModel::Create(c.scene.road);
+      ASSERT_TRUE(road.ok());
+      auto expected = (*local)->Check(c.scene, *road, c.candidates, CheckOptions{});
+      ASSERT_TRUE(expected.ok()) << what << ": " << expected.status().ToString();
+      auto reply = (*client)->Check(c.scene, c.candidates, 30s);
+      ASSERT_TRUE(reply.ok()) << what << ": " << reply.status().ToString();
+      ExpectSame(reply->verdicts, *expected, what);
+      for (const auto& verdict : reply->verdicts) valid += verdict.is_valid;
+      total += static_cast<int>(reply->verdicts.size());
+    }
+    EXPECT_GT(total, 0);
+    // The drivable area of one scene, through the service and in process.
+    const auto& c = (*cases)[7];
+    auto road = RoadModel::Create(c.scene.road);
+    auto expected = (*local)->DrivableArea(c.scene, *road);
+    ASSERT_TRUE(expected.ok()) << expected.status().ToString();
+    auto mask = (*client)->GetDrivableArea(c.scene, 30s);
+    ASSERT_TRUE(mask.ok()) << mask.status().ToString();
+    ASSERT_EQ(mask->slices.size(), expected->slices.size());
+    for (size_t k = 0; k < mask->slices.size(); ++k) {
+      ASSERT_EQ(mask->slices[k].free_probability.size(), expected->slices[k].free_probability.size());
+      int differing = 0;
+      for (size_t j = 0; j < mask->slices[k].free_probability.size(); ++j) {
+        differing += std::abs(mask->slices[k].free_probability[j] - expected->slices[k].free_probability[j]) > 1;
+      }
+      EXPECT_EQ(differing, 0) << "slice " << k;
+    }
+    EXPECT_NEAR(mask->ood_score, expected->ood_score, 1e-6 * (1.0 + expected->ood_score));
+    EXPECT_EQ(mask->out_of_distribution, expected->out_of_distribution);
+    auto health = (*client)->GetHealth(5s);
+    ASSERT_TRUE(health.ok());
+    EXPECT_EQ(health->backend, v.name);
+    EXPECT_EQ(health->model, model_dir);
+    client->reset();
+    EXPECT_EQ(server->Stop(SIGTERM), 0) << server->Log();
+  }
+}
+
+}  // namespace
+}  // namespace curb
