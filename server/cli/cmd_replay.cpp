@@ -1,7 +1,9 @@
 // `curb replay`: publishes the scenes of one vehicle of a recording on rt/curb/scene, as a
 // planner would, at a fixed rate; counts the drivable areas curbd publishes in return.
-#include <atomic>
 #include <chrono>
+#include <cmath>
+#include <mutex>
+#include <set>
 #include <cstdio>
 #include <limits>
 #include <thread>
@@ -58,8 +60,21 @@ int RunReplay(const std::vector<std::string>& argv) {
 
   auto client = ConnectFromArgs(*args, "curb_replay");
   if (!client.ok()) return Fail(client.status());
-  std::atomic<int> areas{0};
-  auto sub = (*client)->SubscribeDrivableArea([&areas](const DrivableMask&) { ++areas; });
+  // Areas are matched to the published scenes by stamp (the topic is latched: an area of an
+  // earlier run may arrive first and is not counted).
+  std::mutex mu;
+  std::set<long long> published_stamps_ns;
+  int areas = 0;
+  long long last_stamp_ns = std::numeric_limits<long long>::min();
+  bool last_answered = false;
+  const auto to_ns = [](double t_s) { return std::llround(t_s * 1e9); };
+  auto sub = (*client)->SubscribeDrivableArea([&](const DrivableMask& m) {
+    std::lock_guard<std::mutex> lock(mu);
+    const long long ns = to_ns(m.stamp_s);
+    if (published_stamps_ns.count(ns) == 0) return;
+    ++areas;
+    last_answered |= ns == last_stamp_ns;
+  });
   if (!sub.ok()) return Fail(sub.status());
 
   const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -69,6 +84,11 @@ int RunReplay(const std::vector<std::string>& argv) {
   for (long long frame = *from; frame <= *to; ++frame) {
     auto scene = SceneOf(*recording, *vehicle, static_cast<int>(frame));
     if (!scene.ok()) return Fail(scene.status());
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      published_stamps_ns.insert(to_ns(scene->stamp_s));
+      last_stamp_ns = to_ns(scene->stamp_s);
+    }
     const Status st = (*client)->PublishScene(*scene);
     if (!st.ok()) return Fail(st);
     ++published;
@@ -77,8 +97,12 @@ int RunReplay(const std::vector<std::string>& argv) {
   }
   // Give curbd one more period to answer the last scene.
   std::this_thread::sleep_for(std::max(period, std::chrono::steady_clock::duration(std::chrono::milliseconds(500))));
-  std::printf("published %d scenes of vehicle %lld (frames %lld..%lld) at %.1f Hz; received %d drivable areas\n",
-              published, *vehicle, *from, *to, *rate, areas.load());
+  std::lock_guard<std::mutex> lock(mu);
+  // curbd answers the latest scene when it falls behind (one-slot mailbox): fewer areas than
+  // scenes means it dropped some; the last scene is always answered.
+  std::printf("published %d scenes of vehicle %lld (frames %lld..%lld) at %.1f Hz; received %d drivable areas "
+              "for them; last scene answered: %s\n",
+              published, *vehicle, *from, *to, *rate, areas, last_answered ? "yes" : "no");
   return 0;
 }
 

@@ -53,7 +53,9 @@ class Cli : public ::testing::Test {
     recording_.emplace(std::move(rec).value());
   }
   void TearDown() override {
-    if (server_) EXPECT_EQ(server_->Stop(SIGTERM), 0) << server_->Log();
+    if (server_) {
+      EXPECT_EQ(server_->Stop(SIGTERM), 0) << server_->Log();
+    }
   }
   std::string SceneFlags() const {
     return "--data data/ngsim/us101_crwin_02.csv --vehicle " + std::to_string(vehicle_) + " --domain " +
@@ -124,7 +126,12 @@ TEST_F(Cli, ReplayGetsADrivableAreaPerScene) {
                            std::to_string(frame_ + 19) + " --rate 40");
   ASSERT_EQ(r.exit_code, 0) << r.out << server_->Log();
   EXPECT_NE(r.out.find("published 20 scenes"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("received 20 drivable areas"), std::string::npos) << r.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(received (\d+) drivable areas)"))) << r.out;
+  // Latest wins: curbd may drop scenes when it falls behind, but answers the last one.
+  EXPECT_GE(std::stoi(m[1].str()), 1);
+  EXPECT_LE(std::stoi(m[1].str()), 20);
+  EXPECT_NE(r.out.find("last scene answered: yes"), std::string::npos) << r.out;
 }
 
 TEST(CliWithoutServer, CommandsSayUnavailable) {

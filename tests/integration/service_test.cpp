@@ -2,6 +2,9 @@
 // domain (config/fastdds_loopback.xml) and talks to it through curb::client.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
@@ -333,6 +336,36 @@ TEST(Curbd, SigintAlsoExitsZero) {
   c.reset();
   EXPECT_EQ(p->Stop(SIGINT), 0) << p->Log();
   EXPECT_NE(p->Log().find("received SIGINT"), std::string::npos);
+}
+
+TEST(Curbd, NotifiesSystemdWhenReady) {
+  // A NOTIFY_SOCKET as systemd provides it: curbd sends READY=1 once it serves.
+  const std::string path = testing::WriteTempFile("notify.sock", "");
+  unlink(path.c_str());
+  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::snprintf(addr.sun_path, sizeof(addr.sun_path), "%s", path.c_str());
+  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+  timeval tv{20, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  setenv("NOTIFY_SOCKET", path.c_str(), 1);
+  auto p = CurbdProcess::Start(126);
+  unsetenv("NOTIFY_SOCKET");
+  ASSERT_TRUE(p.ok());
+  char buf[512] = {};
+  const ssize_t n = recv(fd, buf, sizeof(buf) - 1, 0);
+  ASSERT_GT(n, 0) << p->Log();
+  const std::string msg(buf, static_cast<size_t>(n));
+  EXPECT_NE(msg.find("READY=1"), std::string::npos) << msg;
+  EXPECT_NE(p->Log().find("active on domain 126"), std::string::npos) << p->Log();
+  EXPECT_EQ(p->Stop(SIGTERM), 0);
+  const ssize_t m = recv(fd, buf, sizeof(buf) - 1, 0);
+  ASSERT_GT(m, 0);
+  EXPECT_NE(std::string(buf, static_cast<size_t>(m)).find("STOPPING=1"), std::string::npos);
+  close(fd);
+  unlink(path.c_str());
 }
 
 TEST(Curbd, WithoutServerTheClientSaysUnavailable) {

@@ -10,9 +10,11 @@
 // Exit codes: 0 clean shutdown, 1 configuration/model/DDS error, 2 usage error.
 #include <signal.h>
 #include <systemd/sd-daemon.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
+#include <cerrno>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -72,6 +74,34 @@ bool ParseFlags(int argc, char** argv, Flags* f, std::string* error) {
   return true;
 }
 
+// SIGTERM/SIGINT: the handler (on whatever thread the kernel picks; libraries such as OpenBLAS
+// start threads before main) writes the signal number to a pipe that main waits on.
+int g_signal_pipe[2] = {-1, -1};
+
+extern "C" void OnSignal(int sig) {
+  const unsigned char b = static_cast<unsigned char>(sig);
+  const ssize_t ignored = write(g_signal_pipe[1], &b, 1);
+  (void)ignored;
+}
+
+bool InstallSignalHandlers() {
+  if (pipe(g_signal_pipe) != 0) return false;
+  struct sigaction sa {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  return sigaction(SIGTERM, &sa, nullptr) == 0 && sigaction(SIGINT, &sa, nullptr) == 0;
+}
+
+int WaitForSignal() {
+  unsigned char b = 0;
+  for (;;) {
+    const ssize_t n = read(g_signal_pipe[0], &b, 1);
+    if (n == 1) return b;
+    if (n < 0 && errno != EINTR) return SIGTERM;
+  }
+}
+
 int Fail(const std::string& message) {
   std::fprintf(stderr, "curbd: %s\n", message.c_str());
   return 1;
@@ -80,13 +110,7 @@ int Fail(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Signals are taken synchronously by sigwait below; block them before any thread exists so
-  // that every thread (Fast DDS's included) inherits the mask.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  if (!InstallSignalHandlers()) return Fail(std::string("cannot install signal handlers: ") + std::strerror(errno));
 
   Flags flags;
   std::string error;
@@ -161,8 +185,7 @@ int main(int argc, char** argv) {
   sd_notifyf(0, "READY=1\nSTATUS=serving %s on domain %d", config.backend.c_str(), config.domain_id);
 
   // ---- serve until a signal -------------------------------------------------------------
-  int sig = 0;
-  sigwait(&signals, &sig);
+  const int sig = WaitForSignal();
   LogInfo("curbd", std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down");
   sd_notify(0, "STOPPING=1");
   (*server)->Stop();

@@ -1,3 +1,3 @@
 # Unit tests of the interfaces and the conversion layer (no DDS participant).
-curb_add_gtest(NAME curb_unit_msgs SOURCES convert_test.cpp msg2idl_test.cpp LIBS curb::msgs LABELS unit)
+curb_add_gtest(NAME curb_unit_msgs SOURCES convert_test.cpp msg2idl_test.cpp profile_test.cpp LIBS curb::msgs LABELS unit)
 add_dependencies(curb_unit_msgs curb_msg2idl)
