@@ -234,22 +234,30 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
   o.domain_id = domain;
   o.profile_file = curb::testing::LoopbackProfile();
   auto client = curb::client::Client::Create(o);
-  if (!client.ok() || !(*client)->WaitForServer(60s).ok()) {
+  if (!client.ok()) {
+    r.error = client.status().ToString();
+    return r;
+  }
+  bool up = false;
+  for (int i = 0; i < 60 && !up && server->Running(); ++i) up = (*client)->WaitForServer(1s).ok();
+  if (!up) {
     r.error = "curbd did not come up: " + server->Log();
     return r;
   }
   std::vector<std::vector<curb::Trajectory>> sliced;
   for (const auto& c : cases) sliced.push_back(AtSlices(c.candidates));
   // 1. check round trip.
+  // At most `requests` requests and about 20 s per backend (learned_dense checks take ~1 s).
   std::vector<double> ms;
-  for (int i = 0; i < requests + 10; ++i) {
+  const auto budget_end = Clock::now() + 20s;
+  for (int i = 0; i < requests + 10 && Clock::now() < budget_end; ++i) {
     const size_t k = static_cast<size_t>(i) % cases.size();
     auto reply = (*client)->Check(cases[k].scene, sliced[k], 5s);
     if (!reply.ok()) {
       r.error = reply.status().ToString();
       break;
     }
-    if (i >= 10) ms.push_back(reply->round_trip_s * 1e3);
+    if (i >= 3) ms.push_back(reply->round_trip_s * 1e3);
   }
   r.check = Summarise(ms);
   // 2. scene -> mask latency, one scene at a time.
@@ -262,7 +270,8 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
     cv.notify_all();
   });
   std::vector<double> lat;
-  for (int i = 0; i < std::min(100, requests); ++i) {
+  const auto mask_budget_end = Clock::now() + 10s;
+  for (int i = 0; i < std::min(100, requests) && Clock::now() < mask_budget_end; ++i) {
     const auto& c = cases[static_cast<size_t>(i) % cases.size()];
     int target;
     {

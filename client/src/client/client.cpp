@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <unistd.h>
 
 #include "curb/msgs/convert.hpp"
 #include "curb/msgs/participant.hpp"
@@ -215,10 +216,12 @@ struct Client::Impl {
   bool stopping = false;
   std::thread reaper;
 
+  // "<name>-<pid>.<client number in this process>-<request number>": unique on the host.
   std::string NextId() {
-    return options.name + "-" + std::to_string(reinterpret_cast<std::uintptr_t>(this) & 0xffffff) + "-" +
+    return options.name + "-" + std::to_string(getpid()) + "." + std::to_string(instance) + "-" +
            std::to_string(next_request++);
   }
+  int instance = 0;
 
   SteadyClock::time_point GiveUp(std::chrono::nanoseconds timeout) const {
     return SteadyClock::now() + timeout + options.deadline_grace;
@@ -290,6 +293,8 @@ Result<std::unique_ptr<Client>> Client::Create(const ClientOptions& options) {
   std::unique_ptr<Client> client(new Client());
   client->impl_ = std::make_unique<Impl>();
   Impl& s = *client->impl_;
+  static std::atomic<int> instances{0};
+  s.instance = ++instances;
   s.options = options;
   s.limits.max_grid_cells = options.max_grid_cells;
   s.limits.max_slices = options.max_slices;

@@ -262,7 +262,7 @@ struct DdsServer::Impl {
       }
       const auto received = Clock::now();
       const auto deadline = DeadlineOf(req->deadline(), received);
-      const bool queued = pool->TryPush([this, req, id, received, deadline, is_check](int worker) {
+      const bool queued = pool->TryPush([this, req, id, received, deadline](int worker) {
         if constexpr (std::is_same_v<Request, CheckRequest>) {
           HandleCheck(worker, *req, id, received, deadline);
         } else {

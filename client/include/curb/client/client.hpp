@@ -99,7 +99,8 @@ class Client {
   /// rt/curb/drivable_area (see SubscribeDrivableArea).
   Status PublishScene(const Scene& scene);
 
-  /// Calls `callback` (on a DDS thread; keep it short) for every drivable area curbd publishes
+  /// Calls `callback` (on a DDS thread; keep it short and do not call Unsubscribe from it) for
+  /// every drivable area curbd publishes
   /// (the latest one at once when curbd has published before: the topic is latched). The first
   /// call creates the reader and waits up to subscribe_match_timeout for curbd's writer to be
   /// matched. Returns an id for Unsubscribe.
