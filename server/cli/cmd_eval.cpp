@@ -4,12 +4,16 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "dds_options.hpp"
 #include "curb/learning/evaluation.hpp"
 
 namespace curb::cli {
 
 int RunEval(const std::vector<std::string>& argv) {
-  auto args = Args::Parse(argv, {"model", "data", "json", "frame-stride", "max-demos", "rule-config"});
+  std::vector<std::string> flags = {"model", "data", "json", "frame-stride", "max-demos", "rule-config",
+                                    "curbd-deadline-ms"};
+  for (const auto& f : DdsFlags()) flags.push_back(f);
+  auto args = Args::Parse(argv, flags, {"curbd"});
   if (!args.ok()) {
     std::fprintf(stderr, "curb eval: %s\n", args.status().ToString().c_str());
     return 2;
@@ -22,7 +26,9 @@ int RunEval(const std::vector<std::string>& argv) {
   if (!model.ok() || !json.ok() || data.empty() || !stride.ok() || !max_demos.ok()) {
     std::fprintf(stderr,
                  "curb eval: usage: curb eval --model DIR --data FILE... --json OUT [--frame-stride N] "
-                 "[--max-demos N] [--rule-config FILE]\n");
+                 "[--max-demos N] [--rule-config FILE]\n"
+                 "                 [--curbd [--curbd-deadline-ms MS] [DDS flags]]\n"
+                 "  --curbd  also plan through a running curbd (curb::client::RemoteOracle): method \"curbd\"\n");
     if (!stride.ok()) std::fprintf(stderr, "curb eval: %s\n", stride.status().ToString().c_str());
     if (!max_demos.ok()) std::fprintf(stderr, "curb eval: %s\n", max_demos.status().ToString().c_str());
     return 2;
@@ -44,6 +50,21 @@ int RunEval(const std::vector<std::string>& argv) {
       return 2;
     }
     options.rule_based = *rule;
+  }
+  if (args->Has("curbd")) {
+    auto deadline_ms = args->Integer("curbd-deadline-ms", 5000, 1, 3600000);
+    if (!deadline_ms.ok()) {
+      std::fprintf(stderr, "curb eval: %s\n", deadline_ms.status().ToString().c_str());
+      return 2;
+    }
+    auto client = ConnectFromArgs(*args, "curb_eval");
+    if (!client.ok()) {
+      std::fprintf(stderr, "curb eval: curbd: %s\n", client.status().ToString().c_str());
+      return 1;
+    }
+    options.extra_oracles.emplace_back(
+        "curbd", std::make_shared<client::RemoteOracle>(std::shared_ptr<client::Client>(std::move(*client)),
+                                                        std::chrono::milliseconds(*deadline_ms)));
   }
   auto report = learning::RunEvaluation(options);
   if (!report.ok()) {

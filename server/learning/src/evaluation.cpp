@@ -35,7 +35,7 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   CURB_ASSIGN_OR_RETURN(model::ModelMetadata md, model::ReadModelMetadata(options.model_dir));
   CURB_ASSIGN_OR_RETURN(TrainConfig train, ParseTrainConfig(md.training_config, options.model_dir + "/model.yaml: training_config"));
   CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(train.planner));
-  std::vector<std::pair<std::string, std::unique_ptr<ConstraintOracle>>> oracles;
+  std::vector<std::pair<std::string, std::shared_ptr<ConstraintOracle>>> oracles;
   for (const char* variant : {"learned", "learned_dense"}) {
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> o,
                           model::LoadLearnedOracle(options.model_dir, variant, train.grid));
@@ -44,6 +44,7 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   CURB_ASSIGN_OR_RETURN(RuleBasedOracle rule, RuleBasedOracle::Create(options.rule_based));
   oracles.emplace_back("rule_based", std::make_unique<RuleBasedOracle>(std::move(rule)));
   oracles.emplace_back("unconstrained", std::make_unique<UnconstrainedOracle>());
+  for (const auto& extra : options.extra_oracles) oracles.push_back(extra);
 
   DemonstrationConfig dc = MakeDemonstrationConfig(train);
   dc.frame_stride = options.frame_stride;

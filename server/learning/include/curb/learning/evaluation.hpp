@@ -6,6 +6,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,9 @@ struct EvalOptions {
   int frame_stride = 1;           ///< Every n-th frame starts a demonstration (1 = every one).
   int max_demos = 0;              ///< Stop after this many demonstrations (0 = all).
   RuleBasedConfig rule_based;     ///< The baseline's config.
+  /// Further oracles planned in the same run, after the built-in ones and before "human",
+  /// e.g. {"curbd", a curb::client::RemoteOracle}: the same planner driven through the server.
+  std::vector<std::pair<std::string, std::shared_ptr<ConstraintOracle>>> extra_oracles;
   std::function<void(const std::string&)> log;  ///< Progress lines (stdout when empty).
 };
 
@@ -35,7 +39,7 @@ struct MethodResult {
 
 /// The whole evaluation.
 struct EvalReport {
-  std::vector<MethodResult> methods;  ///< learned, learned_dense, rule_based, unconstrained, human.
+  std::vector<MethodResult> methods;  ///< learned, learned_dense, rule_based, unconstrained, extras, human.
   std::vector<std::string> windows;
   int demonstrations = 0;
   int skipped = 0;                    ///< Demonstrations the planner could not set up (no lanes ...).
