@@ -58,10 +58,13 @@ constraint:
   rate_tolerance_pct: 0.5
   label_tolerance: 0.2
   obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
+  label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
+  expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
 
 dense:
   arch: {in_channels: 6, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2}
   epochs: 2
   batch_size: 64
   learning_rate: 0.001
-  check_vs_bin_mps: 1.0
+  check_vs_bin_mps: 1.0         # vs bin when measuring the dense model's agreement with g
+  expert_free_quantile: 0.0

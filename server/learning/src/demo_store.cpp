@@ -136,7 +136,8 @@ std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::s
         }
       }
       if (!placed) {
-        const double beyond = 0.5 + 2.5 * unit(rng) + 0.5 * ex.width_m;
+        // A corner of the footprint 0.3-3.3 m beyond the edge (the centre may still be inside).
+        const double beyond = 0.3 + 3.0 * unit(rng) - 0.5 * ex.width_m;
         p.ego.d_m = unit(rng) < 0.5 ? road.LeftEdgeD(ex.s_m) + beyond : road.RightEdgeD(ex.s_m) - beyond;
       }
       out.push_back(p);

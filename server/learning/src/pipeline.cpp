@@ -157,6 +157,7 @@ class Pipeline {
   Status RunAlgorithm1();
   Status TrainDense();
   Status MeasureDense();
+  Status CalibrateThresholds(bool dense);
 
   const TrainConfig& cfg_;
   const TrainOptions& opt_;
@@ -407,6 +408,7 @@ Status Pipeline::RunAlgorithm1() {
     ConstraintOracle& oracle = it == 0 ? static_cast<ConstraintOracle&>(unconstrained) : *learned;
     MetricsAccumulator metrics;
     std::vector<LabelledPair> planned;
+    std::vector<char> violating;  // the pair collides or leaves the road (metrics at that slice)
     int planner_errors = 0;
     std::string first_error;
     for (std::size_t j = 0; j < subset.size(); ++j) {
@@ -436,6 +438,19 @@ Status Pipeline::RunAlgorithm1() {
         p.source = PairSource::kPlanner;
         p.iteration = it + 1;
         planned.push_back(p);
+        bool bad = false;
+        if (gc.label_metric_violations && outcome.ok() && (outcome->collision || outcome->off_road)) {
+          const double t = static_cast<double>(k) * cfg_.grid.slice_dt_s;
+          for (const TrajectoryPoint& pt : c.trajectory.points) {
+            if (std::abs(pt.t_s - t) > 1e-6) continue;
+            Trajectory single;
+            single.points.push_back(pt);
+            auto o = EvaluateOutcome(single, demo.scene, store_.road(d), cfg_.planner.metrics);
+            bad = o.ok() && (o->collision || o->off_road);
+            break;
+          }
+        }
+        violating.push_back(bad ? 1 : 0);
       }
       if ((j + 1) % std::max<std::size_t>(1, subset.size() / 4) == 0 && j + 1 < subset.size()) {
         Log(Fmt("[alg1] iteration %d: planned %zu/%zu demonstrations (%.1f/s)", it + 1, j + 1, subset.size(),
@@ -447,13 +462,23 @@ Status Pipeline::RunAlgorithm1() {
               first_error.c_str()));
     }
     CURB_ASSIGN_OR_RETURN(std::vector<double> scores, ScorePairs(model_->density, store_, *encoder_, planned, 128));
-    int added = 0;
+    int added = 0, added_metric = 0;
     for (std::size_t i = 0; i < planned.size(); ++i) {
       if (scores[i] > ck_.ood_threshold) {  // p < p_th: low density -> constrained
         constrained_.push_back(planned[i]);
         ++added;
+      } else if (violating[i]) {  // beyond the paper: a collision / off-road pair of ordinary density
+        planned[i].source = PairSource::kObvious;
+        constrained_.push_back(planned[i]);
+        ++added_metric;
       }
     }
+    if (gc.label_metric_violations) {
+      Log(Fmt("[alg1] iteration %d: %d of the new constrained labels have p < p_th, %d more collide or leave the "
+              "road with p >= p_th (beyond the paper)",
+              it + 1, added, added_metric));
+    }
+    added += added_metric;
     const EvalSummary sum = metrics.Summary();
     const double plan_s = Seconds(it_start);
     // Update g.
@@ -587,6 +612,40 @@ Status Pipeline::TrainDense() {
   return Status::Ok();
 }
 
+// Lowers the free-logit threshold of g (or of the dense model) to the configured quantile of
+// the validation experts' logits (never above 0).
+Status Pipeline::CalibrateThresholds(bool dense) {
+  const double q = dense ? cfg_.dense.expert_free_quantile : cfg_.constraint.expert_free_quantile;
+  std::mt19937_64 rng(SeedFor(cfg_.seed, 7, dense ? 1 : 0));
+  std::vector<LabelledPair> pairs = val_experts_;
+  std::shuffle(pairs.begin(), pairs.end(), rng);
+  pairs.resize(std::min<std::size_t>(pairs.size(), 6000));
+  std::vector<double> logits;
+  if (dense) {
+    CURB_ASSIGN_OR_RETURN(logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64, cfg_.dense.check_vs_bin_mps, 0.0));
+    logits.erase(std::remove_if(logits.begin(), logits.end(), [](double v) { return std::isnan(v); }), logits.end());
+  } else {
+    CURB_ASSIGN_OR_RETURN(logits, FreeLogits(model_->constraint, store_, *encoder_, pairs, 128));
+  }
+  const double threshold = q > 0.0 ? std::min(0.0, Quantile(logits, q)) : 0.0;
+  const double free_pct =
+      logits.empty() ? 0.0
+                     : 100.0 * std::count_if(logits.begin(), logits.end(), [&](double v) { return v >= threshold; }) /
+                           logits.size();
+  const double free_at_0 =
+      logits.empty() ? 0.0
+                     : 100.0 * std::count_if(logits.begin(), logits.end(), [](double v) { return v >= 0.0; }) /
+                           logits.size();
+  const std::string name = dense ? "dense" : "g";
+  ck_.reports[name + "_free_logit_threshold"] = threshold;
+  ck_.reports[name + "_validation_expert_free_pct"] = free_pct;
+  ck_.reports[name + "_validation_expert_free_pct_at_0"] = free_at_0;
+  (dense ? model_->metadata.dense_free_logit_threshold : model_->metadata.free_logit_threshold) = threshold;
+  Log(Fmt("[%s] validation expert pairs free: %.2f%% at logit 0; threshold %.3f (quantile %.4f) -> %.2f%% free (%zu pairs)",
+          name.c_str(), free_at_0, threshold, q, free_pct, logits.size()));
+  return Status::Ok();
+}
+
 // Agreement of the dense model with g on validation pairs (the experts' and every candidate
 // of a seeded subset of validation demonstrations), and the speed of both.
 Status Pipeline::MeasureDense() {
@@ -614,13 +673,14 @@ Status Pipeline::MeasureDense() {
   CURB_ASSIGN_OR_RETURN(std::vector<double> g_logits, FreeLogits(model_->constraint, store_, *encoder_, pairs, 128));
   const double g_s = Seconds(t0);
   CURB_ASSIGN_OR_RETURN(std::vector<double> d_logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64,
-                                                                            cfg_.dense.check_vs_bin_mps, 0.5));
+                                                                            cfg_.dense.check_vs_bin_mps, 0.0));
   const double th = model_->metadata.free_logit_threshold;
+  const double dth = model_->metadata.dense_free_logit_threshold;
   int both = 0, agree = 0, g_free = 0, d_free = 0;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     if (std::isnan(d_logits[i])) continue;
     ++both;
-    const bool gf = g_logits[i] >= th, df = d_logits[i] >= th;
+    const bool gf = g_logits[i] >= th, df = d_logits[i] >= dth;
     g_free += gf;
     d_free += df;
     agree += gf == df;
@@ -706,14 +766,20 @@ Result<TrainSummary> Pipeline::Run() {
     CURB_RETURN_IF_ERROR(SaveCheckpoint(nullptr));
   }
   model_->metadata.ood_threshold = ck_.ood_threshold;
+  if (ck_.reports.count("g_free_logit_threshold")) model_->metadata.free_logit_threshold = ck_.reports["g_free_logit_threshold"];
+  if (ck_.reports.count("dense_free_logit_threshold")) {
+    model_->metadata.dense_free_logit_threshold = ck_.reports["dense_free_logit_threshold"];
+  }
   if (ck_.phase == kPhaseConstraint) {
     CURB_RETURN_IF_ERROR(RunAlgorithm1());
+    CURB_RETURN_IF_ERROR(CalibrateThresholds(false));
     ck_.phase = kPhaseDense;
     ck_.step = 0;
     CURB_RETURN_IF_ERROR(SaveCheckpoint(nullptr));
   }
   if (ck_.phase == kPhaseDense) {
     CURB_RETURN_IF_ERROR(TrainDense());
+    CURB_RETURN_IF_ERROR(CalibrateThresholds(true));
     CURB_RETURN_IF_ERROR(MeasureDense());
     ck_.phase = kPhaseDone;
     ck_.step = 0;

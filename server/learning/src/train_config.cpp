@@ -47,6 +47,8 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("rate_tolerance_pct", c.constraint.rate_tolerance_pct, 0.0, 100.0);
     g.Get("label_tolerance", c.constraint.label_tolerance, 0.0, 1000.0);
     g.Get("obvious_per_demo", c.constraint.obvious_per_demo, 0, 100);
+    g.Get("label_metric_violations", c.constraint.label_metric_violations);
+    g.Get("expert_free_quantile", c.constraint.expert_free_quantile, 0.0, 0.5);
   });
   r.Section("dense", [&](ConfigReader& d) {
     d.Section("arch", [&](ConfigReader& a) { model::ReadDenseArchitecture(a, c.dense.arch); });
@@ -54,6 +56,7 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     d.Get("batch_size", c.dense.batch_size, 1, 4096);
     d.Get("learning_rate", c.dense.learning_rate, 1e-7, 1.0);
     d.Get("check_vs_bin_mps", c.dense.check_vs_bin_mps, 0.01, 30.0);
+    d.Get("expert_free_quantile", c.dense.expert_free_quantile, 0.0, 0.5);
   });
   if (c.constraint.min_iterations > c.constraint.max_iterations) {
     r.Fail("constraint", "min_iterations must not exceed max_iterations");

@@ -150,7 +150,8 @@ Result<std::vector<double>> DenseLogits(model::DenseNet& dense, const DemoStore&
   std::vector<std::size_t> group_of(pairs.size());
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const LabelledPair& p = pairs[i];
-    const long vs = std::lround(p.ego.vs_mps / vs_bin_mps), vd = std::lround(p.ego.vd_mps / vd_bin_mps);
+    const long vs = std::lround(p.ego.vs_mps / vs_bin_mps);
+    const long vd = vd_bin_mps > 0 ? std::lround(p.ego.vd_mps / vd_bin_mps) : 0L;
     const auto [it, inserted] = groups.emplace(std::make_tuple(p.demo, p.slice, vs, vd), reps.size());
     if (inserted) {
       LabelledPair r = p;

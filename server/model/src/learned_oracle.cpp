@@ -122,7 +122,8 @@ class LearnedOracle final : public ConstraintOracle {
       CURB_RETURN_IF_ERROR(DenseLogits(scene, poses, others, road, logits));
     }
     // Poses are grouped by trajectory and ordered by slice.
-    const double threshold = model_->metadata.free_logit_threshold;
+    const double threshold = variant_ == "learned" ? model_->metadata.free_logit_threshold
+                                                   : model_->metadata.dense_free_logit_threshold;
     std::vector<double> margin(trajectories.size(), std::numeric_limits<double>::infinity());
     for (std::size_t p = 0; p < poses.size(); ++p) {
       const SlicePose& sp = poses[p];
@@ -203,7 +204,7 @@ class LearnedOracle final : public ConstraintOracle {
         continue;
       }
       const Key key{sp.slice, std::lround(sp.ego.vs_mps / options_.dense_vs_bin_mps),
-                    std::lround(sp.ego.vd_mps / options_.dense_vd_bin_mps)};
+                    options_.dense_vd_bin_mps > 0 ? std::lround(sp.ego.vd_mps / options_.dense_vd_bin_mps) : 0L};
       const auto it = maps.emplace(key, static_cast<int>(maps.size())).first;
       lookup[p] = {it->second, *cell};
     }
@@ -251,7 +252,7 @@ class LearnedOracle final : public ConstraintOracle {
     }
     const torch::Tensor x =
         torch::from_blob(buffer.data(), {static_cast<long>(n), grid::kNumStateChannels + 2, rows(), cols()});
-    const torch::Tensor prob = torch::sigmoid(model_->dense->forward(x) - model_->metadata.free_logit_threshold)
+    const torch::Tensor prob = torch::sigmoid(model_->dense->forward(x) - model_->metadata.dense_free_logit_threshold)
                                    .mul(255.0)
                                    .round()
                                    .to(torch::kUInt8)
@@ -346,8 +347,8 @@ Result<std::unique_ptr<ConstraintOracle>> MakeLearnedOracle(std::shared_ptr<Lear
   if (!model || !model->constraint || !model->dense || !model->density) {
     return FailedPreconditionError("learned oracle: the model has no networks");
   }
-  if (options.batch_size < 1 || !(options.dense_vs_bin_mps > 0) || !(options.dense_vd_bin_mps > 0)) {
-    return InvalidArgumentError("learned oracle: batch_size and speed bins must be positive");
+  if (options.batch_size < 1 || !(options.dense_vs_bin_mps > 0) || !(options.dense_vd_bin_mps >= 0)) {
+    return InvalidArgumentError("learned oracle: batch_size and the vs bin must be positive, the vd bin >= 0");
   }
   CURB_RETURN_IF_ERROR(CheckCompatible(model->metadata, ExpectedInputsFor(grid)));
   CURB_ASSIGN_OR_RETURN(grid::GridEncoder encoder, grid::GridEncoder::Create(grid));

@@ -168,7 +168,8 @@ Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
   out << YAML::Key << "dense" << YAML::Value << YAML::Load(ToYaml(md.dense));
   out << YAML::Key << "thresholds" << YAML::Value << YAML::BeginMap << YAML::Key << "ood_score" << YAML::Value
       << md.ood_threshold << YAML::Key << "ood_quantile" << YAML::Value << md.ood_quantile << YAML::Key
-      << "free_logit" << YAML::Value << md.free_logit_threshold << YAML::EndMap;
+      << "free_logit" << YAML::Value << md.free_logit_threshold << YAML::Key << "dense_free_logit" << YAML::Value
+      << md.dense_free_logit_threshold << YAML::EndMap;
   out << YAML::Key << "data_fingerprint" << YAML::Value << md.data_fingerprint;
   out << YAML::Key << "data_files" << YAML::Value << YAML::BeginSeq;
   for (const auto& f : md.data_files) {
@@ -253,8 +254,9 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
       md.ood_threshold = t["ood_score"].as<double>();
       md.ood_quantile = t["ood_quantile"].as<double>();
       md.free_logit_threshold = t["free_logit"].as<double>();
+      md.dense_free_logit_threshold = t["dense_free_logit"].as<double>();
     } catch (const YAML::Exception&) {
-      r.Fail("thresholds", "expected {ood_score, ood_quantile, free_logit}");
+      r.Fail("thresholds", "expected {ood_score, ood_quantile, free_logit, dense_free_logit}");
     }
     if (!std::isfinite(md.ood_threshold) || md.ood_threshold <= 0.0) {
       r.Fail("thresholds.ood_score", "must be a positive finite number");

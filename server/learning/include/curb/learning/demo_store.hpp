@@ -77,7 +77,8 @@ Status EncodeDenseSamples(const DemoStore& store, const grid::GridEncoder& encod
 
 /// Beyond the paper: `per_demo` physically obvious constrained pairs per demonstration, at
 /// random slices 1..n-1: alternately the ego centred (with some jitter) on another vehicle
-/// within the grid, and the ego 0.5-3 m beyond the left or right road edge. Seeded.
+/// within the grid, and the ego with a footprint corner 0.3-3.3 m beyond the left or right road
+/// edge. Seeded.
 std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::span<const int> demos, int per_demo,
                                                   std::mt19937_64& rng);
 

@@ -63,6 +63,13 @@ struct ConstraintTrainConfig {
   /// Beyond the paper: add physically obvious constrained pairs (the ego placed onto another
   /// vehicle or beyond a road edge), this many per training demonstration (0 = off).
   int obvious_per_demo = 2;
+  /// Beyond the paper: planner pairs that collide with a logged vehicle or leave the road
+  /// (EvaluateOutcome at that slice) are labelled constrained whatever their density.
+  bool label_metric_violations = true;
+  /// Beyond the paper: after training, the free-logit threshold is lowered (never raised
+  /// above 0) to this quantile of the validation experts' logits, so that at least
+  /// 1 - quantile of the experts' pairs are free (0 = keep the threshold at 0).
+  double expert_free_quantile = 0.0;
 };
 
 /// The dense drivable-area model (beyond the paper).
@@ -71,8 +78,11 @@ struct DenseTrainConfig {
   int epochs = 4;
   int batch_size = 64;
   double learning_rate = 1e-3;
-  /// Speed bins of the dense Check (m/s): candidate pairs share a map per slice and bin.
-  double check_vs_bin_mps = 1.0;
+  /// vs bin (m/s) used when measuring the dense model's agreement with g: candidate pairs
+  /// share a map per slice and bin (vd = 0), as in the learned_dense oracle's Check.
+  double check_vs_bin_mps = 2.0;
+  /// As ConstraintTrainConfig::expert_free_quantile, for the dense model's threshold.
+  double expert_free_quantile = 0.0;
 };
 
 /// Everything of config/train.yaml.

@@ -75,9 +75,10 @@ DenseLosses DenseStep(model::DenseNet& dense, torch::optim::Optimizer& optimizer
 
 /// The dense model's logit at each pair's target cell (NaN when the ego lies outside its
 /// slice's mask). As in the learned_dense oracle's Check, pairs of one demonstration and
-/// slice whose vs and vd round to the same bins share one map computed at the bin centres.
+/// slice whose vs and vd round to the same bins share one map computed at the bin centres
+/// (vd_bin_mps = 0: vd = 0 in every map).
 Result<std::vector<double>> DenseLogits(model::DenseNet& dense, const DemoStore& store,
                                         const grid::GridEncoder& encoder, std::span<const LabelledPair> pairs,
-                                        int batch_size, double vs_bin_mps = 1.0, double vd_bin_mps = 0.5);
+                                        int batch_size, double vs_bin_mps = 2.0, double vd_bin_mps = 0.0);
 
 }  // namespace curb::learning

@@ -11,9 +11,10 @@
 // time (shorter than the slice step or outside 0..5 s) get kOutsideGrid; malformed ones
 // (empty, NaN, non-increasing t) kInvalidInput.
 // Check ("learned_dense"): the same slices, but each pair is looked up in the dense model's
-// map of its slice (MaskSlice frame; the ego's speed planes of the map are the pair's vs and
-// vd rounded to the configured bins, so pairs of similar speed share one map); an ego centre
-// outside the map gives kOutsideGrid.
+// map of its slice (MaskSlice frame; the ego's speed planes of the map are the pair's vs
+// rounded to the configured bin and vd = 0 by default, so pairs of similar speed share one
+// map: ~10 maps per slice for the planner's 91 candidates); an ego centre outside the map
+// gives kOutsideGrid.
 // DrivableArea (both variants): the dense model's 11 maps in the MaskSlice frame (one batched
 // forward pass, speed planes from the ego's current Frenet velocity), free_probability =
 // 255 * sigmoid(logit); ood_score = the density VAE's reconstruction error (ConvVaeImpl::Rmse) of the scene's t_0
@@ -47,8 +48,9 @@ ExpectedInputs ExpectedInputsFor(const grid::GridConfig& grid);
 /// Tuning of the learned oracles.
 struct LearnedOracleOptions {
   int batch_size = 128;            ///< Pairs per forward pass of g.
-  double dense_vs_bin_mps = 1.0;   ///< Bin of vs in the dense Check, m/s.
-  double dense_vd_bin_mps = 0.5;   ///< Bin of vd in the dense Check, m/s.
+  double dense_vs_bin_mps = 2.0;   ///< Bin of vs in the dense Check, m/s.
+  /// Bin of vd in the dense Check, m/s; 0 puts vd = 0 into every map (one map per vs bin).
+  double dense_vd_bin_mps = 0.0;
 };
 
 /// Loads DIR (see model_metadata.hpp) for the default grid and returns the oracle `variant`

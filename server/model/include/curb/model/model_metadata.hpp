@@ -59,8 +59,11 @@ struct ModelMetadata {
   /// low density ("p < p_th" in Algorithm 1).
   double ood_threshold = 0.0;
   double ood_quantile = 0.0;                ///< Quantile of the validation experts' scores used.
-  /// A pair is free when g's free-logit is >= this (0 = probability 0.5).
+  /// A pair is free when g's free-logit is >= this (0 = probability 0.5; training may
+  /// calibrate it on the validation experts, see ConstraintTrainConfig::expert_free_quantile).
   double free_logit_threshold = 0.0;
+  /// The same for the dense model's logits.
+  double dense_free_logit_threshold = 0.0;
 
   std::string data_fingerprint;             ///< FNV-1a 64 over the per-file hashes, in order.
   std::vector<DataFileFingerprint> data_files;
