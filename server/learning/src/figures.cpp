@@ -137,6 +137,16 @@ Result<std::vector<std::string>> WriteFigures(const FigureOptions& options) {
     const torch::Tensor recon = net->density->Decode(net->density->Encode(x).mean).contiguous();
     const torch::Tensor score = net->density->Rmse(x, recon);
     std::vector<float> rec(recon.data_ptr<float>(), recon.data_ptr<float>() + 2 * per);
+    // The colour picture shows markings of exactly the divider / edge values: snap the
+    // reconstruction's marking channel to the nearest of {0, divider, edge}.
+    const std::size_t plane = encoder.floats_per_channel();
+    const float divider = static_cast<float>(train.grid.divider_value), edge = static_cast<float>(train.grid.road_edge_value);
+    for (int i = 0; i < 2; ++i) {
+      float* m = rec.data() + i * per + grid::kLaneMarkings * plane;
+      for (std::size_t j = 0; j < plane; ++j) {
+        m[j] = m[j] < 0.5f * divider ? 0.0f : (m[j] < 0.5f * (divider + edge) ? divider : edge);
+      }
+    }
     std::vector<cv::Mat> rows;
     const char* names[2] = {"expert", "too close"};
     for (int i = 0; i < 2; ++i) {
