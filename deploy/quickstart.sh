@@ -23,7 +23,7 @@ echo "pictures written to $OUT/"
 echo "== 3. Serve the bundled model: curbd (backend learned, models/default) on loopback"
 DOMAIN="${CURB_DOMAIN:-73}"
 PROFILE=config/fastdds_loopback.xml
-HELD_OUT=(data/ngsim/us101_crwin_02.csv data/ngsim/us101_crwin_16.csv data/ngsim/us101_crwin_17.csv data/ngsim/us101_crwin_23.csv)
+HELD_OUT=(data/ngsim/us101_crwin_05.csv data/ngsim/us101_crwin_13.csv data/ngsim/us101_crwin_20.csv data/ngsim/us101_crwin_27.csv)  # not used to train models/default (docs/learning.md)
 "$BIN/curbd" --config config/curbd.yaml --backend learned --model-dir models/default \
   --domain "$DOMAIN" --profile "$PROFILE" > "$OUT/curbd.log" 2>&1 &
 CURBD_PID=$!
