@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
   auto dense = model::MakeLearnedOracle(net, "learned_dense", cfg->grid);
   if (!planner.ok() || !learned.ok() || !dense.ok()) return 1;
   const int scenes = std::min<int>(10, static_cast<int>(store->demos.size()));
-  double check_g = 0, check_g_stop = 0, check_d = 0, area = 0;
+  double check_g = 0, check_g_stop = 0, check_d = 0, check_d_stop = 0, area = 0;
   for (int i = 0; i < scenes; ++i) {
     const Scene& scene = store->demos[static_cast<std::size_t>(i)].scene;
     const RoadModel& road = store->road(static_cast<std::size_t>(i));
@@ -100,12 +100,14 @@ int main(int argc, char** argv) {
     check_g += MedianSeconds(3, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{false}); });
     check_g_stop += MedianSeconds(3, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{true}); });
     check_d += MedianSeconds(3, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{false}); });
+    check_d_stop += MedianSeconds(3, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{true}); });
     area += MedianSeconds(5, [&] { (void)(*dense)->DrivableArea(scene, road); });
   }
   std::printf("learned Check, 91 candidates x 11 slices (1001 pairs) incl. encoding: %.1f ms = %.0f pairs/s\n",
               1e3 * check_g / scenes, 1001 * scenes / check_g);
   std::printf("learned Check, stop at first violation: %.1f ms\n", 1e3 * check_g_stop / scenes);
-  std::printf("learned_dense Check, 91 candidates: %.1f ms\n", 1e3 * check_d / scenes);
+  std::printf("learned_dense Check, 91 candidates: %.1f ms; stop at first violation: %.1f ms\n", 1e3 * check_d / scenes,
+              1e3 * check_d_stop / scenes);
   std::printf("DrivableArea (dense, 11 slices incl. encoding and OOD score): %.2f ms\n", 1e3 * area / scenes);
 
   std::vector<int> demos;

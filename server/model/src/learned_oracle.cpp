@@ -119,7 +119,7 @@ class LearnedOracle final : public ConstraintOracle {
     if (variant_ == "learned") {
       CURB_RETURN_IF_ERROR(PairLogits(poses, others, road, verdicts, options, logits));
     } else {
-      CURB_RETURN_IF_ERROR(DenseLogits(scene, poses, others, road, logits));
+      CURB_RETURN_IF_ERROR(DenseLogits(scene, poses, others, road, trajectories.size(), options, logits));
     }
     // Poses are grouped by trajectory and ordered by slice.
     const double threshold = variant_ == "learned" ? model_->metadata.free_logit_threshold
@@ -185,49 +185,65 @@ class LearnedOracle final : public ConstraintOracle {
     return Status::Ok();
   }
 
-  // The dense model's maps for the (slice, speed bin) combinations the poses need; poses
-  // outside their slice's map get -inf.
+  // The dense model's maps for the (slice, speed bin) combinations the poses need, slice by
+  // slice (with stop_at_first_violation, trajectories that already failed need no more maps);
+  // poses outside their slice's map get -inf.
   Status DenseLogits(const Scene& scene, const std::vector<SlicePose>& poses,
                      const std::vector<std::vector<FrenetAgentState>>& others, const RoadModel& road,
-                     std::vector<double>& logits) {
+                     std::size_t num_trajectories, const CheckOptions& options, std::vector<double>& logits) {
     torch::InferenceMode guard;
     const FrenetAgentState ego_now = ToFrenet(scene.ego, road);
-    using Key = std::tuple<int, long, long>;
-    std::map<Key, int> maps;
-    std::vector<std::pair<int, std::pair<int, int>>> lookup(poses.size(), {-1, {0, 0}});
-    for (std::size_t p = 0; p < poses.size(); ++p) {
-      const SlicePose& sp = poses[p];
-      const FrenetAgentState centre = MaskCentreAt(ego_now, sp.slice * cfg().slice_dt_s);
-      const auto cell = MaskCellOf(cfg().spec, centre, sp.ego.s_m, sp.ego.d_m);
-      if (!cell) {
-        logits[p] = -std::numeric_limits<double>::infinity();
-        continue;
-      }
-      const Key key{sp.slice, std::lround(sp.ego.vs_mps / options_.dense_vs_bin_mps),
-                    options_.dense_vd_bin_mps > 0 ? std::lround(sp.ego.vd_mps / options_.dense_vd_bin_mps) : 0L};
-      const auto it = maps.emplace(key, static_cast<int>(maps.size())).first;
-      lookup[p] = {it->second, *cell};
-    }
-    if (maps.empty()) return Status::Ok();
-    const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels + 2) * encoder_.floats_per_channel();
-    std::vector<float> buffer(maps.size() * per_input);
-    for (const auto& [key, index] : maps) {
-      const int slice = std::get<0>(key);
-      const FrenetAgentState centre = MaskCentreAt(ego_now, slice * cfg().slice_dt_s);
-      CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centre, std::get<1>(key) * options_.dense_vs_bin_mps,
-                                            std::get<2>(key) * options_.dense_vd_bin_mps,
-                                            others[static_cast<std::size_t>(slice)], road,
-                                            buffer.data() + static_cast<std::size_t>(index) * per_input));
-    }
-    const torch::Tensor x = torch::from_blob(
-        buffer.data(), {static_cast<long>(maps.size()), grid::kNumStateChannels + 2, rows(), cols()});
-    const torch::Tensor out = model_->dense->forward(x).contiguous();
-    const float* o = out.data_ptr<float>();
+    const double threshold = model_->metadata.dense_free_logit_threshold;
     const std::size_t plane = encoder_.floats_per_channel();
-    for (std::size_t p = 0; p < poses.size(); ++p) {
-      if (lookup[p].first < 0) continue;
-      const auto [r, c] = lookup[p].second;
-      logits[p] = o[static_cast<std::size_t>(lookup[p].first) * plane + static_cast<std::size_t>(r * cols() + c)];
+    const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels + 2) * plane;
+    constexpr std::size_t kMapsPerBatch = 16;
+    std::vector<char> failed(num_trajectories, 0);
+    std::vector<std::vector<std::size_t>> by_slice(static_cast<std::size_t>(cfg().num_slices));
+    for (std::size_t p = 0; p < poses.size(); ++p) by_slice[static_cast<std::size_t>(poses[p].slice)].push_back(p);
+    std::vector<float> buffer;
+    std::vector<float> maps;
+    for (std::size_t slice = 0; slice < by_slice.size(); ++slice) {
+      const FrenetAgentState centre = MaskCentreAt(ego_now, static_cast<double>(slice) * cfg().slice_dt_s);
+      std::map<std::pair<long, long>, std::size_t> keys;
+      std::vector<std::pair<std::size_t, std::size_t>> todo;  // (pose, map) with the cell index in `cells`
+      std::vector<std::size_t> cells;
+      for (std::size_t p : by_slice[slice]) {
+        const auto t = static_cast<std::size_t>(poses[p].trajectory);
+        if (options.stop_at_first_violation && failed[t]) continue;
+        const SlicePose& sp = poses[p];
+        const auto cell = MaskCellOf(cfg().spec, centre, sp.ego.s_m, sp.ego.d_m);
+        if (!cell) {
+          logits[p] = -std::numeric_limits<double>::infinity();
+          failed[t] = 1;
+          continue;
+        }
+        const std::pair<long, long> key{
+            std::lround(sp.ego.vs_mps / options_.dense_vs_bin_mps),
+            options_.dense_vd_bin_mps > 0 ? std::lround(sp.ego.vd_mps / options_.dense_vd_bin_mps) : 0L};
+        const auto it = keys.emplace(key, keys.size()).first;
+        todo.emplace_back(p, it->second);
+        cells.push_back(static_cast<std::size_t>(cell->first * cols() + cell->second));
+      }
+      if (keys.empty()) continue;
+      buffer.resize(keys.size() * per_input);
+      for (const auto& [key, index] : keys) {
+        CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centre, key.first * options_.dense_vs_bin_mps,
+                                              key.second * options_.dense_vd_bin_mps, others[slice], road,
+                                              buffer.data() + index * per_input));
+      }
+      maps.resize(keys.size() * plane);
+      for (std::size_t start = 0; start < keys.size(); start += kMapsPerBatch) {
+        const std::size_t n = std::min(kMapsPerBatch, keys.size() - start);
+        const torch::Tensor x = torch::from_blob(buffer.data() + start * per_input,
+                                                 {static_cast<long>(n), grid::kNumStateChannels + 2, rows(), cols()});
+        const torch::Tensor out = model_->dense->forward(x).contiguous();
+        std::copy_n(out.data_ptr<float>(), n * plane, maps.begin() + static_cast<long>(start * plane));
+      }
+      for (std::size_t j = 0; j < todo.size(); ++j) {
+        const auto [p, m] = todo[j];
+        logits[p] = maps[m * plane + cells[j]];
+        if (logits[p] < threshold) failed[static_cast<std::size_t>(poses[p].trajectory)] = 1;
+      }
     }
     return Status::Ok();
   }
