@@ -19,54 +19,45 @@ constexpr const char* kUsage =
     "  --planner-config  reference planner config (default config/planner.yaml: 91 candidates)\n"
     "  --deadline-ms     deadline of the request (default 2000)\n";
 
-int Usage(const Status& s) {
-  std::fprintf(stderr, "curb check: %s\n%s%s", s.message().c_str(), kUsage, kDdsUsage);
-  return 2;
-}
-
-int Fail(const Status& s) {
-  std::fprintf(stderr, "curb check: %s\n", s.ToString().c_str());
-  return 1;
-}
+constexpr CommandErrors kErrors{"curb check", kUsage};
 
 }  // namespace
 
 int RunCheck(const std::vector<std::string>& argv) {
-  std::vector<std::string> flags = {"data", "vehicle", "frame", "planner-config", "deadline-ms"};
-  for (const auto& f : DdsFlags()) flags.push_back(f);
+  const std::vector<std::string> flags = WithDdsFlags({"data", "vehicle", "frame", "planner-config", "deadline-ms"});
   const auto args = Args::Parse(argv, flags);
-  if (!args.ok()) return Usage(args.status());
+  if (!args.ok()) return kErrors.Usage(args.status());
   const auto data = args->Required("data");
-  if (!data.ok()) return Usage(data.status());
+  if (!data.ok()) return kErrors.Usage(data.status());
   const auto vehicle = args->RequiredInteger("vehicle", std::numeric_limits<long long>::min(),
                                              std::numeric_limits<long long>::max());
-  if (!vehicle.ok()) return Usage(vehicle.status());
+  if (!vehicle.ok()) return kErrors.Usage(vehicle.status());
   const auto frame = args->RequiredInteger("frame", 0, std::numeric_limits<int>::max());
-  if (!frame.ok()) return Usage(frame.status());
+  if (!frame.ok()) return kErrors.Usage(frame.status());
   const auto planner_config = args->Optional("planner-config", "config/planner.yaml");
-  if (!planner_config.ok()) return Usage(planner_config.status());
+  if (!planner_config.ok()) return kErrors.Usage(planner_config.status());
   const auto deadline_ms = args->Integer("deadline-ms", 2000, 1, 3600000);
-  if (!deadline_ms.ok()) return Usage(deadline_ms.status());
+  if (!deadline_ms.ok()) return kErrors.Usage(deadline_ms.status());
 
   auto pc = LoadPlannerConfig(*planner_config);
-  if (!pc.ok()) return Fail(pc.status());
+  if (!pc.ok()) return kErrors.Fail(pc.status());
   auto planner = FrenetPlanner::Create(*pc);
-  if (!planner.ok()) return Fail(planner.status());
+  if (!planner.ok()) return kErrors.Fail(planner.status());
   auto recording = LoadRecording(*data);
-  if (!recording.ok()) return Fail(recording.status());
+  if (!recording.ok()) return kErrors.Fail(recording.status());
   auto scene = SceneOf(*recording, *vehicle, static_cast<int>(*frame));
-  if (!scene.ok()) return Fail(scene.status());
+  if (!scene.ok()) return kErrors.Fail(scene.status());
   auto road = RoadModel::Create(scene->road);
-  if (!road.ok()) return Fail(road.status().WithContext("scene.road"));
+  if (!road.ok()) return kErrors.Fail(road.status().WithContext("scene.road"));
   auto candidates = planner->Candidates(*scene, *road);
-  if (!candidates.ok()) return Fail(candidates.status());
+  if (!candidates.ok()) return kErrors.Fail(candidates.status());
   std::vector<Trajectory> trajectories;
   for (const auto& c : *candidates) trajectories.push_back(c.trajectory);
 
   auto client = ConnectFromArgs(*args, "curb_check");
-  if (!client.ok()) return Fail(client.status());
+  if (!client.ok()) return kErrors.Fail(client.status());
   auto reply = (*client)->Check(*scene, trajectories, std::chrono::milliseconds(*deadline_ms));
-  if (!reply.ok()) return Fail(reply.status());
+  if (!reply.ok()) return kErrors.Fail(reply.status());
 
   std::printf("%5s %4s %6s %9s %6s %-18s %5s %7s %9s %9s\n", "cand", "lat", "d_m", "v_mps", "valid", "reason",
               "index", "t_s", "margin", "cost");

@@ -10,9 +10,8 @@
 namespace curb::cli {
 
 int RunEval(const std::vector<std::string>& argv) {
-  std::vector<std::string> flags = {"model", "data", "json", "frame-stride", "max-demos", "rule-config",
-                                    "curbd-deadline-ms"};
-  for (const auto& f : DdsFlags()) flags.push_back(f);
+  const std::vector<std::string> flags = WithDdsFlags(
+      {"model", "data", "json", "frame-stride", "max-demos", "rule-config", "curbd-deadline-ms"});
   auto args = Args::Parse(argv, flags, {"curbd"});
   if (!args.ok()) {
     std::fprintf(stderr, "curb eval: %s\n", args.status().ToString().c_str());

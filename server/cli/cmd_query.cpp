@@ -21,57 +21,48 @@ constexpr const char* kUsage =
     "  --scale    pixels per cell, 1..64 (default 4)\n"
     "  --deadline-ms  deadline of the request (default 2000)\n";
 
-int Usage(const Status& s) {
-  std::fprintf(stderr, "curb query: %s\n%s%s", s.message().c_str(), kUsage, kDdsUsage);
-  return 2;
-}
-
-int Fail(const Status& s) {
-  std::fprintf(stderr, "curb query: %s\n", s.ToString().c_str());
-  return 1;
-}
+constexpr CommandErrors kErrors{"curb query", kUsage};
 
 }  // namespace
 
 int RunQuery(const std::vector<std::string>& argv) {
-  std::vector<std::string> flags = {"data", "vehicle", "frame", "out", "slice", "scale", "deadline-ms"};
-  for (const auto& f : DdsFlags()) flags.push_back(f);
+  const std::vector<std::string> flags = WithDdsFlags({"data", "vehicle", "frame", "out", "slice", "scale", "deadline-ms"});
   const auto args = Args::Parse(argv, flags);
-  if (!args.ok()) return Usage(args.status());
+  if (!args.ok()) return kErrors.Usage(args.status());
   const auto data = args->Required("data");
-  if (!data.ok()) return Usage(data.status());
+  if (!data.ok()) return kErrors.Usage(data.status());
   const auto vehicle = args->RequiredInteger("vehicle", std::numeric_limits<long long>::min(),
                                              std::numeric_limits<long long>::max());
-  if (!vehicle.ok()) return Usage(vehicle.status());
+  if (!vehicle.ok()) return kErrors.Usage(vehicle.status());
   const auto frame = args->RequiredInteger("frame", 0, std::numeric_limits<int>::max());
-  if (!frame.ok()) return Usage(frame.status());
+  if (!frame.ok()) return kErrors.Usage(frame.status());
   const auto out = args->Required("out");
-  if (!out.ok()) return Usage(out.status());
+  if (!out.ok()) return kErrors.Usage(out.status());
   if (out->size() < 5 || out->compare(out->size() - 4, 4, ".png") != 0) {
-    return Usage(InvalidArgumentError("flag --out: '" + *out + "' must name a .png file"));
+    return kErrors.Usage(InvalidArgumentError("flag --out: '" + *out + "' must name a .png file"));
   }
   const auto slice = args->Integer("slice", 0, 0, 1000);
-  if (!slice.ok()) return Usage(slice.status());
+  if (!slice.ok()) return kErrors.Usage(slice.status());
   const auto scale = args->Integer("scale", 4, 1, grid::kMaxImageScale);
-  if (!scale.ok()) return Usage(scale.status());
+  if (!scale.ok()) return kErrors.Usage(scale.status());
   const auto deadline_ms = args->Integer("deadline-ms", 2000, 1, 3600000);
-  if (!deadline_ms.ok()) return Usage(deadline_ms.status());
+  if (!deadline_ms.ok()) return kErrors.Usage(deadline_ms.status());
 
   auto recording = LoadRecording(*data);
-  if (!recording.ok()) return Fail(recording.status());
+  if (!recording.ok()) return kErrors.Fail(recording.status());
   auto scene = SceneOf(*recording, *vehicle, static_cast<int>(*frame));
-  if (!scene.ok()) return Fail(scene.status());
+  if (!scene.ok()) return kErrors.Fail(scene.status());
   auto client = ConnectFromArgs(*args, "curb_query");
-  if (!client.ok()) return Fail(client.status());
+  if (!client.ok()) return kErrors.Fail(client.status());
   auto mask = (*client)->GetDrivableArea(*scene, std::chrono::milliseconds(*deadline_ms));
-  if (!mask.ok()) return Fail(mask.status());
+  if (!mask.ok()) return kErrors.Fail(mask.status());
   if (*slice >= static_cast<long long>(mask->slices.size())) {
-    return Usage(InvalidArgumentError("flag --slice: " + std::to_string(*slice) + " is beyond the " +
+    return kErrors.Usage(InvalidArgumentError("flag --slice: " + std::to_string(*slice) + " is beyond the " +
                                       std::to_string(mask->slices.size()) + " slices curbd returned"));
   }
   const MaskSlice& s = mask->slices[static_cast<size_t>(*slice)];
   const Status written = grid::WriteMaskSlicePng(s, mask->spec, static_cast<int>(*scale), *out);
-  if (!written.ok()) return Fail(written);
+  if (!written.ok()) return kErrors.Fail(written);
   size_t free_cells = 0;
   for (uint8_t v : s.free_probability) free_cells += v >= 128;
   std::printf("wrote %s: slice %lld (t = %.1f s) of %zu, %d x %d cells at %.2f m, %zu free (p >= 0.5); "

@@ -22,44 +22,35 @@ constexpr const char* kUsage =
     "  --rate     scenes per second, 0.1..1000 (default 10, the recording's rate)\n"
     "  --from     first frame (default: the vehicle's first), --to last frame (default: its last)\n";
 
-int Usage(const Status& s) {
-  std::fprintf(stderr, "curb replay: %s\n%s%s", s.message().c_str(), kUsage, kDdsUsage);
-  return 2;
-}
-
-int Fail(const Status& s) {
-  std::fprintf(stderr, "curb replay: %s\n", s.ToString().c_str());
-  return 1;
-}
+constexpr CommandErrors kErrors{"curb replay", kUsage};
 
 }  // namespace
 
 int RunReplay(const std::vector<std::string>& argv) {
-  std::vector<std::string> flags = {"data", "vehicle", "rate", "from", "to"};
-  for (const auto& f : DdsFlags()) flags.push_back(f);
+  const std::vector<std::string> flags = WithDdsFlags({"data", "vehicle", "rate", "from", "to"});
   const auto args = Args::Parse(argv, flags);
-  if (!args.ok()) return Usage(args.status());
+  if (!args.ok()) return kErrors.Usage(args.status());
   const auto data = args->Required("data");
-  if (!data.ok()) return Usage(data.status());
+  if (!data.ok()) return kErrors.Usage(data.status());
   const auto vehicle = args->RequiredInteger("vehicle", std::numeric_limits<long long>::min(),
                                              std::numeric_limits<long long>::max());
-  if (!vehicle.ok()) return Usage(vehicle.status());
+  if (!vehicle.ok()) return kErrors.Usage(vehicle.status());
   const auto rate = args->Number("rate", 10.0, 0.1, 1000.0);
-  if (!rate.ok()) return Usage(rate.status());
+  if (!rate.ok()) return kErrors.Usage(rate.status());
 
   auto recording = LoadRecording(*data);
-  if (!recording.ok()) return Fail(recording.status());
+  if (!recording.ok()) return kErrors.Fail(recording.status());
   const Track* track = recording->FindTrack(*vehicle);
   if (track == nullptr) {
-    return Fail(NotFoundError(*data + ": no vehicle " + std::to_string(*vehicle)));
+    return kErrors.Fail(NotFoundError(*data + ": no vehicle " + std::to_string(*vehicle)));
   }
   const auto from = args->Integer("from", track->first_frame(), track->first_frame(), track->last_frame());
-  if (!from.ok()) return Usage(from.status());
+  if (!from.ok()) return kErrors.Usage(from.status());
   const auto to = args->Integer("to", track->last_frame(), *from, track->last_frame());
-  if (!to.ok()) return Usage(to.status());
+  if (!to.ok()) return kErrors.Usage(to.status());
 
   auto client = ConnectFromArgs(*args, "curb_replay");
-  if (!client.ok()) return Fail(client.status());
+  if (!client.ok()) return kErrors.Fail(client.status());
   // Areas are matched to the published scenes by stamp (the topic is latched: an area of an
   // earlier run may arrive first and is not counted).
   std::mutex mu;
@@ -75,7 +66,7 @@ int RunReplay(const std::vector<std::string>& argv) {
     ++areas;
     last_answered |= ns == last_stamp_ns;
   });
-  if (!sub.ok()) return Fail(sub.status());
+  if (!sub.ok()) return kErrors.Fail(sub.status());
 
   const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(1.0 / *rate));
@@ -83,14 +74,14 @@ int RunReplay(const std::vector<std::string>& argv) {
   int published = 0;
   for (long long frame = *from; frame <= *to; ++frame) {
     auto scene = SceneOf(*recording, *vehicle, static_cast<int>(frame));
-    if (!scene.ok()) return Fail(scene.status());
+    if (!scene.ok()) return kErrors.Fail(scene.status());
     {
       std::lock_guard<std::mutex> lock(mu);
       published_stamps_ns.insert(to_ns(scene->stamp_s));
       last_stamp_ns = to_ns(scene->stamp_s);
     }
     const Status st = (*client)->PublishScene(*scene);
-    if (!st.ok()) return Fail(st);
+    if (!st.ok()) return kErrors.Fail(st);
     ++published;
     next += period;
     std::this_thread::sleep_until(next);

@@ -1,5 +1,7 @@
 #include "dds_options.hpp"
 
+#include <cstdio>
+
 #include "curb/daemon/curbd_config.hpp"
 #include "curb/data/demonstrations.hpp"
 
@@ -13,6 +15,21 @@ const char* const kDdsUsage =
     "  --domain   DDS domain id, 0..232\n"
     "  --profile  Fast DDS XML profile file (tests use config/fastdds_loopback.xml)\n"
     "  --wait     seconds to wait for curbd (default 10)\n";
+
+std::vector<std::string> WithDdsFlags(std::vector<std::string> flags) {
+  for (auto& f : DdsFlags()) flags.push_back(std::move(f));
+  return flags;
+}
+
+int CommandErrors::Usage(const Status& status) const {
+  std::fprintf(stderr, "%s: %s\n%s%s", command, status.message().c_str(), usage, kDdsUsage);
+  return 2;
+}
+
+int CommandErrors::Fail(const Status& status) const {
+  std::fprintf(stderr, "%s: %s\n", command, status.ToString().c_str());
+  return 1;
+}
 
 Result<client::ClientOptions> DdsOptionsFromArgs(const Args& args, const std::string& client_name) {
   CURB_ASSIGN_OR_RETURN(std::string config_path, args.Optional("config", "config/curbd.yaml"));

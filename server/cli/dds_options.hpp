@@ -17,6 +17,18 @@ namespace curb::cli {
 std::vector<std::string> DdsFlags();
 /// Help text of the DDS options.
 extern const char* const kDdsUsage;
+/// `flags` followed by the DDS flag names: the allowed flags of a command that talks to curbd.
+std::vector<std::string> WithDdsFlags(std::vector<std::string> flags);
+
+/// Error reporting of a command that talks to curbd, on stderr.
+struct CommandErrors {
+  const char* command;  ///< e.g. "curb query"
+  const char* usage;    ///< the command's own usage text; the DDS flags' text follows it
+  /// A usage error: the message, the usage text; returns exit code 2.
+  int Usage(const Status& status) const;
+  /// A runtime failure: "CODE: message"; returns exit code 1.
+  int Fail(const Status& status) const;
+};
 
 /// Client options from --config (default config/curbd.yaml: its domain_id and
 /// fastdds_profile_file), overridden by --domain and --profile.
