@@ -11,7 +11,7 @@ namespace curb::cli {
 
 int RunEval(const std::vector<std::string>& argv) {
   const std::vector<std::string> flags = WithDdsFlags(
-      {"model", "data", "json", "frame-stride", "max-demos", "rule-config", "curbd-deadline-ms"});
+      {"model", "data", "json", "frame-stride", "max-demos", "rule-config", "curbd-deadline-ms", "details"});
   auto args = Args::Parse(argv, flags, {"curbd"});
   if (!args.ok()) {
     std::fprintf(stderr, "curb eval: %s\n", args.status().ToString().c_str());
@@ -25,7 +25,7 @@ int RunEval(const std::vector<std::string>& argv) {
   if (!model.ok() || !json.ok() || data.empty() || !stride.ok() || !max_demos.ok()) {
     std::fprintf(stderr,
                  "curb eval: usage: curb eval --model DIR --data FILE... --json OUT [--frame-stride N] "
-                 "[--max-demos N] [--rule-config FILE]\n"
+                 "[--max-demos N] [--rule-config FILE] [--details CSV]\n"
                  "                 [--curbd [--curbd-deadline-ms MS] [DDS flags]]\n"
                  "  --curbd  also plan through a running curbd (curb::client::RemoteOracle): method \"curbd\"\n");
     if (!stride.ok()) std::fprintf(stderr, "curb eval: %s\n", stride.status().ToString().c_str());
@@ -37,6 +37,14 @@ int RunEval(const std::vector<std::string>& argv) {
   options.data_paths = data;
   options.frame_stride = static_cast<int>(*stride);
   options.max_demos = static_cast<int>(*max_demos);
+  if (args->Has("details")) {
+    auto details = args->Required("details");
+    if (!details.ok()) {
+      std::fprintf(stderr, "curb eval: %s\n", details.status().ToString().c_str());
+      return 2;
+    }
+    options.details_csv_path = *details;
+  }
   if (args->Has("rule-config")) {
     auto path = args->Required("rule-config");
     if (!path.ok()) {
@@ -76,6 +84,8 @@ int RunEval(const std::vector<std::string>& argv) {
               report->demonstrations, options.frame_stride, report->skipped,
               report->skipped ? ", first: " : "", report->first_skip_reason.c_str(),
               learning::EvalMarkdown(*report).c_str());
+  std::printf("\nvalid starts only (%d demonstrations start off the road, %d in a collision, in the log itself):\n\n%s",
+              report->start_off_road, report->start_collision, learning::EvalValidStartMarkdown(*report).c_str());
   std::ofstream f(*json);
   f << learning::EvalJson(*report);
   if (!f) {

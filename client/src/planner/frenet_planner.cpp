@@ -292,15 +292,29 @@ Result<PlanResult> FrenetPlanner::Plan(const Scene& scene, const RoadModel& road
   CURB_ASSIGN_OR_RETURN(const LateralTargets lateral, ComputeLateralTargets(road, ego.s_m, ego.d_m, config_));
   result.ego_lane_center_d_m = lateral.ego_lane_center_d_m;
 
+  // The oracle judges what the planner decides: every point after the start. The start point
+  // (t = 0) is the ego's current state, the same for every candidate.
   std::vector<Trajectory> trajectories;
+  std::vector<int> dropped;
   trajectories.reserve(result.candidates.size());
-  for (const Candidate& c : result.candidates) trajectories.push_back(c.trajectory);
+  dropped.reserve(result.candidates.size());
+  for (const Candidate& c : result.candidates) {
+    const auto& pts = c.trajectory.points;
+    const auto first = std::find_if(pts.begin(), pts.end(), [](const TrajectoryPoint& p) { return p.t_s > 0.0; });
+    Trajectory future;
+    future.points.assign(first, pts.end());
+    dropped.push_back(static_cast<int>(first - pts.begin()));
+    trajectories.push_back(std::move(future));
+  }
   CheckOptions options;
   options.stop_at_first_violation = true;
   CURB_ASSIGN_OR_RETURN(result.verdicts, oracle.Check(scene, road, trajectories, options));
   if (result.verdicts.size() != result.candidates.size()) {
     return InternalError("oracle '" + oracle.name() + "' returned " + std::to_string(result.verdicts.size()) +
                          " verdicts for " + std::to_string(result.candidates.size()) + " trajectories");
+  }
+  for (std::size_t i = 0; i < result.verdicts.size(); ++i) {
+    if (result.verdicts[i].first_violation_index >= 0) result.verdicts[i].first_violation_index += dropped[i];
   }
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < result.candidates.size(); ++i) {

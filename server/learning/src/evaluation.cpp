@@ -1,7 +1,9 @@
 #include "curb/learning/evaluation.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <sstream>
 
 #include "curb/learning/demo_store.hpp"
@@ -50,9 +52,17 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   dc.frame_stride = options.frame_stride;
   EvalReport report;
   std::vector<MetricsAccumulator> acc(oracles.size() + 1);
+  std::vector<MetricsAccumulator> acc_valid(oracles.size() + 1);
   std::vector<double> seconds(oracles.size() + 1, 0.0);
   const auto start = Clock::now();
   int total = 0;
+  std::ofstream details;
+  if (!options.details_csv_path.empty()) {
+    details.open(options.details_csv_path);
+    if (!details) return InvalidArgumentError(options.details_csv_path + ": cannot write the details CSV");
+    details << "window,ego_id,frame,method,solved,collision,collision_time_s,collision_object_id,off_road,"
+               "off_road_time_s,min_edge_clearance_m,start_off_road,start_collision,latest_violation_time_s\n";
+  }
   for (const auto& path : options.data_paths) {
     CURB_ASSIGN_OR_RETURN(Recording rec, LoadRecording(path));
     report.windows.push_back(rec.window_name);
@@ -83,21 +93,47 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
         ++report.skipped;
         continue;
       }
+      CURB_ASSIGN_OR_RETURN(TrajectoryOutcome human,
+                            EvaluateOutcome(demo.expert, demo.scene, rec.road, train.planner.metrics));
+      const bool start_off_road = human.off_road && human.off_road_index == 0;
+      const bool start_collision = human.collision && human.collision_index == 0;
+      report.start_off_road += start_off_road ? 1 : 0;
+      report.start_collision += start_collision ? 1 : 0;
+      const bool valid_start = !start_off_road && !start_collision;
+      const auto write_row = [&](const std::string& method, const TrajectoryOutcome* o, const PlanResult* plan) {
+        if (!details.is_open()) return;
+        double latest_violation_s = -1.0;  // latest first violation among the candidates
+        if (plan) {
+          for (const TrajectoryVerdict& v : plan->verdicts) {
+            if (!v.is_valid) latest_violation_s = std::max(latest_violation_s, v.first_violation_time_s);
+          }
+        }
+        details << rec.window_name << ',' << demo.ego_id << ',' << demo.frame << ',' << method << ',' << (o ? 1 : 0)
+                << ',' << (o && o->collision ? 1 : 0) << ',' << (o && o->collision ? o->collision_time_s : 0.0)
+                << ',' << (o && o->collision ? o->collision_object_id : 0) << ',' << (o && o->off_road ? 1 : 0)
+                << ',' << (o && o->off_road ? o->off_road_time_s : 0.0) << ',' << (o ? o->min_edge_clearance_m : 0.0)
+                << ',' << (start_off_road ? 1 : 0) << ',' << (start_collision ? 1 : 0) << ',' << latest_violation_s
+                << '\n';
+      };
       for (std::size_t m = 0; m < oracles.size(); ++m) {
         const PlanResult& plan = *plans[m];
         if (!plan.has_solution) {
           acc[m].AddNoSolution();
+          if (valid_start) acc_valid[m].AddNoSolution();
+          write_row(oracles[m].first, nullptr, &plan);
           continue;
         }
         const Trajectory& tr = plan.chosen().trajectory;
         CURB_ASSIGN_OR_RETURN(TrajectoryOutcome outcome, EvaluateOutcome(tr, demo.scene, rec.road, train.planner.metrics));
         auto errors = ComputeDisplacementErrors(tr, demo.expert);
         acc[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
+        if (valid_start) acc_valid[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
+        write_row(oracles[m].first, &outcome, &plan);
       }
-      CURB_ASSIGN_OR_RETURN(TrajectoryOutcome human,
-                            EvaluateOutcome(demo.expert, demo.scene, rec.road, train.planner.metrics));
       auto errors = ComputeDisplacementErrors(demo.expert, demo.expert);
       acc.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
+      if (valid_start) acc_valid.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
+      write_row("human", &human, nullptr);
       ++total;
       if (total % 200 == 0) {
         const double el = std::chrono::duration<double>(Clock::now() - start).count();
@@ -109,16 +145,20 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   report.demonstrations = total;
   for (std::size_t m = 0; m < oracles.size(); ++m) {
     report.methods.push_back({oracles[m].first, acc[m].Summary(), seconds[m]});
+    report.methods_valid_start.push_back({oracles[m].first, acc_valid[m].Summary(), seconds[m]});
   }
   report.methods.push_back({"human", acc.back().Summary(), 0.0});
+  report.methods_valid_start.push_back({"human", acc_valid.back().Summary(), 0.0});
   return report;
 }
 
-std::string EvalMarkdown(const EvalReport& report) {
+namespace {
+
+std::string MethodsMarkdown(const std::vector<MethodResult>& methods) {
   std::ostringstream os;
   os << "| method | collision % | off-road % | no solution % | ADE m | FDE m | n | planning s |\n";
   os << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
-  for (const auto& m : report.methods) {
+  for (const auto& m : methods) {
     char buf[256];
     std::snprintf(buf, sizeof(buf), "| %s | %.2f | %.2f | %.2f | %.2f | %.2f | %d | %.1f |\n", m.name.c_str(),
                   m.summary.collision_pct, m.summary.offroad_pct, m.summary.no_solution_pct, m.summary.ade_m,
@@ -128,17 +168,31 @@ std::string EvalMarkdown(const EvalReport& report) {
   return os.str();
 }
 
-std::string EvalJson(const EvalReport& report) {
+std::string MethodsJson(const std::vector<MethodResult>& methods) {
   std::ostringstream os;
-  os << "{\"methods\": {";
-  for (std::size_t i = 0; i < report.methods.size(); ++i) {
-    const auto& m = report.methods[i];
+  os << "{";
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const auto& m = methods[i];
     os << (i ? ", " : "") << "\"" << m.name << "\": {\"collision_pct\": " << Num(m.summary.collision_pct)
        << ", \"offroad_pct\": " << Num(m.summary.offroad_pct) << ", \"no_solution_pct\": "
        << Num(m.summary.no_solution_pct) << ", \"ade_m\": " << Num(m.summary.ade_m) << ", \"fde_m\": "
        << Num(m.summary.fde_m) << ", \"n\": " << m.summary.n << "}";
   }
-  os << "}}\n";
+  os << "}";
+  return os.str();
+}
+
+}  // namespace
+
+std::string EvalMarkdown(const EvalReport& report) { return MethodsMarkdown(report.methods); }
+
+std::string EvalValidStartMarkdown(const EvalReport& report) { return MethodsMarkdown(report.methods_valid_start); }
+
+std::string EvalJson(const EvalReport& report) {
+  std::ostringstream os;
+  os << "{\"methods\": " << MethodsJson(report.methods) << ", \"valid_start\": {\"start_off_road\": "
+     << report.start_off_road << ", \"start_collision\": " << report.start_collision
+     << ", \"methods\": " << MethodsJson(report.methods_valid_start) << "}}\n";
   return os.str();
 }
 

@@ -379,6 +379,53 @@ TEST(PlannerCostTest, DisallowedCandidatesAreDroppedAndNoSolutionIsAResult) {
   EXPECT_EQ(empty->candidates.size(), 91u);
 }
 
+// An oracle that forbids every trajectory holding a point at t <= 0 and flags the point at
+// t = 1 s of the others: the planner must ask about the planned future only and report the
+// violation index in the full candidate's points.
+class StartPointOracle final : public ConstraintOracle {
+ public:
+  std::string name() const override { return "start_point"; }
+  Result<std::vector<TrajectoryVerdict>> Check(const Scene&, const RoadModel&, const std::vector<Trajectory>& t,
+                                              const CheckOptions&) override {
+    std::vector<TrajectoryVerdict> v(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const auto& pts = t[i].points;
+      const bool has_start = std::any_of(pts.begin(), pts.end(), [](const TrajectoryPoint& p) { return p.t_s <= 0.0; });
+      if (has_start || i % 2 == 1) {
+        const auto at = std::find_if(pts.begin(), pts.end(), [](const TrajectoryPoint& p) { return p.t_s >= 1.0 - 1e-9; });
+        v[i].is_valid = false;
+        v[i].reason = ViolationReason::kCollision;
+        v[i].first_violation_index = has_start ? 0 : static_cast<int>(at - pts.begin());
+        v[i].first_violation_time_s = has_start ? 0.0 : at->t_s;
+      }
+      first_times.push_back(pts.empty() ? -1.0 : pts.front().t_s);
+    }
+    return v;
+  }
+  Result<DrivableMask> DrivableArea(const Scene&, const RoadModel&) override { return DrivableMask{}; }
+  std::vector<double> first_times;
+};
+
+TEST(PlannerCostTest, OracleJudgesThePlannedFutureNotTheSharedStart) {
+  const RoadModel road = StraightRoad(20.0);
+  const Scene scene = EgoScene(30.0, testing::kLane2, 20.0);
+  const FrenetPlanner planner = MakePlanner(ShippedConfig());
+  StartPointOracle oracle;
+  Result<PlanResult> plan = planner.Plan(scene, road, oracle);
+  ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+  ASSERT_EQ(oracle.first_times.size(), 91u);
+  for (double t : oracle.first_times) EXPECT_NEAR(t, 0.1, 1e-9);  // trajectory_dt_s = 0.1 s
+  ASSERT_TRUE(plan->has_solution);
+  EXPECT_EQ(plan->chosen_index % 2, 0);
+  for (std::size_t i = 1; i < plan->verdicts.size(); i += 2) {
+    const TrajectoryVerdict& v = plan->verdicts[i];
+    ASSERT_FALSE(v.is_valid);
+    const TrajectoryPoint& p = plan->candidates[i].trajectory.points[static_cast<std::size_t>(v.first_violation_index)];
+    EXPECT_NEAR(p.t_s, 1.0, 1e-9) << "candidate " << i;
+    EXPECT_NEAR(v.first_violation_time_s, 1.0, 1e-9);
+  }
+}
+
 TEST(PlannerErrorsTest, BadInputsAreErrorsNotCrashes) {
   const FrenetPlanner planner = MakePlanner(ShippedConfig());
   Scene scene = EgoScene(30.0, testing::kLane2, 20.0);

@@ -127,7 +127,10 @@ class FrenetPlanner {
 
   /// Generates the candidates, asks `oracle` once (all candidates in one Check call, stop at
   /// the first violation), drops the disallowed ones and picks the cheapest (ties: lowest
-  /// index). Errors of the oracle are returned as they are.
+  /// index). The oracle is asked about each candidate's future only (its points with t > 0):
+  /// the start point is the ego's current state, shared by every candidate and not the
+  /// planner's choice. The verdicts' first_violation_index still index the full candidate
+  /// trajectory. Errors of the oracle are returned as they are.
   Result<PlanResult> Plan(const Scene& scene, const RoadModel& road, ConstraintOracle& oracle) const;
 
  private:

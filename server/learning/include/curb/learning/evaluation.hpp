@@ -28,6 +28,12 @@ struct EvalOptions {
   /// e.g. {"curbd", a curb::client::RemoteOracle}: the same planner driven through the server.
   std::vector<std::pair<std::string, std::shared_ptr<ConstraintOracle>>> extra_oracles;
   std::function<void(const std::string&)> log;  ///< Progress lines (stdout when empty).
+  /// When set, one CSV row per demonstration and method is written here: window, ego id,
+  /// frame, method, solved, collision (and its time and object), off_road (and its time), the
+  /// smallest edge clearance, and whether the logged start state itself already leaves the
+  /// road or overlaps another vehicle (start_off_road, start_collision: data artefacts no
+  /// planner can undo).
+  std::string details_csv_path;
 };
 
 /// One row of the table.
@@ -40,6 +46,13 @@ struct MethodResult {
 /// The whole evaluation.
 struct EvalReport {
   std::vector<MethodResult> methods;  ///< learned, learned_dense, rule_based, unconstrained, extras, human.
+  /// The same methods over the demonstrations whose logged start state is valid: the human's
+  /// box at t = 0 is on the road and overlaps no other vehicle. The others start off the road
+  /// or in a collision because of NGSIM's position and size noise; no planner can undo that,
+  /// so the metrics of the planned future are reported over these too.
+  std::vector<MethodResult> methods_valid_start;
+  int start_off_road = 0;             ///< Demonstrations whose logged start leaves the road.
+  int start_collision = 0;            ///< ... whose logged start overlaps another vehicle.
   std::vector<std::string> windows;
   int demonstrations = 0;
   int skipped = 0;                    ///< Demonstrations the planner could not set up (no lanes ...).
@@ -53,7 +66,10 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options);
 /// The table as markdown (one row per method).
 std::string EvalMarkdown(const EvalReport& report);
 
-/// {"methods": {"<name>": {"collision_pct":..,"offroad_pct":..,"no_solution_pct":..,"ade_m":..,"fde_m":..,"n":..}}}
+/// The table of the valid-start demonstrations (see EvalReport::methods_valid_start).
+std::string EvalValidStartMarkdown(const EvalReport& report);
+/// {"methods": {"<name>": {"collision_pct":..,"offroad_pct":..,"no_solution_pct":..,"ade_m":..,"fde_m":..,"n":..}},
+///  "valid_start": {"start_off_road": .., "start_collision": .., "methods": {same per method}}}
 std::string EvalJson(const EvalReport& report);
 
 }  // namespace curb::learning
