@@ -42,6 +42,7 @@ constraint:
   rate_tolerance_pct: 0.5
   label_tolerance: 0.2
   obvious_per_demo: 1
+  planner_free_share: 0.3
 dense:
   arch: {in_channels: 6, rows: 32, cols: 128, channels: [8, 16], context_layers: 1}
   epochs: 1

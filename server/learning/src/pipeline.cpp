@@ -166,6 +166,7 @@ class Pipeline {
   std::vector<int> train_demos_, val_demos_;
   std::vector<LabelledPair> train_experts_, val_experts_;
   std::vector<LabelledPair> constrained_;
+  std::vector<LabelledPair> planner_free_;  // beyond the paper: ordinary-density planner pairs, free
   std::unique_ptr<grid::GridEncoder> encoder_;
   std::shared_ptr<model::LearnedModel> model_;
   Checkpoint ck_;
@@ -201,7 +202,9 @@ Status Pipeline::SaveCheckpoint(torch::optim::Optimizer* optimizer) {
   } else {
     fs::remove(dir / "optimizer.pt", ec);
   }
-  WriteLabels((dir / "labels.bin").string(), constrained_);
+  std::vector<LabelledPair> labels = constrained_;
+  labels.insert(labels.end(), planner_free_.begin(), planner_free_.end());
+  WriteLabels((dir / "labels.bin").string(), labels);
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap << YAML::Key << "phase" << YAML::Value << ck_.phase << YAML::Key << "step" << YAML::Value
@@ -245,7 +248,10 @@ Result<bool> Pipeline::LoadCheckpoint() {
   CURB_RETURN_IF_ERROR(model::LoadModule(*model_->density, (dir / "vae.pt").string()));
   CURB_RETURN_IF_ERROR(model::LoadModule(*model_->constraint, (dir / "g.pt").string()));
   CURB_RETURN_IF_ERROR(model::LoadModule(*model_->dense, (dir / "dense.pt").string()));
-  CURB_ASSIGN_OR_RETURN(constrained_, ReadLabels((dir / "labels.bin").string(), store_.demos.size()));
+  CURB_ASSIGN_OR_RETURN(std::vector<LabelledPair> labels, ReadLabels((dir / "labels.bin").string(), store_.demos.size()));
+  constrained_.clear();
+  planner_free_.clear();
+  for (const LabelledPair& l : labels) (l.free ? planner_free_ : constrained_).push_back(l);
   ck_ = ck;
   log_lines_ = log;
   return true;
@@ -409,6 +415,7 @@ Status Pipeline::RunAlgorithm1() {
     MetricsAccumulator metrics;
     std::vector<LabelledPair> planned;
     std::vector<char> violating;  // the pair collides or leaves the road (metrics at that slice)
+    std::vector<char> clean;      // the pair's whole trajectory neither collides nor leaves the road
     int planner_errors = 0;
     std::string first_error;
     for (std::size_t j = 0; j < subset.size(); ++j) {
@@ -451,6 +458,7 @@ Status Pipeline::RunAlgorithm1() {
           }
         }
         violating.push_back(bad ? 1 : 0);
+        clean.push_back(outcome.ok() && !outcome->collision && !outcome->off_road ? 1 : 0);
       }
       if ((j + 1) % std::max<std::size_t>(1, subset.size() / 4) == 0 && j + 1 < subset.size()) {
         Log(Fmt("[alg1] iteration %d: planned %zu/%zu demonstrations (%.1f/s)", it + 1, j + 1, subset.size(),
@@ -462,7 +470,7 @@ Status Pipeline::RunAlgorithm1() {
               first_error.c_str()));
     }
     CURB_ASSIGN_OR_RETURN(std::vector<double> scores, ScorePairs(model_->density, store_, *encoder_, planned, 128));
-    int added = 0, added_metric = 0;
+    int added = 0, added_metric = 0, added_free = 0;
     for (std::size_t i = 0; i < planned.size(); ++i) {
       if (scores[i] > ck_.ood_threshold) {  // p < p_th: low density -> constrained
         constrained_.push_back(planned[i]);
@@ -471,7 +479,16 @@ Status Pipeline::RunAlgorithm1() {
         planned[i].source = PairSource::kObvious;
         constrained_.push_back(planned[i]);
         ++added_metric;
+      } else if (gc.planner_free_share > 0.0 && clean[i]) {  // beyond the paper: ordinary density, no violation
+        planned[i].free = true;
+        planner_free_.push_back(planned[i]);
+        ++added_free;
       }
+    }
+    if (gc.planner_free_share > 0.0) {
+      Log(Fmt("[alg1] iteration %d: %d planner pairs of ordinary density without a violation labelled free (total "
+              "%zu, beyond the paper)",
+              it + 1, added_free, planner_free_.size()));
     }
     if (gc.label_metric_violations) {
       Log(Fmt("[alg1] iteration %d: %d of the new constrained labels have p < p_th, %d more collide or leave the "
@@ -484,10 +501,16 @@ Status Pipeline::RunAlgorithm1() {
     // Update g.
     double cls = 0, rec = 0, kl = 0, free_rate = 0, caught = 0;
     const int half = gc.batch_size / 2;
+    const int half_planner_free =
+        planner_free_.empty() ? 0 : static_cast<int>(std::lround(half * gc.planner_free_share));
     std::uniform_int_distribution<std::size_t> pick_expert(0, train_experts_.size() - 1);
     for (int s = 0; s < gc.steps_per_iteration; ++s) {
-      std::vector<LabelledPair> eb, cb;
-      for (int i = 0; i < half; ++i) eb.push_back(train_experts_[pick_expert(rng)]);
+      std::vector<LabelledPair> eb, cb, fb;
+      for (int i = 0; i < half - half_planner_free; ++i) eb.push_back(train_experts_[pick_expert(rng)]);
+      if (half_planner_free > 0) {
+        std::uniform_int_distribution<std::size_t> pick(0, planner_free_.size() - 1);
+        for (int i = 0; i < half_planner_free; ++i) fb.push_back(planner_free_[pick(rng)]);
+      }
       if (!constrained_.empty()) {
         std::uniform_int_distribution<std::size_t> pick(0, constrained_.size() - 1);
         for (int i = 0; i < gc.batch_size - half; ++i) cb.push_back(constrained_[pick(rng)]);
@@ -497,7 +520,11 @@ Status Pipeline::RunAlgorithm1() {
       if (!cb.empty()) {
         CURB_ASSIGN_OR_RETURN(cx, Batch(cb));
       }
-      const ConstraintLosses l = ConstraintStep(g, *optimizer_, ex, cx, weights);
+      torch::Tensor fx;
+      if (!fb.empty()) {
+        CURB_ASSIGN_OR_RETURN(fx, Batch(fb));
+      }
+      const ConstraintLosses l = ConstraintStep(g, *optimizer_, ex, cx, weights, fx);
       cls += l.classification;
       rec += l.reconstruction;
       kl += l.kl;
@@ -530,6 +557,7 @@ Status Pipeline::RunAlgorithm1() {
     ck_.reports["alg1_last_collision_pct"] = sum.collision_pct;
     ck_.reports["alg1_last_offroad_pct"] = sum.offroad_pct;
     ck_.reports["alg1_constrained_labels"] = static_cast<double>(constrained_.size());
+    ck_.reports["alg1_planner_free_labels"] = static_cast<double>(planner_free_.size());
     ck_.reports["alg1_converged"] = converged ? 1.0 : 0.0;
     ck_.step = it + 1;
     if (converged) ck_.step = gc.max_iterations;

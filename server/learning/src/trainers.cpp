@@ -59,7 +59,7 @@ Result<std::vector<double>> ScorePairs(model::ConvVae& vae, const DemoStore& sto
 
 ConstraintLosses ConstraintStep(model::ConstraintNet& g, torch::optim::Optimizer& optimizer,
                                 const torch::Tensor& expert, const torch::Tensor& constrained,
-                                const ConstraintLossWeights& w) {
+                                const ConstraintLossWeights& w, const torch::Tensor& planner_free) {
   g->train();
   optimizer.zero_grad();
   ConstraintLosses out;
@@ -69,8 +69,10 @@ ConstraintLosses ConstraintStep(model::ConstraintNet& g, torch::optim::Optimizer
   if (expert.defined() && expert.size(0) > 0) {
     const model::LatentGaussian q = g->vae()->Encode(expert);
     const torch::Tensor logit = g->ClassifyLatent(q.mean);
+    torch::Tensor free_logits = logit;
+    if (planner_free.defined() && planner_free.size(0) > 0) free_logits = torch::cat({logit, g->FreeLogit(planner_free)});
     // -ln(1 - y) with y = P(constrained) = sigmoid(-logit): softplus(-logit).
-    classification = classification + torch::nn::functional::softplus(-logit).mean();
+    classification = classification + torch::nn::functional::softplus(-free_logits).mean();
     ++halves;
     const torch::Tensor rec = g->vae()->Rmse(expert, g->vae()->Decode(model::ConvVaeImpl::Sample(q))).mean();
     const torch::Tensor kl = model::KlToStandardNormal(q).mean() / w.kl_normaliser;

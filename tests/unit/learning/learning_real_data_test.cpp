@@ -107,6 +107,37 @@ TEST_F(LearningRealDataTest, FewConstraintStepsSeparateExpertsFromObviousViolati
   EXPECT_GT(last.constrained_caught_rate, 0.8);
 }
 
+TEST_F(LearningRealDataTest, PlannerFreePairsJoinTheFreeSideOfTheClassifier) {
+  std::vector<int> demos, later;
+  for (int i = 0; i < 8; ++i) demos.push_back(i);
+  for (int i = 8; i < 16; ++i) later.push_back(i);
+  std::vector<LabelledPair> experts = ExpertPairs(*store_, demos);
+  experts.resize(24);
+  std::vector<LabelledPair> extra_free = ExpertPairs(*store_, later);
+  extra_free.resize(16);
+  std::mt19937_64 rng(5);
+  std::vector<LabelledPair> bad = ObviousConstrainedPairs(*store_, demos, 4, rng);
+  bad.resize(32);
+  const torch::Tensor ex = Encode(experts);
+  const torch::Tensor cx = Encode(bad);
+  const torch::Tensor fx = Encode(extra_free);
+  const auto train = [&](bool with_free) {
+    torch::manual_seed(3);
+    auto m = model::CreateModel(SmallMetadata());
+    EXPECT_TRUE(m.ok());
+    auto g = (*m)->constraint;
+    g->InitialiseFrom(model_->density);
+    torch::optim::Adam opt(g->parameters(), torch::optim::AdamOptions(2e-3));
+    const ConstraintLossWeights w;
+    for (int s = 0; s < 25; ++s) ConstraintStep(g, opt, ex, cx, w, with_free ? fx : torch::Tensor());
+    torch::NoGradGuard no_grad;
+    return g->FreeLogit(fx).mean().item<double>();
+  };
+  const double without = train(false);
+  const double with = train(true);
+  EXPECT_GT(with, without) << "mean free logit of the extra free pairs: with " << with << ", without " << without;
+}
+
 TEST_F(LearningRealDataTest, TooCloseMovesTheNearestOtherInFrontOfTheEgo) {
   std::vector<FrenetAgentState> others;
   ASSERT_TRUE(TooCloseOthers(*store_, 0, 0, 1.0, others));

@@ -66,6 +66,12 @@ struct ConstraintTrainConfig {
   /// Beyond the paper: planner pairs that collide with a logged vehicle or leave the road
   /// (EvaluateOutcome at that slice) are labelled constrained whatever their density.
   bool label_metric_violations = true;
+  /// Beyond the paper: planner pairs of ordinary density (p >= p_th) from planned
+  /// trajectories that neither collide nor leave the road are labelled free, and this share
+  /// of every batch's free half is drawn from them (the rest from the experts). Without them
+  /// g only ever sees planner pairs labelled constrained and learns "unlike the expert" rather
+  /// than "low density". 0 = off (the paper).
+  double planner_free_share = 0.0;
   /// Beyond the paper: after training, the free-logit threshold is lowered (never raised
   /// above 0) to this quantile of the validation experts' logits, so that at least
   /// 1 - quantile of the experts' pairs are free (0 = keep the threshold at 0).

@@ -52,9 +52,11 @@ struct ConstraintLossWeights {
 };
 
 /// One Adam step of g on expert pairs (free) and constrained pairs (either may be empty).
+/// `planner_free` (may be undefined or empty) are further free pairs: they join the experts
+/// in the classification term only (reconstruction and KL stay on the experts).
 ConstraintLosses ConstraintStep(model::ConstraintNet& g, torch::optim::Optimizer& optimizer,
                                 const torch::Tensor& expert, const torch::Tensor& constrained,
-                                const ConstraintLossWeights& weights);
+                                const ConstraintLossWeights& weights, const torch::Tensor& planner_free = {});
 
 /// g's free-logits of labelled pairs, encoded in batches.
 Result<std::vector<double>> FreeLogits(model::ConstraintNet& g, const DemoStore& store,
