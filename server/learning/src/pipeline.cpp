@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -399,6 +400,19 @@ Status Pipeline::RunAlgorithm1() {
   UnconstrainedOracle unconstrained;
   const ConstraintLossWeights weights{gc.reconstruction_weight, gc.kl_weight, cfg_.vae.kl_normaliser,
                                       model_->metadata.free_logit_threshold};
+  // The experts' own density scores per (demonstration, slice), for expert_relative_margin.
+  std::map<std::pair<int, int>, double> expert_score;
+  if (gc.expert_relative_margin > 0.0) {
+    CURB_ASSIGN_OR_RETURN(std::vector<double> s, ScorePairs(model_->density, store_, *encoder_, train_experts_, 128));
+    int rare = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      expert_score[{train_experts_[i].demo, train_experts_[i].slice}] = s[i];
+      rare += s[i] > ck_.ood_threshold ? 1 : 0;
+    }
+    Log(Fmt("[alg1] beyond the paper: %d of %zu training expert pairs score above p_th; planner pairs there are "
+            "constrained only above (1 + %.2f) x the expert's score",
+            rare, s.size(), gc.expert_relative_margin));
+  }
   std::mt19937_64 rng;
   const auto phase_start = Clock::now();
   const int first_iteration = ck_.step;
@@ -472,7 +486,12 @@ Status Pipeline::RunAlgorithm1() {
     CURB_ASSIGN_OR_RETURN(std::vector<double> scores, ScorePairs(model_->density, store_, *encoder_, planned, 128));
     int added = 0, added_metric = 0, added_free = 0;
     for (std::size_t i = 0; i < planned.size(); ++i) {
-      if (scores[i] > ck_.ood_threshold) {  // p < p_th: low density -> constrained
+      double threshold = ck_.ood_threshold;
+      if (gc.expert_relative_margin > 0.0) {
+        const auto e = expert_score.find({planned[i].demo, planned[i].slice});
+        if (e != expert_score.end()) threshold = std::max(threshold, (1.0 + gc.expert_relative_margin) * e->second);
+      }
+      if (scores[i] > threshold) {  // p < p_th: low density -> constrained
         constrained_.push_back(planned[i]);
         ++added;
       } else if (violating[i]) {  // beyond the paper: a collision / off-road pair of ordinary density

@@ -72,6 +72,12 @@ struct ConstraintTrainConfig {
   /// g only ever sees planner pairs labelled constrained and learns "unlike the expert" rather
   /// than "low density". 0 = off (the paper).
   double planner_free_share = 0.0;
+  /// Beyond the paper: a planner pair is constrained when its density score exceeds
+  /// max(p_th, (1 + margin) * the score of the expert's own pair at the same slice of the
+  /// same demonstration): in a scene that is rare as a whole (a stop-and-go queue, a ramp)
+  /// the expert's pair is already above p_th, and only actions less likely than the expert's
+  /// count as constrained. Ordinary scenes keep the paper's rule. 0 = off (the paper).
+  double expert_relative_margin = 0.0;
   /// Beyond the paper: after training, the free-logit threshold is lowered (never raised
   /// above 0) to this quantile of the validation experts' logits, so that at least
   /// 1 - quantile of the experts' pairs are free (0 = keep the threshold at 0).
