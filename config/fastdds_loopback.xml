@@ -1,7 +1,8 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Fast DDS profile for TESTS, benchmarks and the quickstart: every byte stays on this machine.
      Transports: shared memory + UDPv4 restricted to 127.0.0.1 (no builtin transports), discovery by
-     unicast to the initial peer 127.0.0.1 only (no multicast locators), user data on 127.0.0.1.
+     unicast to the initial peer 127.0.0.1 only (no multicast locators), user data over shared
+     memory between Fast DDS participants (UDPv4 127.0.0.1 for others, e.g. Cyclone DDS).
      Endpoint QoS profiles (<name>_writer / <name>_reader) equal the defaults in idl/src/wire.cpp. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -28,9 +29,10 @@
           <transport_id>curb_loopback_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
-        <defaultUnicastLocatorList>
-          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
-        </defaultUnicastLocatorList>
+        <!-- No defaultUnicastLocatorList: Fast DDS then gives user data one locator per transport,
+             a shared-memory port (used between participants on this host) and UDPv4 on the
+             whitelisted 127.0.0.1. Listing a UDP locator here would send all user data over UDP
+             and never use shared memory. -->
         <builtin>
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>

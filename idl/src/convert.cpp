@@ -51,16 +51,16 @@ void PointsToWire(const std::vector<TrajectoryPoint>& in, std::vector<wire::Traj
 Status PointsFromWire(const std::vector<wire::TrajectoryPoint>& in, const WireLimits& limits,
                       const std::string& field, std::vector<TrajectoryPoint>* out) {
   CURB_RETURN_IF_ERROR(CheckCount(field, in.size(), limits.max_trajectory_points));
+  static constexpr const char* kNames[5] = {".t_s", ".x_m", ".y_m", ".yaw_rad", ".speed_mps"};
   out->resize(in.size());
   for (size_t i = 0; i < in.size(); ++i) {
     const auto& w = in[i];
-    const std::string f = Idx(field, i);
-    CURB_CHECK_FINITE(f + ".t_s", w.t_s());
-    CURB_CHECK_FINITE(f + ".x_m", w.x_m());
-    CURB_CHECK_FINITE(f + ".y_m", w.y_m());
-    CURB_CHECK_FINITE(f + ".yaw_rad", w.yaw_rad());
-    CURB_CHECK_FINITE(f + ".speed_mps", w.speed_mps());
-    (*out)[i] = {w.t_s(), w.x_m(), w.y_m(), w.yaw_rad(), w.speed_mps()};
+    const double v[5] = {w.t_s(), w.x_m(), w.y_m(), w.yaw_rad(), w.speed_mps()};
+    for (int k = 0; k < 5; ++k) {
+      // The field's name is built only for the error (this loop runs for every pose).
+      if (!std::isfinite(v[k])) return NotFinite(Idx(field, i) + kNames[k], v[k]);
+    }
+    (*out)[i] = {v[0], v[1], v[2], v[3], v[4]};
   }
   return Status::Ok();
 }
@@ -313,6 +313,50 @@ Status FromWire(const std::vector<wire::Verdict>& in, const std::string& field, 
     v.reason = static_cast<ViolationReason>(w.reason());
     v.margin = w.margin();
   }
+  return Status::Ok();
+}
+
+void ToWire(const ServiceHealth& health, wire::Health* out) {
+  out->header().stamp(TimeToWire(health.stamp_s));
+  out->header().frame_id("");
+  out->state(static_cast<uint8_t>(health.state));
+  out->backend(health.backend);
+  out->model(health.model);
+  out->scenes_received(health.scenes_received);
+  out->scenes_dropped(health.scenes_dropped);
+  out->areas_published(health.areas_published);
+  out->requests_ok(health.requests_ok);
+  out->requests_failed(health.requests_failed);
+  out->requests_rejected(health.requests_rejected);
+  out->queue_depth(health.queue_depth);
+  out->queue_capacity(health.queue_capacity);
+  out->uptime_s(health.uptime_s);
+}
+
+Status FromWire(const wire::Health& in, const WireLimits& limits, const std::string& field, ServiceHealth* out) {
+  if (in.header().stamp().nanosec() >= 1000000000u) {
+    return InvalidArgumentError(field + ".header.stamp.nanosec: " + std::to_string(in.header().stamp().nanosec()) +
+                                " is not below 1e9");
+  }
+  if (in.state() > static_cast<uint8_t>(ServiceHealth::State::kShuttingDown)) {
+    return InvalidArgumentError(field + ".state: unknown state " + std::to_string(in.state()));
+  }
+  CURB_RETURN_IF_ERROR(CheckString(field + ".backend", in.backend(), limits.max_string_length));
+  CURB_RETURN_IF_ERROR(CheckString(field + ".model", in.model(), limits.max_string_length));
+  CURB_CHECK_FINITE(field + ".uptime_s", in.uptime_s());
+  out->state = static_cast<ServiceHealth::State>(in.state());
+  out->backend = in.backend();
+  out->model = in.model();
+  out->scenes_received = in.scenes_received();
+  out->scenes_dropped = in.scenes_dropped();
+  out->areas_published = in.areas_published();
+  out->requests_ok = in.requests_ok();
+  out->requests_failed = in.requests_failed();
+  out->requests_rejected = in.requests_rejected();
+  out->queue_depth = in.queue_depth();
+  out->queue_capacity = in.queue_capacity();
+  out->uptime_s = in.uptime_s();
+  out->stamp_s = TimeFromWire(in.header().stamp());
   return Status::Ok();
 }
 

@@ -14,10 +14,11 @@ curb_add_bench(NAME curb_bench_grid SOURCES grid_bench.cpp LIBS curb::grid curb:
 # Planner: candidate generation, rule-based Check / DrivableArea and Plan time per real scene.
 curb_add_bench(NAME curb_bench_planner SOURCES planner_bench.cpp LIBS curb::planner curb::data)
 
-# curbd over DDS on loopback: check round trip per backend, scene-to-mask latency, sustained mask
-# rate, and a raw Fast DDS ping-pong of the same bytes.
+# curbd over DDS on loopback: check round trip per backend paired with the same computation
+# in-process (the backend built by curb::daemon as curbd builds it), scene-to-mask latency idle and
+# under load, sustained mask rate, and a raw Fast DDS ping-pong of the same bytes and QoS.
 curb_add_bench(NAME curb_bench_service SOURCES service_bench.cpp
-               LIBS curb_test_support curb::client curb::msgs fastrtps)
+               LIBS curb_test_support curb::client curb::daemon curb::msgs fastrtps)
 add_dependencies(curb_bench_service curbd)
 
 # Learned models: g / dense inference (network only and through the oracles), VAE training speed.

@@ -1,15 +1,27 @@
-// curbd service benchmark on loopback (config/fastdds_loopback.xml; SHM + 127.0.0.1):
-//  1. check_trajectories round trip, 91 candidates x 11 poses (the planner's candidates at the
-//     grid slices t = 0, 0.5, ..., 5 s), p50/p99, per backend (rule_based always; learned and
-//     learned_dense when --model DIR holds a model);
-//  2. scene-to-mask latency (publish on rt/curb/scene -> DrivableArea received) and the sustained
-//     mask rate when scenes are published faster than curbd computes them (latest wins);
-//  3. a raw Fast DDS ping-pong of the same byte size as the check request (an echo process, no
-//     curbd), the transport's floor.
-// Prints a table; --json FILE writes the numbers.
+// curbd service benchmark on loopback (config/fastdds_loopback.xml: SHM + UDPv4 on 127.0.0.1).
+// Starts curbd once per backend and measures, in one run:
+//  1. a raw Fast DDS ping-pong with exactly the service's bytes, topics, types, QoS and
+//     transports: the real check request (91 candidates x 11 poses) written on
+//     rq/curb/check_trajectoriesRequest, answered from the reader's listener of an echo process
+//     with a 91-verdict response on rr/curb/check_trajectoriesReply (no curbd, no conversion, no
+//     queue): the transport's floor;
+//  2. per backend (rule_based always; learned and learned_dense when --model DIR holds a model):
+//     the check round trip as the planner sees it (Client::Check, conversion included), paired
+//     with the same oracle computation in this process (same scene, same candidates, the backend
+//     built by curb::daemon::MakeBackend as curbd builds it, one thread, road model prebuilt):
+//       overhead_i = round_trip_i - in_process_i  (per request; blocks of 10 requests, in-process
+//       first, then through curbd);
+//     the ratio overhead / raw ping-pong (p50 / p50 and p99 / p99);
+//  3. scene -> drivable area: idle (one scene at a time) and under load (scenes published at
+//     twice the in-process mask rate, at most 1 kHz; latest wins): the latency of every mask
+//     produced, from the publish time of the scene it answers (matched by stamp), and the
+//     sustained mask rate.
+// Prints a table and a PASS/FAIL line per target (check p99 <= 15 ms and mask p99 <= 25 ms with
+// learned_dense, overhead <= 1.5x raw ping-pong); --json FILE writes the numbers. Exits non-zero
+// only on errors (curbd failing, a request failing, verdicts differing from in-process), never
+// on a missed target.
 //
 //   curb_bench_service [--model models/default] [--requests 300] [--json out.json] [--domain 140]
-#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -17,43 +29,56 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
-#include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
-#include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
+#include <fastdds/rtps/common/WriteParams.h>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "curb/client/client.hpp"
+#include "curb/daemon/backends.hpp"
+#include "curb/daemon/curbd_config.hpp"
 #include "curb/msgs/convert.hpp"
+#include "curb/msgs/participant.hpp"
+#include "curb/road/road_model.hpp"
 #include "curb_msgs/srv/CheckTrajectoriesPubSubTypes.h"
 #include "curbd_process.hpp"
-#include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
 
 namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
 using Clock = std::chrono::steady_clock;
+using CheckRequest = curb_msgs::srv::dds_::CheckTrajectories_Request_;
+using CheckResponse = curb_msgs::srv::dds_::CheckTrajectories_Response_;
 using namespace std::chrono_literals;
 
 namespace {
 
+constexpr int kCandidates = 91;
+constexpr double kCheckP99TargetMs = 15.0;
+constexpr double kMaskP99TargetMs = 25.0;
+constexpr double kOverheadRatioTarget = 1.5;
+constexpr const char* kTargetBackend = "learned_dense";
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
 struct Stats {
-  double p50_ms = 0, p99_ms = 0, mean_ms = 0;
+  double p50_ms = 0, p99_ms = 0, mean_ms = 0, max_ms = 0;
   int n = 0;
 };
 
+// p50 = element n/2 of the sorted values, p99 = element floor(0.99 n) (the largest for n < 100).
 Stats Summarise(std::vector<double> ms) {
   Stats s;
   if (ms.empty()) return s;
@@ -64,7 +89,17 @@ Stats Summarise(std::vector<double> ms) {
   double sum = 0;
   for (double v : ms) sum += v;
   s.mean_ms = sum / ms.size();
+  s.max_ms = ms.back();
   return s;
+}
+
+std::string LoadAverage() {
+  std::ifstream f("/proc/loadavg");
+  double a = 0, b = 0, c = 0;
+  f >> a >> b >> c;
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.2f %.2f %.2f", a, b, c);
+  return buf;
 }
 
 // The candidates at the grid slice times: every 5th point of the 0.1 s trajectories.
@@ -78,151 +113,276 @@ std::vector<curb::Trajectory> AtSlices(const std::vector<curb::Trajectory>& in) 
   return out;
 }
 
-size_t CheckRequestBytes(const curb::Scene& scene, const std::vector<curb::Trajectory>& candidates) {
-  curb_msgs::srv::dds_::CheckTrajectories_Request_ req;
-  req.request_id("bench");
+// A check request as Client::Check builds it (request id of the client's length, a deadline).
+CheckRequest MakeRequest(const curb::Scene& scene, const std::vector<curb::Trajectory>& candidates) {
+  CheckRequest req;
+  req.request_id("curb_client-1234567.1-123");
   curb::msgs::ToWire(scene, &req.scene());
   curb::msgs::ToWire(candidates, &req.candidates());
-  curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType type;
-  return type.getSerializedSizeProvider(&req)();
+  req.deadline(curb::msgs::TimeToWire(1.7e9));
+  return req;
+}
+
+// A reply of `n` verdicts as curbd sends it.
+CheckResponse MakeResponse(int n) {
+  CheckResponse resp;
+  resp.request_id("curb_client-1234567.1-123");
+  curb::msgs::ToWire(curb::Status::Ok(), &resp.status());
+  std::vector<curb::TrajectoryVerdict> verdicts(static_cast<size_t>(n));
+  curb::msgs::ToWire(verdicts, &resp.verdicts());
+  return resp;
+}
+
+template <typename PubSubType, typename T>
+size_t SerializedBytes(const T& msg) {
+  PubSubType type;
+  return type.getSerializedSizeProvider(const_cast<T*>(&msg))();
 }
 
 // ---- raw ping-pong -----------------------------------------------------------------------
 
-struct RawEndpoints {
-  fdds::DomainParticipant* participant = nullptr;
-  fdds::DataWriter* writer = nullptr;
-  fdds::DataReader* reader = nullptr;
+class ListenerFn : public fdds::DataReaderListener {
+ public:
+  explicit ListenerFn(std::function<void(fdds::DataReader*)> fn) : fn_(std::move(fn)) {}
+  void on_data_available(fdds::DataReader* r) override { fn_(r); }
+
+ private:
+  std::function<void(fdds::DataReader*)> fn_;
 };
 
-// A participant with a reliable writer on `out_topic` and reader on `in_topic` (OccupancyGrid as
-// the carrier of `bytes` payload bytes), QoS like curbd's service endpoints.
-RawEndpoints MakeRaw(int domain, const std::string& out_topic, const std::string& in_topic,
-                     fdds::DataReaderListener* listener) {
-  auto* factory = fdds::DomainParticipantFactory::get_instance();
-  factory->load_XML_profiles_file(curb::testing::LoopbackProfile());
-  fdds::DomainParticipantQos pqos;
-  factory->get_participant_qos_from_profile("curb_participant", pqos);
-  RawEndpoints e;
-  e.participant = factory->create_participant(domain, pqos);
-  fdds::TypeSupport type(new nav_msgs::msg::dds_::OccupancyGrid_PubSubType());
-  type->auto_fill_type_information(false);
-  type->auto_fill_type_object(false);
-  e.participant->register_type(type);
-  auto* out = e.participant->create_topic(out_topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  auto* in = e.participant->create_topic(in_topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  auto* pub = e.participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  auto* sub = e.participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  fdds::DataWriterQos wq;
-  pub->get_datawriter_qos_from_profile("curb_service_request_writer", wq);
-  fdds::DataReaderQos rq;
-  sub->get_datareader_qos_from_profile("curb_service_request_reader", rq);
-  e.writer = pub->create_datawriter(out, wq);
-  e.reader = sub->create_datareader(in, rq, listener);
-  return e;
+curb::msgs::ParticipantOptions RawParticipantOptions(int domain, const char* name) {
+  curb::msgs::ParticipantOptions po;
+  po.domain_id = domain;
+  po.profile_file = curb::testing::LoopbackProfile();
+  po.name = name;
+  return po;
 }
 
-class Echo : public fdds::DataReaderListener {
- public:
-  fdds::DataWriter* writer = nullptr;
-  void on_data_available(fdds::DataReader* r) override {
-    nav_msgs::msg::dds_::OccupancyGrid_ msg;
+// The echo (a separate process, as curbd is): replies to every request from the listener with a
+// 91-verdict response correlated like curbd's. Runs until SIGTERM.
+[[noreturn]] void RunEcho(int domain) {
+  sigset_t s;
+  sigemptyset(&s);
+  sigaddset(&s, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &s, nullptr);
+  auto participant = curb::msgs::Participant::Create(RawParticipantOptions(domain, "bench_echo"));
+  if (!participant.ok()) _exit(1);
+  auto writer = (*participant)->CreateWriter(curb::msgs::Endpoint::kCheckReply);
+  if (!writer.ok()) _exit(1);
+  fdds::DataWriter* w = *writer;
+  CheckResponse reply = MakeResponse(kCandidates);
+  CheckRequest req;
+  ListenerFn echo([&](fdds::DataReader* r) {
     fdds::SampleInfo info;
-    while (r->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) writer->write(&msg);
+    while (r->take_next_sample(&req, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      rtps::WriteParams wp;
+      wp.related_sample_identity(info.sample_identity);
+      reply.request_id(req.request_id());
+      w->write(&reply, wp);
     }
-  }
+  });
+  auto reader = (*participant)->CreateReader(curb::msgs::Endpoint::kCheckRequest, &echo);
+  if (!reader.ok()) _exit(1);
+  int sig = 0;
+  sigwait(&s, &sig);
+  (*participant)->Delete(*reader);
+  participant->reset();
+  _exit(0);
+}
+
+struct RawResult {
+  Stats rtt;
+  std::string error;
 };
 
-class Pong : public fdds::DataReaderListener {
- public:
+RawResult RawPingPong(pid_t echo, int domain, const std::vector<CheckRequest>& requests, int n) {
+  RawResult result;
   std::mutex mu;
   std::condition_variable cv;
   int received = 0;
-  void on_data_available(fdds::DataReader* r) override {
-    nav_msgs::msg::dds_::OccupancyGrid_ msg;
+  ListenerFn pong([&](fdds::DataReader* r) {
+    CheckResponse resp;
     fdds::SampleInfo info;
-    while (r->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
+    while (r->take_next_sample(&resp, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       std::lock_guard<std::mutex> lock(mu);
       ++received;
       cv.notify_all();
     }
-  }
-};
-
-// Runs the echo in a child process (a separate process, as curbd is). Returns its pid.
-pid_t StartEchoProcess(int domain) {
-  const pid_t pid = fork();
-  if (pid != 0) return pid;
-  Echo echo;
-  RawEndpoints e = MakeRaw(domain, "bench/pong", "bench/ping", &echo);
-  echo.writer = e.writer;
-  sigset_t s;
-  sigemptyset(&s);
-  sigaddset(&s, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &s, nullptr);
-  int sig = 0;
-  sigwait(&s, &sig);
-  e.reader->set_listener(nullptr);
-  e.participant->delete_contained_entities();
-  fdds::DomainParticipantFactory::get_instance()->delete_participant(e.participant);
-  _exit(0);
-}
-
-Stats RawPingPong(int domain, size_t bytes, int n) {
-  const pid_t echo = StartEchoProcess(domain);
-  Pong pong;
-  RawEndpoints e = MakeRaw(domain, "bench/ping", "bench/pong", &pong);
-  // Wait for both directions, then warm up.
-  for (int i = 0; i < 1000; ++i) {
-    fdds::PublicationMatchedStatus pm;
-    fdds::SubscriptionMatchedStatus sm;
-    e.writer->get_publication_matched_status(pm);
-    e.reader->get_subscription_matched_status(sm);
-    if (pm.current_count > 0 && sm.current_count > 0) break;
-    std::this_thread::sleep_for(10ms);
-  }
-  std::this_thread::sleep_for(300ms);
-  nav_msgs::msg::dds_::OccupancyGrid_ msg;
-  msg.data().resize(bytes);
-  std::vector<double> ms;
-  for (int i = 0; i < n + 20; ++i) {
-    const auto t0 = Clock::now();
-    int target;
-    {
-      std::lock_guard<std::mutex> lock(pong.mu);
-      target = pong.received + 1;
+  });
+  {
+    auto participant = curb::msgs::Participant::Create(RawParticipantOptions(domain, "bench_ping"));
+    if (!participant.ok()) {
+      result.error = participant.status().ToString();
+    } else {
+      auto writer = (*participant)->CreateWriter(curb::msgs::Endpoint::kCheckRequest);
+      auto reader = (*participant)->CreateReader(curb::msgs::Endpoint::kCheckReply, &pong);
+      if (!writer.ok() || !reader.ok()) {
+        result.error = "raw ping-pong: cannot create the endpoints";
+      } else {
+        // Until a reply comes back (both directions discovered), then 20 warm-up round trips.
+        std::vector<double> ms;
+        int answered = 0, lost = 0;
+        for (int i = 0; answered < n + 20 && i < n + 400; ++i) {
+          CheckRequest& req = const_cast<CheckRequest&>(requests[static_cast<size_t>(i) % requests.size()]);
+          int target;
+          {
+            std::lock_guard<std::mutex> lock(mu);
+            target = received + 1;
+          }
+          const auto t0 = Clock::now();
+          rtps::WriteParams wp;
+          (*writer)->write(&req, wp);
+          std::unique_lock<std::mutex> lock(mu);
+          if (!cv.wait_for(lock, answered == 0 ? 200ms : 2s, [&] { return received >= target; })) {
+            if (answered > 0) ++lost;
+            received = target;  // a late reply must not satisfy the next wait
+            continue;
+          }
+          if (answered++ >= 20) ms.push_back(Ms(Clock::now() - t0));
+        }
+        if (lost > 0 || answered < n + 20) {
+          result.error = "raw ping-pong: " + std::to_string(lost) + " replies lost, " + std::to_string(answered) +
+                         " answered";
+        }
+        result.rtt = Summarise(ms);
+        (*participant)->Delete(*reader);
+      }
     }
-    e.writer->write(&msg);
-    std::unique_lock<std::mutex> lock(pong.mu);
-    if (!pong.cv.wait_for(lock, 2s, [&] { return pong.received >= target; })) continue;
-    if (i >= 20) ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
   }
-  e.reader->set_listener(nullptr);
-  e.participant->delete_contained_entities();
-  fdds::DomainParticipantFactory::get_instance()->delete_participant(e.participant);
   kill(echo, SIGTERM);
   int status = 0;
   waitpid(echo, &status, 0);
-  return Summarise(ms);
+  return result;
+}
+
+// ---- where the service's time goes (one thread, no DDS) --------------------------------------
+
+struct Step {
+  const char* name;
+  Stats stats;
+};
+
+// Times, per request over the scenes, every step a check request takes besides the oracle and
+// the transport: the client's conversion and serialization, curbd's deserialization, conversion
+// + validation and road model, the reply's conversion and serialization, the client's decoding.
+std::vector<Step> ServiceSteps(const std::vector<curb::testing::SceneCase>& cases, int n) {
+  std::vector<std::vector<double>> ms(9);
+  curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType req_type;
+  curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType resp_type;
+  std::vector<std::vector<curb::Trajectory>> sliced;
+  for (const auto& c : cases) sliced.push_back(AtSlices(c.candidates));
+  const std::vector<curb::TrajectoryVerdict> verdicts(kCandidates);
+  const curb::msgs::WireLimits limits;
+  for (int i = 0; i < n; ++i) {
+    const size_t k = static_cast<size_t>(i) % cases.size();
+    auto t = Clock::now();
+    auto lap = [&](int step) {
+      const auto now = Clock::now();
+      ms[static_cast<size_t>(step)].push_back(Ms(now - t));
+      t = now;
+    };
+    CheckRequest req;
+    req.request_id("curb_client-1234567.1-123");
+    curb::msgs::ToWire(cases[k].scene, &req.scene());
+    curb::msgs::ToWire(sliced[k], &req.candidates());
+    lap(0);
+    rtps::SerializedPayload_t payload(req_type.getSerializedSizeProvider(&req)());
+    req_type.serialize(&req, &payload);
+    lap(1);
+    CheckRequest received;
+    req_type.deserialize(&payload, &received);
+    lap(2);
+    curb::Scene scene;
+    std::vector<curb::Trajectory> candidates;
+    const bool converted = curb::msgs::FromWire(received.scene(), limits, "scene", &scene).ok() &&
+                           curb::ValidateScene(scene).ok() &&
+                           curb::msgs::FromWire(received.candidates(), limits, "candidates", &candidates).ok();
+    lap(3);
+    auto road = curb::RoadModel::Create(scene.road);
+    lap(4);
+    if (!converted || !road.ok()) continue;
+    CheckResponse resp;
+    resp.request_id(received.request_id());
+    curb::msgs::ToWire(verdicts, &resp.verdicts());
+    curb::msgs::ToWire(curb::Status::Ok(), &resp.status());
+    lap(5);
+    rtps::SerializedPayload_t reply_payload(resp_type.getSerializedSizeProvider(&resp)());
+    resp_type.serialize(&resp, &reply_payload);
+    lap(6);
+    CheckResponse back;
+    resp_type.deserialize(&reply_payload, &back);
+    lap(7);
+    std::vector<curb::TrajectoryVerdict> decoded;
+    (void)curb::msgs::FromWire(back.verdicts(), "verdicts", &decoded);
+    lap(8);
+  }
+  const char* names[9] = {"client: domain -> wire (scene + candidates)",
+                          "client: serialize request (CDR)",
+                          "curbd: deserialize request (CDR)",
+                          "curbd: wire -> domain + validation",
+                          "curbd: road model (RoadModel::Create)",
+                          "curbd: verdicts -> wire",
+                          "curbd: serialize reply (CDR)",
+                          "client: deserialize reply (CDR)",
+                          "client: wire -> verdicts"};
+  std::vector<Step> steps;
+  for (size_t i = 0; i < ms.size(); ++i) steps.push_back({names[i], Summarise(ms[i])});
+  return steps;
 }
 
 // ---- curbd ---------------------------------------------------------------------------------
 
 struct BackendResult {
   std::string backend;
-  Stats check;
-  Stats scene_to_mask;
-  double sustained_masks_per_s = 0;
-  double published_per_s = 0;
+  Stats check;            // Client::Check wall time
+  Stats check_inproc;     // oracle Check in this process
+  Stats check_overhead;   // paired differences
+  Stats mask_idle;        // publish -> mask, one scene at a time
+  Stats mask_inproc;      // oracle DrivableArea in this process
+  Stats mask_loaded;      // publish -> mask of every mask produced under load
+  double publish_hz = 0, published_per_s = 0, masks_per_s = 0;
+  int scenes_published = 0, masks_produced = 0;
+  int verdict_mismatches = 0;
   std::string error;
 };
+
+// Builds the backend as curbd does (config/curbd.yaml with --backend / --model-dir).
+curb::Result<std::unique_ptr<curb::ConstraintOracle>> InProcessBackend(const std::string& backend,
+                                                                       const std::string& model_dir) {
+  const std::string src = CURB_SOURCE_DIR;
+  CURB_ASSIGN_OR_RETURN(curb::daemon::CurbdConfig config, curb::daemon::LoadCurbdConfig(src + "/config/curbd.yaml"));
+  config.backend = backend;
+  config.model_dir = model_dir;
+  if (std::filesystem::path(config.rule_based_config).is_relative()) {
+    config.rule_based_config = src + "/" + config.rule_based_config;
+  }
+  CURB_ASSIGN_OR_RETURN(auto oracle, curb::daemon::MakeBackend(config));
+  curb::daemon::PrepareBackendThread(config);  // as curbd's threads do (this thread runs the oracle)
+  return oracle;
+}
 
 BackendResult RunBackend(const std::string& backend, const std::string& model_dir, int domain,
                          const std::vector<curb::testing::SceneCase>& cases, int requests) {
   BackendResult r;
   r.backend = backend;
+  auto oracle = InProcessBackend(backend, model_dir);
+  if (!oracle.ok()) {
+    r.error = "in-process backend: " + oracle.status().ToString();
+    return r;
+  }
+  std::vector<curb::RoadModel> roads;
+  std::vector<std::vector<curb::Trajectory>> sliced;
+  for (const auto& c : cases) {
+    auto road = curb::RoadModel::Create(c.scene.road);
+    if (!road.ok()) {
+      r.error = road.status().ToString();
+      return r;
+    }
+    roads.push_back(std::move(road).value());
+    sliced.push_back(AtSlices(c.candidates));
+  }
   std::vector<std::string> extra = {"--backend", backend};
   if (backend != "rule_based") extra.insert(extra.end(), {"--model-dir", model_dir});
   auto server = curb::testing::CurbdProcess::Start(domain, "config/curbd.yaml", extra);
@@ -244,84 +404,198 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
     r.error = "curbd did not come up: " + server->Log();
     return r;
   }
-  std::vector<std::vector<curb::Trajectory>> sliced;
-  for (const auto& c : cases) sliced.push_back(AtSlices(c.candidates));
-  // 1. check round trip.
-  // At most `requests` requests and about 20 s per backend (learned_dense checks take ~1 s).
-  std::vector<double> ms;
-  const auto budget_end = Clock::now() + 20s;
-  for (int i = 0; i < requests + 10 && Clock::now() < budget_end; ++i) {
-    const size_t k = static_cast<size_t>(i) % cases.size();
-    auto reply = (*client)->Check(cases[k].scene, sliced[k], 5s);
-    if (!reply.ok()) {
-      r.error = reply.status().ToString();
-      break;
+
+  // 1. check round trip, paired with the in-process computation of the same request. Blocks of
+  // kBlock requests: in-process first, then the same requests through curbd (alternating per
+  // request would let this process's BLAS threads, still spinning after a computation, compete
+  // with curbd's). At most `requests` pairs and about 30 s per backend; 3 warm-up requests.
+  constexpr int kBlock = 10;
+  std::vector<double> rtt, inproc, overhead;
+  const auto budget_end = Clock::now() + 30s;
+  const int total = requests + 3;
+  for (int block = 0; block < total && Clock::now() < budget_end && r.error.empty(); block += kBlock) {
+    const int end = std::min(total, block + kBlock);
+    std::vector<double> local_ms;
+    std::vector<std::vector<curb::TrajectoryVerdict>> local_verdicts;
+    for (int i = block; i < end; ++i) {
+      const size_t k = static_cast<size_t>(i) % cases.size();
+      const auto t0 = Clock::now();
+      auto local = (*oracle)->Check(cases[k].scene, roads[k], sliced[k], curb::CheckOptions{});
+      local_ms.push_back(Ms(Clock::now() - t0));
+      if (!local.ok()) {
+        r.error = "in-process check: " + local.status().ToString();
+        break;
+      }
+      local_verdicts.push_back(std::move(local).value());
     }
-    if (i >= 3) ms.push_back(reply->round_trip_s * 1e3);
+    for (int i = block; i < end && r.error.empty(); ++i) {
+      const size_t k = static_cast<size_t>(i) % cases.size();
+      const auto t1 = Clock::now();
+      auto reply = (*client)->Check(cases[k].scene, sliced[k], 5s);
+      const double ms = Ms(Clock::now() - t1);
+      if (!reply.ok()) {
+        r.error = "check: " + reply.status().ToString();
+        break;
+      }
+      const auto& local = local_verdicts[static_cast<size_t>(i - block)];
+      for (size_t j = 0; j < local.size() && j < reply->verdicts.size(); ++j) {
+        if (local[j].is_valid != reply->verdicts[j].is_valid ||
+            local[j].first_violation_index != reply->verdicts[j].first_violation_index) {
+          ++r.verdict_mismatches;
+          break;
+        }
+      }
+      if (i < 3) continue;  // warm-up
+      rtt.push_back(ms);
+      inproc.push_back(local_ms[static_cast<size_t>(i - block)]);
+      overhead.push_back(ms - inproc.back());
+    }
   }
-  r.check = Summarise(ms);
-  // 2. scene -> mask latency, one scene at a time.
+  r.check = Summarise(rtt);
+  r.check_inproc = Summarise(inproc);
+  r.check_overhead = Summarise(overhead);
+  if (r.verdict_mismatches > 0 && r.error.empty()) {
+    r.error = std::to_string(r.verdict_mismatches) + " requests with verdicts different from in-process";
+  }
+
+  // 2. scene -> mask. Every published scene gets a unique stamp (the oracles copy it into the
+  // mask and use only relative times), so each mask names the scene it answers.
+  constexpr double kStampBase = 1.0e6;
   std::mutex mu;
   std::condition_variable cv;
-  int masks = 0;
-  auto sub = (*client)->SubscribeDrivableArea([&](const curb::DrivableMask&) {
+  std::vector<Clock::time_point> published_at;  // by scene index
+  std::vector<std::pair<long, Clock::time_point>> received;  // (scene index, receive time)
+  auto sub = (*client)->SubscribeDrivableArea([&](const curb::DrivableMask& m) {
+    const auto now = Clock::now();
+    const long index = std::lround(m.stamp_s - kStampBase);
     std::lock_guard<std::mutex> lock(mu);
-    ++masks;
+    if (index >= 0) received.emplace_back(index, now);
     cv.notify_all();
   });
-  std::vector<double> lat;
-  const auto mask_budget_end = Clock::now() + 10s;
+  if (!sub.ok()) {
+    r.error = sub.status().ToString();
+    return r;
+  }
+  auto publish = [&](size_t case_index) -> curb::Status {
+    curb::Scene scene = cases[case_index].scene;
+    std::lock_guard<std::mutex> lock(mu);
+    scene.stamp_s = kStampBase + static_cast<double>(published_at.size());
+    published_at.push_back(Clock::now());
+    return (*client)->PublishScene(scene);
+  };
+  // 2a. idle: one scene at a time, paired with the in-process DrivableArea of the same scene.
+  std::vector<double> idle, mask_inproc;
+  const auto mask_budget_end = Clock::now() + 15s;
   for (int i = 0; i < std::min(100, requests) && Clock::now() < mask_budget_end; ++i) {
-    const auto& c = cases[static_cast<size_t>(i) % cases.size()];
-    int target;
+    const size_t k = static_cast<size_t>(i) % cases.size();
+    const auto t0 = Clock::now();
+    auto local = (*oracle)->DrivableArea(cases[k].scene, roads[k]);
+    mask_inproc.push_back(Ms(Clock::now() - t0));
+    if (!local.ok()) {
+      r.error = "drivable area: " + local.status().ToString();
+      break;
+    }
+    long index;
     {
       std::lock_guard<std::mutex> lock(mu);
-      target = masks + 1;
+      index = static_cast<long>(published_at.size());
     }
-    const auto t0 = Clock::now();
-    if (!(*client)->PublishScene(c.scene).ok()) continue;
+    if (auto st = publish(k); !st.ok()) {
+      r.error = st.ToString();
+      break;
+    }
     std::unique_lock<std::mutex> lock(mu);
-    if (cv.wait_for(lock, 5s, [&] { return masks >= target; })) {
-      lat.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    if (!cv.wait_for(lock, 5s, [&] { return !received.empty() && received.back().first == index; })) {
+      r.error = "no drivable area within 5 s for a published scene";
+      break;
     }
+    idle.push_back(Ms(received.back().second - published_at[static_cast<size_t>(index)]));
   }
-  r.scene_to_mask = Summarise(lat);
-  // 3. sustained rate: publish at 500 Hz for 3 s; count masks.
-  int start_masks;
+  r.mask_idle = Summarise(idle);
+  r.mask_inproc = Summarise(mask_inproc);
+
+  // 2b. under load: publish at twice the in-process mask rate (at most 1 kHz) for 5 s.
+  const double compute_ms = std::max(r.mask_inproc.p50_ms, 0.5);
+  r.publish_hz = std::min(1000.0, 2.0 * 1000.0 / compute_ms);
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / r.publish_hz));
+  size_t first_loaded, received_before;
   {
     std::lock_guard<std::mutex> lock(mu);
-    start_masks = masks;
+    first_loaded = published_at.size();
+    received_before = received.size();
   }
-  const auto t0 = Clock::now();
+  const auto load_start = Clock::now();
+  auto next = load_start;
   int published = 0;
-  auto next = t0;
-  while (Clock::now() - t0 < 3s) {
-    if (!(*client)->PublishScene(cases[static_cast<size_t>(published) % cases.size()].scene).ok()) break;
+  while (Clock::now() - load_start < 5s && r.error.empty()) {
+    if (auto st = publish(static_cast<size_t>(published) % cases.size()); !st.ok()) {
+      r.error = st.ToString();
+      break;
+    }
     ++published;
-    next += 2ms;
+    next += period;
     std::this_thread::sleep_until(next);
   }
-  std::this_thread::sleep_for(200ms);
-  const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double load_s = std::chrono::duration<double>(Clock::now() - load_start).count();
+  // The last scene is answered within a few compute times.
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    const long last = static_cast<long>(published_at.size()) - 1;
+    cv.wait_for(lock, 5s, [&] { return !received.empty() && received.back().first == last; });
+  }
+  std::vector<double> loaded;
+  int produced_in_window = 0;
   {
     std::lock_guard<std::mutex> lock(mu);
-    r.sustained_masks_per_s = (masks - start_masks) / secs;
+    for (size_t i = received_before; i < received.size(); ++i) {
+      const auto [index, at] = received[i];
+      if (index < static_cast<long>(first_loaded) || index >= static_cast<long>(published_at.size())) continue;
+      loaded.push_back(Ms(at - published_at[static_cast<size_t>(index)]));
+      if (at - load_start <= std::chrono::duration<double>(load_s)) ++produced_in_window;
+    }
   }
-  r.published_per_s = published / 3.0;
+  r.mask_loaded = Summarise(loaded);
+  r.scenes_published = published;
+  r.masks_produced = static_cast<int>(loaded.size());
+  r.published_per_s = published / load_s;
+  r.masks_per_s = produced_in_window / load_s;
+  (*client)->Unsubscribe(*sub);
   client->reset();
-  server->Stop(SIGTERM);
+  const int code = server->Stop(SIGTERM);
+  if (code != 0 && r.error.empty()) r.error = "curbd exited with " + std::to_string(code) + ": " + server->Log();
   return r;
 }
 
 void PrintStats(const char* name, const Stats& s) {
-  std::printf("  %-44s p50 %8.3f ms   p99 %8.3f ms   mean %8.3f ms   (n = %d)\n", name, s.p50_ms, s.p99_ms,
-              s.mean_ms, s.n);
+  std::printf("  %-52s p50 %8.3f ms  p99 %8.3f ms  mean %8.3f ms  max %8.3f ms  (n = %d)\n", name, s.p50_ms,
+              s.p99_ms, s.mean_ms, s.max_ms, s.n);
 }
 
-void JsonStats(std::ofstream& j, const char* name, const Stats& s) {
-  j << "\"" << name << "\": {\"p50_ms\": " << s.p50_ms << ", \"p99_ms\": " << s.p99_ms << ", \"mean_ms\": " << s.mean_ms
-    << ", \"n\": " << s.n << "}";
+std::string JsonStats(const Stats& s) {
+  std::ostringstream j;
+  j << "{\"p50_ms\": " << s.p50_ms << ", \"p99_ms\": " << s.p99_ms << ", \"mean_ms\": " << s.mean_ms
+    << ", \"max_ms\": " << s.max_ms << ", \"n\": " << s.n << "}";
+  return j.str();
 }
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out + "\"";
+}
+
+struct Verdict {
+  std::string target, backend, measured;
+  bool measured_ok = false;  // the number exists
+  bool pass = false;
+};
 
 }  // namespace
 
@@ -330,26 +604,44 @@ int main(int argc, char** argv) {
   std::string json;
   int requests = 300;
   int domain = 140;
+  std::string only;  // comma-separated backends; "" = all available
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--model" && i + 1 < argc) model_dir = argv[++i];
     else if (a == "--json" && i + 1 < argc) json = argv[++i];
     else if (a == "--requests" && i + 1 < argc) requests = std::max(10, std::atoi(argv[++i]));
     else if (a == "--domain" && i + 1 < argc) domain = std::atoi(argv[++i]);
+    else if (a == "--backends" && i + 1 < argc) only = argv[++i];
+    else if (a == "--echo" && i + 1 < argc) RunEcho(std::atoi(argv[++i]));  // the ping-pong's echo process
     else {
-      std::fprintf(stderr, "usage: curb_bench_service [--model DIR] [--requests N] [--json FILE] [--domain N]\n");
+      std::fprintf(stderr, "usage: curb_bench_service [--model DIR] [--requests N] [--json FILE] [--domain N]\n"
+                           "                          [--backends rule_based,learned,learned_dense]\n");
       return 2;
     }
   }
-  // The echo child is forked before any DDS entity exists in this process.
+  if (std::filesystem::path(model_dir).is_relative()) model_dir = std::filesystem::absolute(model_dir).string();
+  const std::string load_start = LoadAverage();
+  // The echo runs in a child process: this executable again, with --echo DOMAIN.
+  const pid_t echo = fork();
+  if (echo == 0) {
+    const std::string d = std::to_string(domain);
+    execl("/proc/self/exe", argv[0], "--echo", d.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
   auto cases = curb::testing::LoadSceneCases(60);
   if (!cases.ok()) {
     std::fprintf(stderr, "curb_bench_service: %s\n", cases.status().ToString().c_str());
+    kill(echo, SIGTERM);
     return 1;
   }
-  const std::vector<curb::Trajectory> sliced = AtSlices(cases->front().candidates);
-  const size_t bytes = CheckRequestBytes(cases->front().scene, sliced);
-  const Stats raw = RawPingPong(domain, bytes, requests);
+  std::vector<CheckRequest> wire_requests;
+  for (const auto& c : *cases) wire_requests.push_back(MakeRequest(c.scene, AtSlices(c.candidates)));
+  const size_t request_bytes =
+      SerializedBytes<curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType>(wire_requests.front());
+  const size_t reply_bytes =
+      SerializedBytes<curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType>(MakeResponse(kCandidates));
+  const RawResult raw = RawPingPong(echo, domain, wire_requests, requests);
+  const std::vector<Step> steps = ServiceSteps(*cases, std::max(requests, 200));
 
   std::vector<std::string> backends = {"rule_based"};
   const bool has_model = std::filesystem::exists(model_dir + "/model.yaml");
@@ -357,40 +649,150 @@ int main(int argc, char** argv) {
     backends.push_back("learned");
     backends.push_back("learned_dense");
   }
+  if (!only.empty()) {
+    std::vector<std::string> chosen;
+    std::stringstream list(only);
+    for (std::string b; std::getline(list, b, ',');) {
+      if (std::find(backends.begin(), backends.end(), b) == backends.end()) {
+        std::fprintf(stderr, "curb_bench_service: --backends: '%s' is not available (model in %s?)\n", b.c_str(),
+                     model_dir.c_str());
+        kill(echo, SIGTERM);
+        return 2;
+      }
+      chosen.push_back(b);
+    }
+    backends = chosen;
+  }
   std::vector<BackendResult> results;
   for (size_t i = 0; i < backends.size(); ++i) {
     results.push_back(RunBackend(backends[i], model_dir, domain + 1 + static_cast<int>(i), *cases, requests));
   }
+  const std::string load_end = LoadAverage();
 
-  std::printf("curbd service benchmark (loopback profile: SHM + 127.0.0.1), %zu real NGSIM scenes\n", cases->size());
-  std::printf("check request: 91 candidates x %zu poses = %zu bytes serialized\n\n", sliced.front().points.size(),
-              bytes);
-  PrintStats("raw Fast DDS ping-pong, same bytes (echo proc)", raw);
+  std::printf("curbd service benchmark: loopback profile (SHM 8 MB segments + UDPv4 127.0.0.1), %zu real NGSIM "
+              "scenes, load average %s at start, %s at end\n",
+              cases->size(), load_start.c_str(), load_end.c_str());
+  std::printf("check request: %d candidates x %zu poses = %zu bytes serialized; reply %zu bytes\n"
+              "overhead_i = Client::Check wall time - the same Check in-process (same backend, scene, candidates;"
+              " blocks of 10), p50/p99 over requests\n\n",
+              kCandidates, wire_requests.front().candidates().front().points().size(), request_bytes, reply_bytes);
+  PrintStats("raw Fast DDS ping-pong, service bytes+QoS, echo proc", raw.rtt);
+  if (!raw.error.empty()) std::printf("  ERROR: %s\n", raw.error.c_str());
   for (const auto& r : results) {
     std::printf("backend %s%s\n", r.backend.c_str(), r.error.empty() ? "" : (" ERROR: " + r.error).c_str());
-    PrintStats("check_trajectories round trip", r.check);
-    PrintStats("scene -> drivable area (publish to receive)", r.scene_to_mask);
-    std::printf("  %-44s %8.1f masks/s while publishing %.0f scenes/s\n", "sustained mask rate",
-                r.sustained_masks_per_s, r.published_per_s);
+    PrintStats("check_trajectories round trip (Client::Check)", r.check);
+    PrintStats("  same Check in-process", r.check_inproc);
+    PrintStats("  service overhead (paired difference)", r.check_overhead);
+    std::printf("  %-52s p50 %6.2fx      p99 %6.2fx\n", "  overhead / raw ping-pong",
+                raw.rtt.p50_ms > 0 ? r.check_overhead.p50_ms / raw.rtt.p50_ms : 0.0,
+                raw.rtt.p99_ms > 0 ? r.check_overhead.p99_ms / raw.rtt.p99_ms : 0.0);
+    PrintStats("scene -> drivable area, idle (one at a time)", r.mask_idle);
+    PrintStats("  same DrivableArea in-process", r.mask_inproc);
+    PrintStats("scene -> drivable area under load, per mask produced", r.mask_loaded);
+    std::printf("  %-52s %7.1f masks/s while publishing %.0f scenes/s (%d published, %d answered)\n",
+                "sustained mask rate (latest wins)", r.masks_per_s, r.published_per_s, r.scenes_published,
+                r.masks_produced);
   }
   if (!has_model) std::printf("(no model in %s: learned backends not measured)\n", model_dir.c_str());
+  std::printf("\nwhere a check request's time goes besides the oracle and the transport (one thread, no DDS):\n");
+  double steps_p50 = 0;
+  for (const auto& st : steps) {
+    PrintStats(st.name, st.stats);
+    steps_p50 += st.stats.p50_ms;
+  }
+  std::printf("  %-52s     %8.3f ms\n", "sum of the p50s", steps_p50);
+
+  // Targets.
+  std::vector<Verdict> verdicts;
+  const BackendResult* dense = nullptr;
+  for (const auto& r : results) {
+    if (r.backend == kTargetBackend) dense = &r;
+  }
+  char buf[256];
+  {
+    Verdict v{"check p99 <= 15 ms", kTargetBackend, "not measured (no model)"};
+    if (dense && dense->check.n > 0) {
+      v.measured_ok = true;
+      v.pass = dense->check.p99_ms <= kCheckP99TargetMs;
+      std::snprintf(buf, sizeof(buf), "%.2f ms (n = %d)", dense->check.p99_ms, dense->check.n);
+      v.measured = buf;
+    }
+    verdicts.push_back(v);
+  }
+  {
+    Verdict v{"mask p99 <= 25 ms (under load)", kTargetBackend, "not measured (no model)"};
+    if (dense && dense->mask_loaded.n > 0) {
+      v.measured_ok = true;
+      v.pass = dense->mask_loaded.p99_ms <= kMaskP99TargetMs;
+      std::snprintf(buf, sizeof(buf), "%.2f ms (n = %d)", dense->mask_loaded.p99_ms, dense->mask_loaded.n);
+      v.measured = buf;
+    }
+    verdicts.push_back(v);
+  }
+  for (const auto& r : results) {
+    for (int p = 0; p < 2; ++p) {
+      const double over = p == 0 ? r.check_overhead.p50_ms : r.check_overhead.p99_ms;
+      const double base = p == 0 ? raw.rtt.p50_ms : raw.rtt.p99_ms;
+      Verdict v{std::string("overhead / raw ping-pong <= 1.5x (") + (p == 0 ? "p50" : "p99") + ")", r.backend,
+                "not measured"};
+      if (r.check.n > 0 && base > 0) {
+        v.measured_ok = true;
+        v.pass = over / base <= kOverheadRatioTarget;
+        std::snprintf(buf, sizeof(buf), "%.3f ms / %.3f ms = %.2fx", over, base, over / base);
+        v.measured = buf;
+      }
+      verdicts.push_back(v);
+    }
+  }
+  std::printf("\ntargets (2 cores, load average %s at end):\n", load_end.c_str());
+  for (const auto& v : verdicts) {
+    std::printf("  %-4s %-40s %-14s %s\n", !v.measured_ok ? "----" : (v.pass ? "PASS" : "FAIL"), v.target.c_str(),
+                v.backend.c_str(), v.measured.c_str());
+  }
+
   if (!json.empty()) {
     std::ofstream j(json);
-    j << "{\n  \"request_bytes\": " << bytes << ",\n  ";
-    JsonStats(j, "raw_ping_pong", raw);
-    j << ",\n  \"backends\": [\n";
+    j << "{\n  \"profile\": \"config/fastdds_loopback.xml (SHM + UDPv4 127.0.0.1)\",\n"
+      << "  \"load_average_start\": " << JsonString(load_start) << ",\n  \"load_average_end\": "
+      << JsonString(load_end) << ",\n  \"scenes\": " << cases->size() << ",\n  \"request_bytes\": " << request_bytes
+      << ",\n  \"reply_bytes\": " << reply_bytes << ",\n"
+      << "  \"definitions\": {\"check\": \"Client::Check wall time\", \"check_inproc\": \"the same oracle Check in "
+         "the bench process (backend from curb::daemon::MakeBackend, road model prebuilt, one thread)\", "
+         "\"check_overhead\": \"per request: check - check_inproc (blocks of 10 requests: in-process, then through curbd); p50/p99 over requests\", "
+         "\"overhead_ratio\": \"check_overhead p50 / raw p50 and p99 / raw p99\", \"raw_ping_pong\": \"the same "
+         "request bytes on rq/curb/check_trajectoriesRequest, a 91-verdict reply on rr/curb/check_trajectoriesReply "
+         "from an echo process's listener, same QoS and transports as curbd\", \"mask_loaded\": \"receive time - "
+         "publish time of the scene each produced mask answers, scenes published at publish_hz (latest wins)\"},\n"
+      << "  \"raw_ping_pong\": " << JsonStats(raw.rtt) << ",\n  \"raw_error\": " << JsonString(raw.error)
+      << ",\n  \"steps\": [";
+    for (size_t i = 0; i < steps.size(); ++i) {
+      j << (i ? ", " : "") << "{\"step\": " << JsonString(steps[i].name) << ", \"stats\": " << JsonStats(steps[i].stats)
+        << "}";
+    }
+    j << "],\n  \"backends\": [\n";
     for (size_t i = 0; i < results.size(); ++i) {
       const auto& r = results[i];
-      j << "    {\"backend\": \"" << r.backend << "\", ";
-      JsonStats(j, "check", r.check);
-      j << ", ";
-      JsonStats(j, "scene_to_mask", r.scene_to_mask);
-      j << ", \"sustained_masks_per_s\": " << r.sustained_masks_per_s << ", \"published_per_s\": " << r.published_per_s
-        << ", \"error\": \"" << r.error << "\"}" << (i + 1 < results.size() ? "," : "") << "\n";
+      j << "    {\"backend\": \"" << r.backend << "\", \"check\": " << JsonStats(r.check)
+        << ", \"check_inproc\": " << JsonStats(r.check_inproc) << ", \"check_overhead\": " << JsonStats(r.check_overhead)
+        << ", \"overhead_ratio_p50\": " << (raw.rtt.p50_ms > 0 ? r.check_overhead.p50_ms / raw.rtt.p50_ms : 0.0)
+        << ", \"overhead_ratio_p99\": " << (raw.rtt.p99_ms > 0 ? r.check_overhead.p99_ms / raw.rtt.p99_ms : 0.0)
+        << ", \"mask_idle\": " << JsonStats(r.mask_idle) << ", \"mask_inproc\": " << JsonStats(r.mask_inproc)
+        << ", \"mask_loaded\": " << JsonStats(r.mask_loaded) << ", \"publish_hz\": " << r.publish_hz
+        << ", \"published_per_s\": " << r.published_per_s << ", \"masks_per_s\": " << r.masks_per_s
+        << ", \"scenes_published\": " << r.scenes_published << ", \"masks_produced\": " << r.masks_produced
+        << ", \"error\": " << JsonString(r.error) << "}" << (i + 1 < results.size() ? "," : "") << "\n";
+    }
+    j << "  ],\n  \"targets\": [\n";
+    for (size_t i = 0; i < verdicts.size(); ++i) {
+      const auto& v = verdicts[i];
+      j << "    {\"target\": " << JsonString(v.target) << ", \"backend\": " << JsonString(v.backend)
+        << ", \"result\": \"" << (!v.measured_ok ? "not measured" : (v.pass ? "PASS" : "FAIL"))
+        << "\", \"measured\": " << JsonString(v.measured) << "}" << (i + 1 < verdicts.size() ? "," : "") << "\n";
     }
     j << "  ]\n}\n";
     std::printf("wrote %s\n", json.c_str());
   }
+  if (!raw.error.empty()) return 1;
   for (const auto& r : results) {
     if (!r.error.empty()) return 1;
   }

@@ -175,7 +175,7 @@ TEST_F(Service, AMaskArrivesForEveryPublishedScene) {
   auto health = client_->GetHealth(3s);
   ASSERT_TRUE(health.ok());
   EXPECT_EQ(health->backend, "rule_based");
-  EXPECT_EQ(health->state, client::ServerHealth::State::kActive);
+  EXPECT_EQ(health->state, ServiceHealth::State::kActive);
 }
 
 TEST_F(Service, GetDrivableAreaEqualsInProcess) {
@@ -313,7 +313,7 @@ TEST_F(Service, ManyClientsEachGetTheirOwnReplies) {
   EXPECT_EQ(failures.load(), 0) << server_->Log();
   // Health counts the served requests (handshakes are not counted).
   const auto until = std::chrono::steady_clock::now() + 5s;
-  std::optional<client::ServerHealth> health;
+  std::optional<ServiceHealth> health;
   while (std::chrono::steady_clock::now() < until) {
     auto h = client_->GetHealth(2s);
     ASSERT_TRUE(h.ok());
@@ -325,7 +325,7 @@ TEST_F(Service, ManyClientsEachGetTheirOwnReplies) {
   EXPECT_EQ(health->requests_ok, static_cast<std::uint64_t>(kClients * kRequests));
   EXPECT_EQ(health->requests_failed, 0u);
   EXPECT_EQ(health->queue_capacity, 64u);
-  EXPECT_EQ(health->state, client::ServerHealth::State::kActive);
+  EXPECT_EQ(health->state, ServiceHealth::State::kActive);
 }
 
 TEST(Curbd, SigintAlsoExitsZero) {

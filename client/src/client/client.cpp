@@ -208,12 +208,15 @@ struct Client::Impl {
   std::unique_ptr<ReaderListener> health_listener;
   std::mutex health_mu;
   std::condition_variable health_cv;
-  std::optional<ServerHealth> health;
+  std::optional<ServiceHealth> health;
 
   // Deadline reaper.
   std::mutex reaper_mu;
   std::condition_variable reaper_cv;
   bool stopping = false;
+  // When the reaper wakes next, and whether a request needs it earlier (guarded by reaper_mu).
+  SteadyClock::time_point reaper_wake = SteadyClock::time_point::max();
+  bool reaper_kick = false;
   std::thread reaper;
 
   // "<name>-<pid>.<client number in this process>-<request number>": unique on the host.
@@ -227,7 +230,17 @@ struct Client::Impl {
     return SteadyClock::now() + timeout + options.deadline_grace;
   }
 
-  void WakeReaper() { reaper_cv.notify_all(); }
+  // Wakes the reaper only when `give_up` is earlier than its next planned wake-up (a wake-up per
+  // request would cost a context switch on the request's critical path).
+  void WakeReaper(SteadyClock::time_point give_up) {
+    {
+      std::lock_guard<std::mutex> lock(reaper_mu);
+      if (give_up >= reaper_wake) return;
+      reaper_wake = give_up;
+      reaper_kick = true;
+    }
+    reaper_cv.notify_all();
+  }
 
   void ReaperLoop() {
     std::unique_lock<std::mutex> lock(reaper_mu);
@@ -243,7 +256,11 @@ struct Client::Impl {
       // Wake at the earliest give-up time, and at least every 100 ms (new requests notify).
       const auto until = next ? std::min(*next, now + std::chrono::milliseconds(100))
                               : now + std::chrono::milliseconds(100);
-      reaper_cv.wait_until(lock, until);
+      reaper_wake = until;
+      reaper_cv.wait_until(lock, until, [this] { return stopping || reaper_kick; });
+      // Until the next plan, every new request wakes it (Expire may not see it).
+      reaper_kick = false;
+      reaper_wake = SteadyClock::time_point::max();
     }
   }
 
@@ -266,20 +283,8 @@ struct Client::Impl {
       fdds::SampleInfo info;
       if (reader->take_next_sample(&w, &info) != ReturnCode_t::RETCODE_OK) return;
       if (!info.valid_data) continue;
-      ServerHealth h;
-      h.state = static_cast<ServerHealth::State>(w.state() <= 2 ? w.state() : 0);
-      h.backend = w.backend();
-      h.model = w.model();
-      h.scenes_received = w.scenes_received();
-      h.scenes_dropped = w.scenes_dropped();
-      h.areas_published = w.areas_published();
-      h.requests_ok = w.requests_ok();
-      h.requests_failed = w.requests_failed();
-      h.requests_rejected = w.requests_rejected();
-      h.queue_depth = w.queue_depth();
-      h.queue_capacity = w.queue_capacity();
-      h.uptime_s = w.uptime_s();
-      h.stamp_s = msgs::TimeFromWire(w.header().stamp());
+      ServiceHealth h;
+      if (!msgs::FromWire(w, limits, "health", &h).ok()) continue;
       {
         std::lock_guard<std::mutex> lock(health_mu);
         health = h;
@@ -379,7 +384,7 @@ Status Client::WaitForServer(std::chrono::nanoseconds timeout) {
     area_probe.deadline(past);
     auto a = impl_->check->Send(check_probe, attempt_until, true);
     auto b = impl_->area->Send(area_probe, attempt_until, true);
-    impl_->WakeReaper();
+    impl_->WakeReaper(attempt_until);
     const bool ok_a = a.get().ok();
     const bool ok_b = b.get().ok();
     if (ok_a && ok_b) return Status::Ok();
@@ -397,8 +402,9 @@ std::future<Result<CheckReply>> Client::CheckAsync(const Scene& scene, const std
   const double deadline_s =
       std::chrono::duration<double>((Clock::now() + timeout).time_since_epoch()).count();
   req.deadline(msgs::TimeToWire(deadline_s));
-  auto future = impl_->check->Send(req, impl_->GiveUp(timeout));
-  impl_->WakeReaper();
+  const auto give_up = impl_->GiveUp(timeout);
+  auto future = impl_->check->Send(req, give_up);
+  impl_->WakeReaper(give_up);
   return future;
 }
 
@@ -414,8 +420,9 @@ std::future<Result<DrivableMask>> Client::GetDrivableAreaAsync(const Scene& scen
   const double deadline_s =
       std::chrono::duration<double>((Clock::now() + timeout).time_since_epoch()).count();
   req.deadline(msgs::TimeToWire(deadline_s));
-  auto future = impl_->area->Send(req, impl_->GiveUp(timeout));
-  impl_->WakeReaper();
+  const auto give_up = impl_->GiveUp(timeout);
+  auto future = impl_->area->Send(req, give_up);
+  impl_->WakeReaper(give_up);
   return future;
 }
 
@@ -461,7 +468,7 @@ void Client::Unsubscribe(int subscription_id) {
   impl_->callbacks.erase(subscription_id);
 }
 
-Result<ServerHealth> Client::GetHealth(std::chrono::nanoseconds timeout) {
+Result<ServiceHealth> Client::GetHealth(std::chrono::nanoseconds timeout) {
   std::unique_lock<std::mutex> lock(impl_->health_mu);
   if (!impl_->health_cv.wait_for(lock, timeout, [this] { return impl_->health.has_value(); })) {
     return UnavailableError("no health report from curbd on domain " + std::to_string(impl_->options.domain_id));

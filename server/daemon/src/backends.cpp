@@ -1,6 +1,7 @@
 #include "curb/daemon/backends.hpp"
 
 #include "curb/model/learned_oracle.hpp"
+#include "curb/model/networks.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
 
 namespace curb::daemon {
@@ -15,6 +16,10 @@ Result<std::unique_ptr<ConstraintOracle>> MakeBackend(const CurbdConfig& config)
     return model::LoadLearnedOracle(config.model_dir, config.backend);
   }
   return InvalidArgumentError("backend: unknown backend '" + config.backend + "'");
+}
+
+void PrepareBackendThread(const CurbdConfig& config) {
+  if (config.backend == "learned" || config.backend == "learned_dense") model::ConfigureTorchThreads(1);
 }
 
 }  // namespace curb::daemon

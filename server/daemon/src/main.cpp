@@ -174,6 +174,7 @@ int main(int argc, char** argv) {
   options.default_deadline_s = config.default_deadline_s;
   options.health_period_s = config.health_period_s;
   options.reply_match_timeout_s = config.reply_match_timeout_s;
+  options.oracle_thread_init = [config] { curb::daemon::PrepareBackendThread(config); };
   options.backend = config.backend;
   options.model = config.backend == "rule_based" ? "" : config.model_dir;
   auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value());
@@ -189,7 +190,7 @@ int main(int argc, char** argv) {
   LogInfo("curbd", std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down");
   sd_notify(0, "STOPPING=1");
   (*server)->Stop();
-  const auto stats = (*server)->stats();
+  const curb::ServiceHealth stats = (*server)->health();
   LogInfo("curbd", "served " + std::to_string(stats.requests_ok) + " requests OK, " +
                        std::to_string(stats.requests_failed) + " failed, " + std::to_string(stats.areas_published) +
                        " drivable areas; exiting");

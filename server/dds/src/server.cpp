@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "curb/dds/log.hpp"
+#include "curb/dds/road_cache.hpp"
 #include "curb/dds/worker_pool.hpp"
 #include "curb/road/road_model.hpp"
 #include "curb_msgs/srv/CheckTrajectories.h"
@@ -99,6 +100,10 @@ struct DdsServer::Impl {
   std::unique_ptr<msgs::Participant> participant;
   std::unique_ptr<WorkerPool> pool;
   Clock::time_point started = Clock::now();
+  // Road models of recent roads: one cache per worker (indexed like request_oracles) and one for
+  // the scene pipeline, each used by its thread only.
+  std::vector<RoadModelCache> worker_roads;
+  RoadModelCache scene_roads;
 
   ReplyMatchTracker check_reply_tracker;
   ReplyMatchTracker area_reply_tracker;
@@ -165,13 +170,15 @@ struct DdsServer::Impl {
     }
   }
 
-  // Converts and validates a scene; errors name the field.
-  Status ReadScene(const msgs::wire::Scene& in, Scene* scene, std::optional<RoadModel>* road) {
+  // Converts and validates a scene and gets its road model from the calling thread's cache;
+  // errors name the field.
+  Status ReadScene(const msgs::wire::Scene& in, RoadModelCache& roads, Scene* scene,
+                   std::shared_ptr<const RoadModel>* road) {
     CURB_RETURN_IF_ERROR(msgs::FromWire(in, options.limits, "scene", scene));
     CURB_RETURN_IF_ERROR(ValidateScene(*scene).WithContext("scene"));
-    auto r = RoadModel::Create(scene->road);
+    auto r = roads.Get(in.road(), scene->road);
     if (!r.ok()) return r.status().WithContext("scene.road");
-    road->emplace(std::move(r).value());
+    *road = std::move(r).value();
     return Status::Ok();
   }
 
@@ -186,9 +193,9 @@ struct DdsServer::Impl {
                                      std::to_string(queued_ms) + " ms)");
     } else {
       Scene scene;
-      std::optional<RoadModel> road;
+      std::shared_ptr<const RoadModel> road;
       std::vector<Trajectory> candidates;
-      status = ReadScene(req.scene(), &scene, &road);
+      status = ReadScene(req.scene(), worker_roads[static_cast<size_t>(worker)], &scene, &road);
       if (status.ok()) status = msgs::FromWire(req.candidates(), options.limits, "candidates", &candidates);
       if (status.ok()) {
         CheckOptions check_options;
@@ -222,8 +229,8 @@ struct DdsServer::Impl {
                                      std::to_string(MillisSince(received)) + " ms)");
     } else {
       Scene scene;
-      std::optional<RoadModel> road;
-      status = ReadScene(req.scene(), &scene, &road);
+      std::shared_ptr<const RoadModel> road;
+      status = ReadScene(req.scene(), worker_roads[static_cast<size_t>(worker)], &scene, &road);
       if (status.ok()) {
         auto mask = request_oracles[static_cast<size_t>(worker)]->DrivableArea(scene, *road);
         if (mask.ok()) {
@@ -317,8 +324,8 @@ struct DdsServer::Impl {
       }
       const auto t0 = Clock::now();
       Scene scene;
-      std::optional<RoadModel> road;
-      Status status = ReadScene(*wire_scene, &scene, &road);
+      std::shared_ptr<const RoadModel> road;
+      Status status = ReadScene(*wire_scene, scene_roads, &scene, &road);
       if (!status.ok()) {
         LogWarning(kComponent, "rt/curb/scene: dropped an invalid scene: " + status.ToString());
         continue;
@@ -347,22 +354,28 @@ struct DdsServer::Impl {
 
   // ---- health ---------------------------------------------------------------------------
 
-  void PublishHealth(uint8_t state) {
+  ServiceHealth Snapshot() const {
+    ServiceHealth h;
+    h.state = stopped.load() ? ServiceHealth::State::kShuttingDown : ServiceHealth::State::kActive;
+    h.backend = options.backend;
+    h.model = options.model;
+    h.scenes_received = scenes_received.load();
+    h.scenes_dropped = scenes_dropped.load();
+    h.areas_published = areas_published.load();
+    h.requests_ok = requests_ok.load();
+    h.requests_failed = requests_failed.load();
+    h.requests_rejected = requests_rejected.load();
+    h.queue_depth = static_cast<std::uint32_t>(pool->depth());
+    h.queue_capacity = static_cast<std::uint32_t>(pool->capacity());
+    const auto now = Clock::now();
+    h.uptime_s = std::chrono::duration<double>(now - started).count();
+    h.stamp_s = std::chrono::duration<double>(now.time_since_epoch()).count();
+    return h;
+  }
+
+  void PublishHealth() {
     msgs::wire::Health h;
-    h.header().stamp(msgs::TimeToWire(std::chrono::duration<double>(Clock::now().time_since_epoch()).count()));
-    h.header().frame_id("");
-    h.state(state);
-    h.backend(options.backend);
-    h.model(options.model);
-    h.scenes_received(scenes_received.load());
-    h.scenes_dropped(scenes_dropped.load());
-    h.areas_published(areas_published.load());
-    h.requests_ok(requests_ok.load());
-    h.requests_failed(requests_failed.load());
-    h.requests_rejected(requests_rejected.load());
-    h.queue_depth(static_cast<uint32_t>(pool->depth()));
-    h.queue_capacity(static_cast<uint32_t>(pool->capacity()));
-    h.uptime_s(std::chrono::duration<double>(Clock::now() - started).count());
+    msgs::ToWire(Snapshot(), &h);
     if (health_writer != nullptr) health_writer->write(&h);
   }
 
@@ -371,7 +384,7 @@ struct DdsServer::Impl {
         std::chrono::duration<double>(options.health_period_s));
     std::unique_lock<std::mutex> lock(health_mu);
     for (;;) {
-      PublishHealth(curb_msgs::msg::dds_::Health_Constants::STATE_ACTIVE);
+      PublishHealth();
       if (health_cv.wait_for(lock, period, [this] { return stopped.load(); })) return;
     }
   }
@@ -393,8 +406,10 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   s.options = options;
   s.request_oracles = std::move(request_oracles);
   s.scene_oracle = std::move(scene_oracle);
+  s.worker_roads.resize(static_cast<size_t>(options.worker_threads));
   CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(options.participant));
-  s.pool = std::make_unique<WorkerPool>(options.worker_threads, static_cast<std::size_t>(options.queue_capacity));
+  s.pool = std::make_unique<WorkerPool>(options.worker_threads, static_cast<std::size_t>(options.queue_capacity),
+                                        options.oracle_thread_init);
   using msgs::Endpoint;
   CURB_ASSIGN_OR_RETURN(s.area_writer, s.participant->CreateWriter(Endpoint::kDrivableArea));
   CURB_ASSIGN_OR_RETURN(s.grid_writer, s.participant->CreateWriter(Endpoint::kDrivableAreaGrid));
@@ -407,7 +422,10 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
       [impl](fdds::DataReader* r) { impl->OnRequests<CheckRequest, CheckResponse>(r, true); });
   s.area_listener = std::make_unique<ReaderListener>(
       [impl](fdds::DataReader* r) { impl->OnRequests<AreaRequest, AreaResponse>(r, false); });
-  s.scene_thread = std::thread([impl] { impl->SceneLoop(); });
+  s.scene_thread = std::thread([impl] {
+    if (impl->options.oracle_thread_init) impl->options.oracle_thread_init();
+    impl->SceneLoop();
+  });
   s.health_thread = std::thread([impl] { impl->HealthLoop(); });
   CURB_ASSIGN_OR_RETURN(s.check_reader, s.participant->CreateReader(Endpoint::kCheckRequest, s.check_listener.get()));
   CURB_ASSIGN_OR_RETURN(s.area_reader, s.participant->CreateReader(Endpoint::kGetAreaRequest, s.area_listener.get()));
@@ -435,25 +453,16 @@ void DdsServer::Stop() {
   }
   s.scene_cv.notify_all();
   if (s.scene_thread.joinable()) s.scene_thread.join();
+  {
+    std::lock_guard<std::mutex> lock(s.health_mu);  // the loop is waiting, not between check and wait
+  }
   s.health_cv.notify_all();
   if (s.health_thread.joinable()) s.health_thread.join();
-  s.PublishHealth(curb_msgs::msg::dds_::Health_Constants::STATE_SHUTTING_DOWN);
+  s.PublishHealth();  // state kShuttingDown: `stopped` is set
   s.participant.reset();
   LogInfo(kComponent, "stopped");
 }
 
-ServerStats DdsServer::stats() const {
-  ServerStats st;
-  const Impl& s = *impl_;
-  st.scenes_received = s.scenes_received;
-  st.scenes_dropped = s.scenes_dropped;
-  st.areas_published = s.areas_published;
-  st.requests_ok = s.requests_ok;
-  st.requests_failed = s.requests_failed;
-  st.requests_rejected = s.requests_rejected;
-  st.queue_depth = static_cast<uint32_t>(s.pool->depth());
-  st.queue_capacity = static_cast<uint32_t>(s.pool->capacity());
-  return st;
-}
+ServiceHealth DdsServer::health() const { return impl_->Snapshot(); }
 
 }  // namespace curb::dds

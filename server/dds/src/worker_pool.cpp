@@ -2,9 +2,15 @@
 
 namespace curb::dds {
 
-WorkerPool::WorkerPool(int threads, std::size_t capacity) : capacity_(capacity < 1 ? 1 : capacity) {
+WorkerPool::WorkerPool(int threads, std::size_t capacity, std::function<void()> thread_init)
+    : capacity_(capacity < 1 ? 1 : capacity) {
   const int n = threads < 1 ? 1 : threads;
-  for (int i = 0; i < n; ++i) threads_.emplace_back([this, i] { Run(i); });
+  for (int i = 0; i < n; ++i) {
+    threads_.emplace_back([this, i, thread_init] {
+      if (thread_init) thread_init();
+      Run(i);
+    });
+  }
 }
 
 WorkerPool::~WorkerPool() { Shutdown(); }

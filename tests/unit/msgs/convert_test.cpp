@@ -272,6 +272,58 @@ TEST(Convert, VerdictsAndStatus) {
   EXPECT_EQ(back.message(), "scene.ego.x_m: bad");
 }
 
+TEST(Convert, HealthRoundTripsThroughCdrAndChecksFields) {
+  ServiceHealth h;
+  h.state = ServiceHealth::State::kShuttingDown;
+  h.backend = "learned_dense";
+  h.model = "models/default";
+  h.scenes_received = 1ull << 40;
+  h.scenes_dropped = 17;
+  h.areas_published = 99;
+  h.requests_ok = 12345;
+  h.requests_failed = 6;
+  h.requests_rejected = 2;
+  h.queue_depth = 3;
+  h.queue_capacity = 64;
+  h.uptime_s = 42.25;
+  h.stamp_s = 1.7e9 + 0.125;
+  wire::Health w;
+  ToWire(h, &w);
+  const auto back = ThroughCdr<curb_msgs::msg::dds_::Health_PubSubType>(w);
+  EXPECT_EQ(back.header().frame_id(), "");
+  ServiceHealth out;
+  ASSERT_TRUE(FromWire(back, WireLimits{}, "health", &out).ok());
+  EXPECT_EQ(out.state, ServiceHealth::State::kShuttingDown);
+  EXPECT_EQ(out.backend, "learned_dense");
+  EXPECT_EQ(out.model, "models/default");
+  EXPECT_EQ(out.scenes_received, 1ull << 40);
+  EXPECT_EQ(out.scenes_dropped, 17u);
+  EXPECT_EQ(out.areas_published, 99u);
+  EXPECT_EQ(out.requests_ok, 12345u);
+  EXPECT_EQ(out.requests_failed, 6u);
+  EXPECT_EQ(out.requests_rejected, 2u);
+  EXPECT_EQ(out.queue_depth, 3u);
+  EXPECT_EQ(out.queue_capacity, 64u);
+  EXPECT_DOUBLE_EQ(out.uptime_s, 42.25);
+  EXPECT_NEAR(out.stamp_s, 1.7e9 + 0.125, 1e-6);
+
+  wire::Health bad = back;
+  bad.state(3);
+  Status st = FromWire(bad, WireLimits{}, "health", &out);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("health.state"), std::string::npos) << st.message();
+  bad = back;
+  bad.uptime_s(std::nan(""));
+  st = FromWire(bad, WireLimits{}, "health", &out);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("health.uptime_s"), std::string::npos) << st.message();
+  bad = back;
+  bad.backend(std::string(300, 'x'));
+  st = FromWire(bad, WireLimits{}, "health", &out);
+  EXPECT_EQ(st.code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(st.message().find("health.backend"), std::string::npos) << st.message();
+}
+
 // The wire constants are curb::StatusCode's numbering.
 TEST(Convert, StatusConstantsMatchStatusCode) {
   namespace C = curb_msgs::msg::dds_::Status_Constants;
@@ -286,6 +338,10 @@ TEST(Convert, StatusConstantsMatchStatusCode) {
   namespace R = curb_msgs::msg::dds_::Verdict_Constants;
   EXPECT_EQ(R::REASON_LEARNED_CONSTRAINT, static_cast<int>(ViolationReason::kLearnedConstraint));
   EXPECT_EQ(R::REASON_INVALID_INPUT, static_cast<int>(ViolationReason::kInvalidInput));
+  namespace H = curb_msgs::msg::dds_::Health_Constants;
+  EXPECT_EQ(H::STATE_CONFIGURING, static_cast<int>(ServiceHealth::State::kConfiguring));
+  EXPECT_EQ(H::STATE_ACTIVE, static_cast<int>(ServiceHealth::State::kActive));
+  EXPECT_EQ(H::STATE_SHUTTING_DOWN, static_cast<int>(ServiceHealth::State::kShuttingDown));
 }
 
 // Type names follow rmw_fastrtps (pkg::msg::dds_::Name_) and the endpoint table.

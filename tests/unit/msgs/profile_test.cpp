@@ -60,7 +60,9 @@ TEST(Profiles, LoopbackProfileStaysOnThisHost) {
   ASSERT_FALSE(b.initialPeersList.empty());
   EXPECT_TRUE(AllLoopback(b.initialPeersList));
   EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
-  EXPECT_TRUE(AllLoopback(qos.wire_protocol().default_unicast_locator_list));
+  // User data locators come from the transports (a shared-memory port, UDPv4 on the whitelisted
+  // 127.0.0.1): an explicit list would replace them and take shared memory out of use.
+  EXPECT_TRUE(qos.wire_protocol().default_unicast_locator_list.empty());
 }
 
 TEST(Profiles, EndpointQosEqualsTheWireContract) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "curb/core/scene.hpp"
+#include "curb/core/service_health.hpp"
 #include "curb/core/status.hpp"
 #include "curb/planner/constraint_oracle.hpp"
 
@@ -46,24 +47,6 @@ struct CheckReply {
   std::vector<TrajectoryVerdict> verdicts;  ///< One per candidate, in order.
   std::string request_id;                   ///< The id the request carried.
   double round_trip_s = 0.0;                ///< Time from sending to receiving the reply.
-};
-
-/// Health of curbd as last published on rt/curb/health.
-struct ServerHealth {
-  enum class State : std::uint8_t { kConfiguring = 0, kActive = 1, kShuttingDown = 2 };
-  State state = State::kConfiguring;
-  std::string backend;  ///< "rule_based", "learned", "learned_dense".
-  std::string model;    ///< Model directory of a learned backend.
-  std::uint64_t scenes_received = 0;
-  std::uint64_t scenes_dropped = 0;
-  std::uint64_t areas_published = 0;
-  std::uint64_t requests_ok = 0;
-  std::uint64_t requests_failed = 0;
-  std::uint64_t requests_rejected = 0;
-  std::uint32_t queue_depth = 0;
-  std::uint32_t queue_capacity = 0;
-  double uptime_s = 0.0;
-  double stamp_s = 0.0;  ///< Time of the report (system clock, Unix epoch).
 };
 
 /// A connection to curbd.
@@ -108,8 +91,9 @@ class Client {
   /// Removes a callback; after it returns the callback is not running and will not run again.
   void Unsubscribe(int subscription_id);
 
-  /// The latest health report of curbd, waiting up to `timeout` for one; kUnavailable if none.
-  Result<ServerHealth> GetHealth(std::chrono::nanoseconds timeout);
+  /// The latest health report of curbd (rt/curb/health), waiting up to `timeout` for one;
+  /// kUnavailable if none. Reports that fail validation (unknown state, ...) are ignored.
+  Result<ServiceHealth> GetHealth(std::chrono::nanoseconds timeout);
 
   struct Impl;
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "curb/core/scene.hpp"
+#include "curb/core/service_health.hpp"
 #include "curb/core/status.hpp"
 #include "curb/planner/constraint_oracle.hpp"
 #include "curb_msgs/msg/DrivableArea.h"
@@ -31,6 +32,7 @@ using ObjectState = curb_msgs::msg::dds_::ObjectState_;
 using TrajectoryPoint = curb_msgs::msg::dds_::TrajectoryPoint_;
 using Trajectory = curb_msgs::msg::dds_::Trajectory_;
 using Point2 = curb_msgs::msg::dds_::Point2_;
+using RoadGeometry = curb_msgs::msg::dds_::RoadGeometry_;
 using DrivableArea = curb_msgs::msg::dds_::DrivableArea_;
 using Status = curb_msgs::msg::dds_::Status_;
 using Verdict = curb_msgs::msg::dds_::Verdict_;
@@ -73,6 +75,12 @@ Status FromWire(const wire::DrivableArea& in, const WireLimits& limits, const st
 void ToWire(const std::vector<TrajectoryVerdict>& verdicts, std::vector<wire::Verdict>* out);
 Status FromWire(const std::vector<wire::Verdict>& in, const std::string& field,
                 std::vector<TrajectoryVerdict>* out);
+
+/// Server health <-> curb_msgs/Health (header.stamp = stamp_s, frame_id ""). FromWire rejects
+/// an unknown state, a stamp with nanosec >= 1e9 and a non-finite uptime (kInvalidArgument
+/// naming the field) and strings above limits.max_string_length (kResourceExhausted).
+void ToWire(const ServiceHealth& health, wire::Health* out);
+Status FromWire(const wire::Health& in, const WireLimits& limits, const std::string& field, ServiceHealth* out);
 
 /// Status <-> curb_msgs/Status: OK travels as code 0 with message "request processed".
 void ToWire(const Status& status, wire::Status* out);

@@ -16,4 +16,12 @@ namespace curb::daemon {
 /// or corrupt model, kInvalidArgument for a bad config).
 Result<std::unique_ptr<ConstraintOracle>> MakeBackend(const CurbdConfig& config);
 
+/// Prepares the calling thread to run oracles of the configured backend; curbd calls it at the
+/// start of every worker and of the scene pipeline. For the learned backends it sets this
+/// thread's libtorch intra-op (OpenMP) threads to 1, as MakeBackend did for the thread that
+/// loaded the model: a new thread otherwise starts with one OpenMP thread per core, and its
+/// convolutions oversubscribe the cores that curbd's other threads use (measured: the dense
+/// Check ~3x slower than in-process on 2 loaded cores). No-op for rule_based.
+void PrepareBackendThread(const CurbdConfig& config);
+
 }  // namespace curb::daemon

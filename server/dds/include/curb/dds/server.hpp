@@ -6,10 +6,12 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "curb/core/service_health.hpp"
 #include "curb/core/status.hpp"
 #include "curb/msgs/convert.hpp"
 #include "curb/msgs/participant.hpp"
@@ -28,20 +30,12 @@ struct ServerOptions {
   /// How long a reply waits for the requester's reply reader to be discovered (a reply sent
   /// before that would be lost), s.
   double reply_match_timeout_s = 1.0;
+  /// Runs once at the start of every thread that calls an oracle (each worker and the scene
+  /// pipeline), before its first call: per-thread settings of the backend's libraries (e.g.
+  /// libtorch's OpenMP threads, which a new thread does not inherit). May be empty.
+  std::function<void()> oracle_thread_init;
   std::string backend;              ///< Reported in health.
   std::string model;                ///< Reported in health.
-};
-
-/// Counters reported in health (a snapshot).
-struct ServerStats {
-  std::uint64_t scenes_received = 0;
-  std::uint64_t scenes_dropped = 0;
-  std::uint64_t areas_published = 0;
-  std::uint64_t requests_ok = 0;
-  std::uint64_t requests_failed = 0;
-  std::uint64_t requests_rejected = 0;
-  std::uint32_t queue_depth = 0;
-  std::uint32_t queue_capacity = 0;
 };
 
 class DdsServer {
@@ -62,8 +56,9 @@ class DdsServer {
   /// health report (state SHUTTING_DOWN) and deletes the DDS entities. Idempotent.
   void Stop();
 
-  /// The current counters.
-  ServerStats stats() const;
+  /// A snapshot of what rt/curb/health reports (state kActive while serving, kShuttingDown
+  /// once Stop() has begun; stamp_s = now).
+  ServiceHealth health() const;
 
   struct Impl;
 

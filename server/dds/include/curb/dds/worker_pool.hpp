@@ -18,8 +18,9 @@ class WorkerPool {
   /// own non-thread-safe resources (one oracle each).
   using Job = std::function<void(int worker)>;
 
-  /// Starts `threads` (>= 1) workers; at most `capacity` (>= 1) jobs wait at once.
-  WorkerPool(int threads, std::size_t capacity);
+  /// Starts `threads` (>= 1) workers; at most `capacity` (>= 1) jobs wait at once. Each worker
+  /// runs `thread_init` (if set) once, before its first job.
+  WorkerPool(int threads, std::size_t capacity, std::function<void()> thread_init = {});
   /// Stops after the jobs already queued have run.
   ~WorkerPool();
   WorkerPool(const WorkerPool&) = delete;
