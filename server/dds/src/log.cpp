@@ -33,6 +33,8 @@ bool ParseLogLevel(const std::string& text, LogLevel* level) {
 
 void SetLogLevel(LogLevel level) { g_level = static_cast<int>(level); }
 
+bool LogEnabled(LogLevel level) { return static_cast<int>(level) >= g_level.load(std::memory_order_relaxed); }
+
 void Log(LogLevel level, const std::string& component, const std::string& message) {
   if (static_cast<int>(level) < g_level.load()) return;
   const auto now = std::chrono::system_clock::now();

@@ -210,9 +210,11 @@ struct DdsServer::Impl {
     }
     msgs::ToWire(status, &resp.status());
     Count(status);
-    LogDebug(kComponent, "check_trajectories " + req.request_id() + " from " + GuidText(id.writer_guid()) + ": " +
-                             status.ToString() + ", " + std::to_string(req.candidates().size()) + " candidates, " +
-                             std::to_string(MillisSince(received)) + " ms");
+    if (LogEnabled(LogLevel::kDebug)) {
+      LogDebug(kComponent, "check_trajectories " + req.request_id() + " from " + GuidText(id.writer_guid()) + ": " +
+                               status.ToString() + ", " + std::to_string(req.candidates().size()) + " candidates, " +
+                               std::to_string(MillisSince(received)) + " ms");
+    }
     if (!status.ok()) {
       LogInfo(kComponent, "check_trajectories " + req.request_id() + ": " + status.ToString());
     }
@@ -259,7 +261,7 @@ struct DdsServer::Impl {
         Response resp;
         resp.request_id(req->request_id());
         msgs::ToWire(DeadlineExceededError("curbd: handshake"), &resp.status());
-        LogDebug(kComponent, std::string("handshake from ") + GuidText(id.writer_guid()));
+        if (LogEnabled(LogLevel::kDebug)) LogDebug(kComponent, "handshake from " + GuidText(id.writer_guid()));
         if (is_check) {
           SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
         } else {
@@ -338,17 +340,20 @@ struct DdsServer::Impl {
       }
       msgs::wire::DrivableArea area;
       msgs::ToWire(*mask, &area);
+      if (!area_writer->write(&area)) LogError(kComponent, "rt/curb/drivable_area: write failed");
+      // The grid (for ROS tools) after the area, so that planners get the area first.
       msgs::wire::OccupancyGrid grid;
       const Status grid_status = msgs::ToOccupancyGrid(*mask, 0, &grid);
-      if (!area_writer->write(&area)) LogError(kComponent, "rt/curb/drivable_area: write failed");
       if (grid_status.ok()) {
         if (!grid_writer->write(&grid)) LogError(kComponent, "rt/curb/drivable_area/grid: write failed");
       } else {
         LogWarning(kComponent, "rt/curb/drivable_area/grid: " + grid_status.ToString());
       }
       ++areas_published;
-      LogDebug(kComponent, "drivable area for the scene at t = " + std::to_string(scene.stamp_s) + " s in " +
-                               std::to_string(MillisSince(t0)) + " ms");
+      if (LogEnabled(LogLevel::kDebug)) {
+        LogDebug(kComponent, "drivable area for the scene at t = " + std::to_string(scene.stamp_s) + " s in " +
+                                 std::to_string(MillisSince(t0)) + " ms");
+      }
     }
   }
 

@@ -11,6 +11,8 @@ enum class LogLevel { kDebug = 0, kInfo = 1, kWarning = 2, kError = 3 };
 bool ParseLogLevel(const std::string& text, LogLevel* level);
 /// Sets the lowest level that is printed (default kInfo). Thread-safe.
 void SetLogLevel(LogLevel level);
+/// True when a line of `level` would be printed (to skip building messages that would not be).
+bool LogEnabled(LogLevel level);
 /// Prints one line (thread-safe; lines never interleave).
 void Log(LogLevel level, const std::string& component, const std::string& message);
 
