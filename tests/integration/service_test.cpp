@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -193,6 +195,20 @@ TEST_F(Service, GetDrivableAreaEqualsInProcess) {
       EXPECT_EQ(mask->slices[k].free_probability, expected->slices[k].free_probability);
     }
   }
+}
+
+// The loopback profile carries user data over shared memory between Fast DDS participants:
+// curbd listens on a shared-memory port (a /dev/shm/fastrtps_port* segment it maps), and a
+// check still works. (An explicit UDP defaultUnicastLocatorList in the profile would leave
+// curbd with no shared-memory port at all.)
+TEST_F(Service, LoopbackProfileCarriesUserDataOverSharedMemory) {
+  StartServer(127);
+  auto reply = client_->Check(Cases()[0].scene, Cases()[0].candidates, 2s);
+  ASSERT_TRUE(reply.ok()) << reply.status().ToString();
+  std::ifstream maps("/proc/" + std::to_string(server_->pid()) + "/maps");
+  ASSERT_TRUE(maps.good());
+  const std::string text((std::istreambuf_iterator<char>(maps)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("/dev/shm/fastrtps_port"), std::string::npos) << "curbd maps no shared-memory port:\n" << text;
 }
 
 TEST_F(Service, DeadlinesAndStatusCodes) {
