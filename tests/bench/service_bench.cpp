@@ -620,6 +620,7 @@ int main(int argc, char** argv) {
     }
   }
   if (std::filesystem::path(model_dir).is_relative()) model_dir = std::filesystem::absolute(model_dir).string();
+  curb::daemon::ConfigureServingProcess();  // the in-process oracles run with curbd's memory settings
   const std::string load_start = LoadAverage();
   // The echo runs in a child process: this executable again, with --echo DOMAIN.
   const pid_t echo = fork();

@@ -1,5 +1,7 @@
 #include "curb/daemon/backends.hpp"
 
+#include <malloc.h>
+
 #include "curb/model/learned_oracle.hpp"
 #include "curb/model/networks.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
@@ -16,6 +18,11 @@ Result<std::unique_ptr<ConstraintOracle>> MakeBackend(const CurbdConfig& config)
     return model::LoadLearnedOracle(config.model_dir, config.backend);
   }
   return InvalidArgumentError("backend: unknown backend '" + config.backend + "'");
+}
+
+void ConfigureServingProcess() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
 void PrepareBackendThread(const CurbdConfig& config) {

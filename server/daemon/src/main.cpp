@@ -110,6 +110,7 @@ int Fail(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  curb::daemon::ConfigureServingProcess();
   if (!InstallSignalHandlers()) return Fail(std::string("cannot install signal handlers: ") + std::strerror(errno));
 
   Flags flags;
