@@ -431,6 +431,7 @@ Status Pipeline::RunAlgorithm1() {
     std::vector<char> violating;  // the pair collides or leaves the road (metrics at that slice)
     std::vector<char> clean;      // the pair's whole trajectory neither collides nor leaves the road
     int planner_errors = 0;
+    int fallback_pairs = 0;  // pairs of no-solution fallback candidates (no_solution_fallback_candidates)
     std::string first_error;
     for (std::size_t j = 0; j < subset.size(); ++j) {
       const auto d = static_cast<std::size_t>(subset[j]);
@@ -442,6 +443,34 @@ Status Pipeline::RunAlgorithm1() {
       }
       if (!plan->has_solution) {
         metrics.AddNoSolution();
+        if (gc.no_solution_fallback_candidates > 0) {
+          std::vector<std::size_t> order(plan->candidates.size());
+          std::iota(order.begin(), order.end(), std::size_t{0});
+          std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+            return plan->candidates[a].cost < plan->candidates[b].cost;
+          });
+          int taken = 0;
+          for (std::size_t idx : order) {
+            if (taken >= gc.no_solution_fallback_candidates) break;
+            const Candidate& fc = plan->candidates[idx];
+            auto fo = EvaluateOutcome(fc.trajectory, demo.scene, store_.road(d), cfg_.planner.metrics);
+            if (!fo.ok() || fo->collision || fo->off_road) continue;
+            ++taken;
+            for (std::size_t k = 1; k < fc.ego_at_slices.size(); ++k) {
+              LabelledPair p;
+              p.demo = subset[j];
+              p.slice = static_cast<int>(k);
+              p.ego = fc.ego_at_slices[k];
+              p.free = false;
+              p.source = PairSource::kPlanner;
+              p.iteration = it + 1;
+              planned.push_back(p);
+              violating.push_back(0);
+              clean.push_back(1);
+              ++fallback_pairs;
+            }
+          }
+        }
         continue;
       }
       const Candidate& c = plan->chosen();
@@ -508,6 +537,11 @@ Status Pipeline::RunAlgorithm1() {
       Log(Fmt("[alg1] iteration %d: %d planner pairs of ordinary density without a violation labelled free (total "
               "%zu, beyond the paper)",
               it + 1, added_free, planner_free_.size()));
+    }
+    if (gc.no_solution_fallback_candidates > 0) {
+      Log(Fmt("[alg1] iteration %d: %d pairs of violation-free fallback candidates of no-solution demonstrations "
+              "labelled by density (beyond the paper)",
+              it + 1, fallback_pairs));
     }
     if (gc.label_metric_violations) {
       Log(Fmt("[alg1] iteration %d: %d of the new constrained labels have p < p_th, %d more collide or leave the "

@@ -78,6 +78,11 @@ struct ConstraintTrainConfig {
   /// the expert's pair is already above p_th, and only actions less likely than the expert's
   /// count as constrained. Ordinary scenes keep the paper's rule. 0 = off (the paper).
   double expert_relative_margin = 0.0;
+  /// Beyond the paper: when g leaves the planner no solution, this many of the cheapest
+  /// candidates that neither collide nor leave the road are labelled like a solution's pairs
+  /// (low density: constrained; ordinary density: free when planner_free_share > 0), so that
+  /// g's false constraints get feedback. 0 = off (the paper: a no-solution adds no labels).
+  int no_solution_fallback_candidates = 0;
   /// Beyond the paper: after training, the free-logit threshold is lowered (never raised
   /// above 0) to this quantile of the validation experts' logits, so that at least
   /// 1 - quantile of the experts' pairs are free (0 = keep the threshold at 0).
