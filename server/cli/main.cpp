@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "curb/daemon/backends.hpp"
 
 namespace curb::cli {
 
@@ -48,6 +49,9 @@ int main(int argc, char** argv) {
   }
   const std::string name = argv[1];
   const std::vector<std::string> args(argv + 2, argv + argc);
+  // train, eval, figures and the learned oracles allocate megabytes of tensors per call: keep
+  // freed memory for reuse as curbd does.
+  curb::daemon::ConfigureServingProcess();
   for (const auto& c : curb::cli::Commands()) {
     if (name == c.name) return c.run(args);
   }
