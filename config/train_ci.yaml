@@ -43,6 +43,7 @@ constraint:
   label_tolerance: 0.2
   obvious_per_demo: 1
   planner_free_share: 0.3
+  planner_calibration_demos: 16
 dense:
   arch: {in_channels: 6, rows: 32, cols: 128, channels: [8, 16], context_layers: 1}
   epochs: 1

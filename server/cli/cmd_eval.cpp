@@ -12,7 +12,7 @@ namespace curb::cli {
 int RunEval(const std::vector<std::string>& argv) {
   const std::vector<std::string> flags = WithDdsFlags(
       {"model", "data", "json", "frame-stride", "max-demos", "rule-config", "curbd-deadline-ms", "details"});
-  auto args = Args::Parse(argv, flags, {"curbd"});
+  auto args = Args::Parse(argv, flags, {"curbd", "threshold-sweep"});
   if (!args.ok()) {
     std::fprintf(stderr, "curb eval: %s\n", args.status().ToString().c_str());
     return 2;
@@ -26,6 +26,7 @@ int RunEval(const std::vector<std::string>& argv) {
     std::fprintf(stderr,
                  "curb eval: usage: curb eval --model DIR --data FILE... --json OUT [--frame-stride N] "
                  "[--max-demos N] [--rule-config FILE] [--details CSV]\n"
+                 "                 [--threshold-sweep: only the planner's rates per free-logit threshold]\n"
                  "                 [--curbd [--curbd-deadline-ms MS] [DDS flags]]\n"
                  "  --curbd  also plan through a running curbd (curb::client::RemoteOracle): method \"curbd\"\n");
     if (!stride.ok()) std::fprintf(stderr, "curb eval: %s\n", stride.status().ToString().c_str());
@@ -57,6 +58,17 @@ int RunEval(const std::vector<std::string>& argv) {
       return 2;
     }
     options.rule_based = *rule;
+  }
+  if (args->Has("threshold-sweep")) {
+    std::vector<double> thresholds;
+    for (double t = -8.0; t <= 4.0 + 1e-9; t += 0.5) thresholds.push_back(t);
+    auto sweep = learning::RunThresholdSweep(options, thresholds);
+    if (!sweep.ok()) {
+      std::fprintf(stderr, "curb eval: threshold sweep: %s\n", sweep.status().ToString().c_str());
+      return 1;
+    }
+    std::printf("%s", sweep->c_str());
+    return 0;
   }
   if (args->Has("curbd")) {
     auto deadline_ms = args->Integer("curbd-deadline-ms", 5000, 1, 3600000);

@@ -7,6 +7,7 @@ curb_add_server_library(NAME learning SOURCES
   src/trainers.cpp
   src/pipeline.cpp
   src/evaluation.cpp
+  src/threshold_sweep.cpp
   src/figures.cpp
 )
 target_link_libraries(curb_learning

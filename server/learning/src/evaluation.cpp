@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "curb/learning/demo_store.hpp"
+#include "curb/learning/threshold_sweep.hpp"
 #include "curb/learning/train_config.hpp"
 #include "curb/model/learned_oracle.hpp"
 #include "curb/model/model_metadata.hpp"
@@ -150,6 +151,41 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   report.methods.push_back({"human", acc.back().Summary(), 0.0});
   report.methods_valid_start.push_back({"human", acc_valid.back().Summary(), 0.0});
   return report;
+}
+
+Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<const double> thresholds) {
+  CURB_ASSIGN_OR_RETURN(model::ModelMetadata md, model::ReadModelMetadata(options.model_dir));
+  CURB_ASSIGN_OR_RETURN(TrainConfig train, ParseTrainConfig(md.training_config, options.model_dir + "/model.yaml: training_config"));
+  CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(train.planner));
+  DemonstrationConfig dc = MakeDemonstrationConfig(train);
+  dc.frame_stride = options.frame_stride;
+  std::vector<Recording> recordings;
+  std::vector<std::vector<Demonstration>> demos;
+  for (const auto& path : options.data_paths) {
+    CURB_ASSIGN_OR_RETURN(Recording rec, LoadRecording(path));
+    recordings.push_back(std::move(rec));
+  }
+  std::vector<SweepInstance> instances;
+  for (const Recording& rec : recordings) demos.push_back(BuildDemonstrations(rec, dc));
+  for (std::size_t r = 0; r < recordings.size(); ++r) {
+    for (const Demonstration& d : demos[r]) {
+      if (options.max_demos > 0 && static_cast<int>(instances.size()) >= options.max_demos) break;
+      instances.push_back({&d.scene, &recordings[r].road});
+    }
+  }
+  std::string out;
+  for (const char* variant : {"learned", "learned_dense"}) {
+    CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
+                          model::LoadLearnedOracle(options.model_dir, variant, train.grid));
+    const double own = std::string(variant) == "learned" ? md.free_logit_threshold : md.dense_free_logit_threshold;
+    CURB_ASSIGN_OR_RETURN(std::vector<ThresholdRates> rates,
+                          SweepFreeLogitThreshold(planner, *oracle, own, instances, thresholds, train.planner.metrics));
+    char line[200];
+    std::snprintf(line, sizeof(line), "\n%s: model threshold %.3f, best of the sweep %.3f (%zu demonstrations)\n\n",
+                  variant, own, BestThreshold(rates), instances.size());
+    out += line + ThresholdSweepMarkdown(variant, rates);
+  }
+  return out;
 }
 
 namespace {

@@ -14,6 +14,7 @@
 #include <random>
 #include <sstream>
 
+#include "curb/learning/threshold_sweep.hpp"
 #include "curb/learning/trainers.hpp"
 #include "curb/model/learned_oracle.hpp"
 #include "curb/planner/metrics.hpp"
@@ -159,6 +160,7 @@ class Pipeline {
   Status TrainDense();
   Status MeasureDense();
   Status CalibrateThresholds(bool dense);
+  Status CalibrateOnPlanner(bool dense);
 
   const TrainConfig& cfg_;
   const TrainOptions& opt_;
@@ -727,6 +729,51 @@ Status Pipeline::CalibrateThresholds(bool dense) {
   return Status::Ok();
 }
 
+// The free-logit threshold from the planner's rates on validation demonstrations
+// (constraint.planner_calibration_demos; SweepFreeLogitThreshold).
+Status Pipeline::CalibrateOnPlanner(bool dense) {
+  const auto& gc = cfg_.constraint;
+  if (gc.planner_calibration_demos <= 0) return Status::Ok();
+  const auto start = Clock::now();
+  CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(cfg_.planner));
+  const char* variant = dense ? "learned_dense" : "learned";
+  double& threshold = dense ? model_->metadata.dense_free_logit_threshold : model_->metadata.free_logit_threshold;
+  CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle, model::MakeLearnedOracle(model_, variant, cfg_.grid));
+  std::mt19937_64 rng(SeedFor(cfg_.seed, 9, dense ? 1 : 0));
+  std::vector<int> subset = val_demos_;
+  std::shuffle(subset.begin(), subset.end(), rng);
+  subset.resize(std::min<std::size_t>(subset.size(), static_cast<std::size_t>(gc.planner_calibration_demos)));
+  std::sort(subset.begin(), subset.end());
+  std::vector<SweepInstance> instances;
+  for (int d : subset) {
+    instances.push_back({&store_.demos[static_cast<std::size_t>(d)].scene, &store_.road(static_cast<std::size_t>(d))});
+  }
+  std::vector<double> thresholds;
+  for (double t = gc.planner_calibration_min_logit; t <= gc.planner_calibration_max_logit + 1e-9;
+       t += gc.planner_calibration_step) {
+    thresholds.push_back(t);
+  }
+  CURB_ASSIGN_OR_RETURN(std::vector<ThresholdRates> rates,
+                        SweepFreeLogitThreshold(planner, *oracle, threshold, instances, thresholds,
+                                                cfg_.planner.metrics));
+  const double before = threshold;
+  threshold = BestThreshold(rates);
+  const std::string name = dense ? "dense" : "g";
+  ck_.reports[name + "_free_logit_threshold"] = threshold;
+  for (const ThresholdRates& r : rates) {
+    if (std::abs(r.threshold - threshold) > 1e-9) continue;
+    ck_.reports[name + "_calibration_collision_pct"] = r.summary.collision_pct;
+    ck_.reports[name + "_calibration_offroad_pct"] = r.summary.offroad_pct;
+    ck_.reports[name + "_calibration_no_solution_pct"] = r.summary.no_solution_pct;
+  }
+  std::istringstream table(ThresholdSweepMarkdown(name, rates));
+  for (std::string line; std::getline(table, line);) Log("[calibration] " + line);
+  Log(Fmt("[calibration] %s: free-logit threshold %.3f -> %.3f (smallest collision + off-road + no-solution %% of "
+          "the planner on %zu validation demonstrations, beyond the paper) in %s",
+          name.c_str(), before, threshold, instances.size(), Hms(Seconds(start)).c_str()));
+  return Status::Ok();
+}
+
 // Agreement of the dense model with g on validation pairs (the experts' and every candidate
 // of a seeded subset of validation demonstrations), and the speed of both.
 Status Pipeline::MeasureDense() {
@@ -854,6 +901,7 @@ Result<TrainSummary> Pipeline::Run() {
   if (ck_.phase == kPhaseConstraint) {
     CURB_RETURN_IF_ERROR(RunAlgorithm1());
     CURB_RETURN_IF_ERROR(CalibrateThresholds(false));
+    CURB_RETURN_IF_ERROR(CalibrateOnPlanner(false));
     ck_.phase = kPhaseDense;
     ck_.step = 0;
     CURB_RETURN_IF_ERROR(SaveCheckpoint(nullptr));
@@ -861,6 +909,7 @@ Result<TrainSummary> Pipeline::Run() {
   if (ck_.phase == kPhaseDense) {
     CURB_RETURN_IF_ERROR(TrainDense());
     CURB_RETURN_IF_ERROR(CalibrateThresholds(true));
+    CURB_RETURN_IF_ERROR(CalibrateOnPlanner(true));
     CURB_RETURN_IF_ERROR(MeasureDense());
     ck_.phase = kPhaseDone;
     ck_.step = 0;

@@ -51,6 +51,10 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("planner_free_share", c.constraint.planner_free_share, 0.0, 0.9);
     g.Get("expert_relative_margin", c.constraint.expert_relative_margin, 0.0, 10.0);
     g.Get("no_solution_fallback_candidates", c.constraint.no_solution_fallback_candidates, 0, 91);
+    g.Get("planner_calibration_demos", c.constraint.planner_calibration_demos, 0, 1000000);
+    g.Get("planner_calibration_min_logit", c.constraint.planner_calibration_min_logit, -50.0, 50.0);
+    g.Get("planner_calibration_max_logit", c.constraint.planner_calibration_max_logit, -50.0, 50.0);
+    g.Get("planner_calibration_step", c.constraint.planner_calibration_step, 0.01, 10.0);
     g.Get("expert_free_quantile", c.constraint.expert_free_quantile, 0.0, 0.5);
   });
   r.Section("dense", [&](ConfigReader& d) {
@@ -63,6 +67,9 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
   });
   if (c.constraint.min_iterations > c.constraint.max_iterations) {
     r.Fail("constraint", "min_iterations must not exceed max_iterations");
+  }
+  if (c.constraint.planner_calibration_min_logit > c.constraint.planner_calibration_max_logit) {
+    r.Fail("constraint", "planner_calibration_min_logit must not exceed planner_calibration_max_logit");
   }
 }
 

@@ -4,12 +4,20 @@
 // collide, and the JSON carries both tables.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "curb/data/demonstrations.hpp"
+#include "curb/data/recording.hpp"
 #include "curb/learning/evaluation.hpp"
+#include "curb/learning/threshold_sweep.hpp"
+#include "curb/model/learned_oracle.hpp"
+#include "curb/model/networks.hpp"
+#include "curb/planner/frenet_planner.hpp"
 
 namespace curb {
 namespace {
@@ -65,6 +73,65 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
   while (std::getline(details, line)) ++rows;
   EXPECT_EQ(rows, 40 * 5);
   std::remove(options.details_csv_path.c_str());
+}
+
+// The sweep must give, at every threshold, exactly what the planner gets from a model whose
+// threshold is that value.
+TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
+  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
+  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_27.csv");
+  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+  DemonstrationConfig dc;
+  dc.frame_stride = 20;
+  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
+  ASSERT_GE(demos.size(), 10u);
+  std::vector<learning::SweepInstance> instances;
+  for (std::size_t i = 0; i < demos.size() && i < 16; ++i) instances.push_back({&demos[i].scene, &rec->road});
+  const grid::GridConfig grid;
+  auto model = model::LoadModelDirectory(dir, model::ExpectedInputsFor(grid));
+  ASSERT_TRUE(model.ok()) << model.status().ToString();
+  auto planner = FrenetPlanner::Create(PlannerConfig{});
+  ASSERT_TRUE(planner.ok());
+  const std::vector<double> thresholds = {-3.0, 0.0, 2.0};
+  auto oracle = model::MakeLearnedOracle(*model, "learned", grid);
+  ASSERT_TRUE(oracle.ok());
+  auto rates = learning::SweepFreeLogitThreshold(*planner, **oracle, (*model)->metadata.free_logit_threshold,
+                                                 instances, thresholds, MetricsConfig{});
+  ASSERT_TRUE(rates.ok()) << rates.status().ToString();
+  ASSERT_EQ(rates->size(), 3u);
+  int previous_no_solution = -1;
+  for (std::size_t k = 0; k < thresholds.size(); ++k) {
+    (*model)->metadata.free_logit_threshold = thresholds[k];
+    auto at = model::MakeLearnedOracle(*model, "learned", grid);
+    ASSERT_TRUE(at.ok());
+    MetricsAccumulator acc;
+    for (const auto& in : instances) {
+      auto plan = planner->Plan(*in.scene, *in.road, **at);
+      ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+      if (!plan->has_solution) {
+        acc.AddNoSolution();
+        continue;
+      }
+      auto o = EvaluateOutcome(plan->chosen().trajectory, *in.scene, *in.road, MetricsConfig{});
+      ASSERT_TRUE(o.ok());
+      acc.AddSolved(*o, std::nullopt);
+    }
+    const EvalSummary want = acc.Summary();
+    const EvalSummary& got = (*rates)[k].summary;
+    EXPECT_EQ(got.n, want.n) << thresholds[k];
+    EXPECT_EQ(got.num_no_solution, want.num_no_solution) << thresholds[k];
+    EXPECT_EQ(got.num_collisions, want.num_collisions) << thresholds[k];
+    EXPECT_EQ(got.num_off_road, want.num_off_road) << thresholds[k];
+    EXPECT_GE(got.num_no_solution, previous_no_solution) << "a stricter threshold never adds solutions";
+    previous_no_solution = got.num_no_solution;
+  }
+  const double best = learning::BestThreshold(*rates);
+  const auto sum = [](const learning::ThresholdRates& r) {
+    return r.summary.collision_pct + r.summary.offroad_pct + r.summary.no_solution_pct;
+  };
+  const auto chosen = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == best; });
+  ASSERT_NE(chosen, rates->end());
+  for (const auto& r : *rates) EXPECT_LE(sum(*chosen), sum(r)) << r.threshold;
 }
 
 TEST(EvaluationTest, MissingModelIsAnErrorNamingTheDirectory) {

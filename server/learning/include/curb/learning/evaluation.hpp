@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,11 @@ struct EvalReport {
 /// training_config); the demonstration cut (horizon, step, neighbour radius) too.
 Result<EvalReport> RunEvaluation(const EvalOptions& options);
 
+/// The planner's rates with the learned and the dense model over the demonstrations of
+/// `options` (data_paths, frame_stride, max_demos) for each free-logit threshold of
+/// `thresholds` (SweepFreeLogitThreshold), as markdown tables with the best threshold of each
+/// (smallest collision + off-road + no-solution sum) and the model's own.
+Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<const double> thresholds);
 /// The table as markdown (one row per method).
 std::string EvalMarkdown(const EvalReport& report);
 

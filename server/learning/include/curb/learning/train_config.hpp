@@ -83,6 +83,16 @@ struct ConstraintTrainConfig {
   /// (low density: constrained; ordinary density: free when planner_free_share > 0), so that
   /// g's false constraints get feedback. 0 = off (the paper: a no-solution adds no labels).
   int no_solution_fallback_candidates = 0;
+  /// Beyond the paper: after training, the free-logit thresholds of g and of the dense model
+  /// are set from the planner itself: on this many validation demonstrations (seeded subset;
+  /// 0 = off: keep the pair-level thresholds) the planner's collision, off-road and
+  /// no-solution rates are measured for every threshold from planner_calibration_min_logit to
+  /// planner_calibration_max_logit in steps of planner_calibration_step
+  /// (SweepFreeLogitThreshold), and the threshold with the smallest sum is kept.
+  int planner_calibration_demos = 0;
+  double planner_calibration_min_logit = -4.0;
+  double planner_calibration_max_logit = 2.0;
+  double planner_calibration_step = 0.25;
   /// Beyond the paper: after training, the free-logit threshold is lowered (never raised
   /// above 0) to this quantile of the validation experts' logits, so that at least
   /// 1 - quantile of the experts' pairs are free (0 = keep the threshold at 0).

@@ -1,0 +1,107 @@
+#include "curb/learning/threshold_sweep.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numeric>
+#include <optional>
+#include <sstream>
+
+namespace curb::learning {
+
+Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner& planner, ConstraintOracle& oracle,
+                                                            double model_threshold,
+                                                            std::span<const SweepInstance> instances,
+                                                            std::span<const double> thresholds,
+                                                            const MetricsConfig& metrics) {
+  for (double t : thresholds) {
+    if (!std::isfinite(t)) return InvalidArgumentError("threshold sweep: thresholds must be finite");
+  }
+  std::vector<MetricsAccumulator> acc(thresholds.size());
+  for (const SweepInstance& in : instances) {
+    if (!in.scene || !in.road) return InvalidArgumentError("threshold sweep: an instance without scene or road");
+    auto candidates = planner.Candidates(*in.scene, *in.road);
+    if (!candidates.ok()) {
+      const StatusCode c = candidates.status().code();
+      if (c == StatusCode::kFailedPrecondition || c == StatusCode::kInvalidArgument) continue;
+      return candidates.status();
+    }
+    std::vector<Trajectory> futures;
+    futures.reserve(candidates->size());
+    for (const Candidate& c : *candidates) {
+      Trajectory f;
+      for (const TrajectoryPoint& p : c.trajectory.points) {
+        if (p.t_s > 0.0) f.points.push_back(p);
+      }
+      futures.push_back(std::move(f));
+    }
+    CheckOptions all_slices;
+    all_slices.stop_at_first_violation = false;
+    CURB_ASSIGN_OR_RETURN(std::vector<TrajectoryVerdict> verdicts,
+                          oracle.Check(*in.scene, *in.road, futures, all_slices));
+    if (verdicts.size() != candidates->size()) {
+      return InternalError("threshold sweep: oracle returned " + std::to_string(verdicts.size()) + " verdicts for " +
+                           std::to_string(candidates->size()) + " trajectories");
+    }
+    // Smallest free logit per candidate; -inf when rejected for another reason.
+    std::vector<double> min_logit(verdicts.size(), -std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < verdicts.size(); ++i) {
+      const ViolationReason r = verdicts[i].reason;
+      if (r == ViolationReason::kNone || r == ViolationReason::kLearnedConstraint) {
+        min_logit[i] = verdicts[i].margin + model_threshold;
+      }
+    }
+    std::vector<std::size_t> order(candidates->size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return (*candidates)[a].cost < (*candidates)[b].cost; });
+    std::vector<std::optional<TrajectoryOutcome>> outcomes(candidates->size());
+    for (std::size_t k = 0; k < thresholds.size(); ++k) {
+      const auto chosen = std::find_if(order.begin(), order.end(),
+                                       [&](std::size_t i) { return min_logit[i] >= thresholds[k]; });
+      if (chosen == order.end()) {
+        acc[k].AddNoSolution();
+        continue;
+      }
+      if (!outcomes[*chosen]) {
+        CURB_ASSIGN_OR_RETURN(TrajectoryOutcome o,
+                              EvaluateOutcome((*candidates)[*chosen].trajectory, *in.scene, *in.road, metrics));
+        outcomes[*chosen] = o;
+      }
+      acc[k].AddSolved(*outcomes[*chosen], std::nullopt);
+    }
+  }
+  std::vector<ThresholdRates> out;
+  for (std::size_t k = 0; k < thresholds.size(); ++k) out.push_back({thresholds[k], acc[k].Summary()});
+  return out;
+}
+
+double BestThreshold(std::span<const ThresholdRates> rates) {
+  double best = std::numeric_limits<double>::infinity();
+  double threshold = 0.0;
+  for (const ThresholdRates& r : rates) {
+    const double total = r.summary.collision_pct + r.summary.offroad_pct + r.summary.no_solution_pct;
+    if (total < best - 1e-12 || (std::abs(total - best) <= 1e-12 && r.threshold > threshold)) {
+      best = total;
+      threshold = r.threshold;
+    }
+  }
+  return threshold;
+}
+
+std::string ThresholdSweepMarkdown(const std::string& name, std::span<const ThresholdRates> rates) {
+  std::ostringstream os;
+  os << "| " << name << " threshold | collision % | off-road % | no solution % | sum % | n |\n";
+  os << "|---:|---:|---:|---:|---:|---:|\n";
+  for (const ThresholdRates& r : rates) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "| %.2f | %.2f | %.2f | %.2f | %.2f | %d |\n", r.threshold, r.summary.collision_pct,
+                  r.summary.offroad_pct, r.summary.no_solution_pct,
+                  r.summary.collision_pct + r.summary.offroad_pct + r.summary.no_solution_pct, r.summary.n);
+    os << buf;
+  }
+  return os.str();
+}
+
+}  // namespace curb::learning
