@@ -69,9 +69,11 @@ constraint:
   planner_calibration_step: 0.25
 
 dense:
-  arch: {in_channels: 6, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2}
+  # Input: the 4 state channels of each mask slice; output: one free-logit map per ego velocity
+  # bin (vs x vd), bilinear between bins, clamped at the ends (docs/learning.md)
+  arch: {in_channels: 4, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2, full_channels: 16,
+         vs_bins_mps: [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], vd_bins_mps: [-2, -1, 0, 1, 2]}
   epochs: 2
   batch_size: 64
   learning_rate: 0.001
-  check_vs_bin_mps: 1.0         # vs bin when measuring the dense model's agreement with g
   expert_free_quantile: 0.0

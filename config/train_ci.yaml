@@ -45,8 +45,8 @@ constraint:
   planner_free_share: 0.3
   planner_calibration_demos: 16
 dense:
-  arch: {in_channels: 6, rows: 32, cols: 128, channels: [8, 16], context_layers: 1}
+  arch: {in_channels: 4, rows: 32, cols: 128, channels: [8, 16], context_layers: 1, full_channels: 8,
+         vs_bins_mps: [0, 8, 16, 24], vd_bins_mps: [-1, 0, 1]}
   epochs: 1
   batch_size: 32
   learning_rate: 0.001
-  check_vs_bin_mps: 1.0

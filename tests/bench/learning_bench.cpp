@@ -2,6 +2,7 @@
 //   curb_bench_learning [MODEL_DIR]
 // Uses MODEL_DIR (default models/default) when it loads, else randomly initialised networks of
 // config/train.yaml's architectures. Real scenes from data/ngsim/us101_crwin_02.csv.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -17,6 +18,26 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+double Quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  if (v.empty()) return 0.0;
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto i = static_cast<std::size_t>(pos);
+  const double frac = pos - static_cast<double>(i);
+  return i + 1 < v.size() ? v[i] * (1 - frac) + v[i + 1] * frac : v[i];
+}
+
+// Appends the wall time of `reps` calls of f (after one warm-up call), seconds.
+template <typename F>
+void Times(int reps, std::vector<double>& out, F&& f) {
+  f();
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = Clock::now();
+    f();
+    out.push_back(Since(t0));
+  }
+}
 
 template <typename F>
 double MedianSeconds(int reps, F&& f) {
@@ -72,9 +93,10 @@ int main(int argc, char** argv) {
       const double s = MedianSeconds(5, [&] { net->constraint->FreeLogit(x); });
       std::printf("g network only, batch %4d: %8.0f pairs/s\n", b, b / s);
     }
-    const torch::Tensor xd = torch::rand({11, 6, 32, 128});
-    const double s = MedianSeconds(20, [&] { net->dense->forward(xd); });
-    std::printf("dense network only, 11 slices of 32x128: %.2f ms\n", 1e3 * s);
+    const torch::Tensor xd = torch::rand({11, 4, 32, 128});
+    const double s = MedianSeconds(20, [&] { net->dense->MapsAt(net->dense->Features(xd), 12.0, 0.3); });
+    std::printf("dense network only, 11 slices of 32x128 at one velocity: %.2f ms (%d velocity bins)\n", 1e3 * s,
+                net->dense->arch().num_bins());
   }
 
   DemonstrationConfig dc = learning::MakeDemonstrationConfig(*cfg);
@@ -88,8 +110,8 @@ int main(int argc, char** argv) {
   auto learned = model::MakeLearnedOracle(net, "learned", cfg->grid);
   auto dense = model::MakeLearnedOracle(net, "learned_dense", cfg->grid);
   if (!planner.ok() || !learned.ok() || !dense.ok()) return 1;
-  const int scenes = std::min<int>(10, static_cast<int>(store->demos.size()));
-  double check_g = 0, check_g_stop = 0, check_d = 0, check_d_stop = 0, area = 0;
+  const int scenes = std::min<int>(20, static_cast<int>(store->demos.size()));
+  std::vector<double> check_g, check_g_stop, check_d, check_d_stop, area;
   for (int i = 0; i < scenes; ++i) {
     const Scene& scene = store->demos[static_cast<std::size_t>(i)].scene;
     const RoadModel& road = store->road(static_cast<std::size_t>(i));
@@ -97,18 +119,21 @@ int main(int argc, char** argv) {
     if (!cands.ok()) continue;
     std::vector<Trajectory> trs;
     for (const auto& c : *cands) trs.push_back(c.trajectory);
-    check_g += MedianSeconds(3, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{false}); });
-    check_g_stop += MedianSeconds(3, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{true}); });
-    check_d += MedianSeconds(3, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{false}); });
-    check_d_stop += MedianSeconds(3, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{true}); });
-    area += MedianSeconds(5, [&] { (void)(*dense)->DrivableArea(scene, road); });
+    Times(3, check_g, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{false}); });
+    Times(3, check_g_stop, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{true}); });
+    Times(5, check_d, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{false}); });
+    Times(5, check_d_stop, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{true}); });
+    Times(5, area, [&] { (void)(*dense)->DrivableArea(scene, road); });
   }
-  std::printf("learned Check, 91 candidates x 11 slices (1001 pairs) incl. encoding: %.1f ms = %.0f pairs/s\n",
-              1e3 * check_g / scenes, 1001 * scenes / check_g);
-  std::printf("learned Check, stop at first violation: %.1f ms\n", 1e3 * check_g_stop / scenes);
-  std::printf("learned_dense Check, 91 candidates: %.1f ms; stop at first violation: %.1f ms\n", 1e3 * check_d / scenes,
-              1e3 * check_d_stop / scenes);
-  std::printf("DrivableArea (dense, 11 slices incl. encoding and OOD score): %.2f ms\n", 1e3 * area / scenes);
+  const auto ms = [](const std::vector<double>& v, double q) { return 1e3 * Quantile(v, q); };
+  std::printf("Check of the planner's 91 candidates x 11 slices (1001 poses) incl. encoding, %d scenes of window 02:\n",
+              scenes);
+  std::printf("  learned (g):        p50 %6.1f ms  p99 %6.1f ms  (%.0f pairs/s); stop at first violation p50 %.1f ms\n",
+              ms(check_g, 0.5), ms(check_g, 0.99), 1001 / Quantile(check_g, 0.5), ms(check_g_stop, 0.5));
+  std::printf("  learned_dense:      p50 %6.2f ms  p99 %6.2f ms; stop at first violation p50 %.2f ms p99 %.2f ms\n",
+              ms(check_d, 0.5), ms(check_d, 0.99), ms(check_d_stop, 0.5), ms(check_d_stop, 0.99));
+  std::printf("DrivableArea (dense, 11 slices incl. encoding and OOD score): p50 %.2f ms  p99 %.2f ms\n",
+              ms(area, 0.5), ms(area, 0.99));
 
   std::vector<int> demos;
   for (int i = 0; i < scenes; ++i) demos.push_back(i);

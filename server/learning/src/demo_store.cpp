@@ -86,7 +86,7 @@ Status EncodePairs(const DemoStore& store, const grid::GridEncoder& encoder, std
 
 Status EncodeDenseSamples(const DemoStore& store, const grid::GridEncoder& encoder,
                           std::span<const LabelledPair> pairs, float* inputs, std::vector<int>& cells) {
-  const std::size_t per = static_cast<std::size_t>(grid::kNumStateChannels + 2) * encoder.floats_per_channel();
+  const std::size_t per = static_cast<std::size_t>(grid::kNumStateChannels) * encoder.floats_per_channel();
   const GridSpec& spec = encoder.config().spec;
   cells.assign(pairs.size(), -1);
   for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -94,9 +94,8 @@ Status EncodeDenseSamples(const DemoStore& store, const grid::GridEncoder& encod
     const auto d = static_cast<std::size_t>(p.demo);
     const FrenetAgentState centre =
         model::MaskCentreAt(store.ego_now[d], p.slice * encoder.config().slice_dt_s);
-    CURB_RETURN_IF_ERROR(model::EncodeDenseInput(encoder, centre, p.ego.vs_mps, p.ego.vd_mps,
-                                                 store.others[d][static_cast<std::size_t>(p.slice)], store.road(d),
-                                                 inputs + i * per));
+    CURB_RETURN_IF_ERROR(model::EncodeDenseInput(encoder, centre, store.others[d][static_cast<std::size_t>(p.slice)],
+                                                 store.road(d), inputs + i * per));
     if (const auto cell = model::MaskCellOf(spec, centre, p.ego.s_m, p.ego.d_m)) {
       cells[i] = cell->first * spec.cols + cell->second;
     }

@@ -637,12 +637,14 @@ Status Pipeline::TrainDense() {
   samples.insert(samples.end(), constrained_.begin(), constrained_.end());
   const int n = static_cast<int>(samples.size());
   const int steps = (n + dc.batch_size - 1) / dc.batch_size;
-  Log(Fmt("[dense] %d samples (%zu free, %zu constrained), %d epochs x %d steps", n, train_experts_.size(),
-          constrained_.size(), dc.epochs, steps));
-  const std::size_t per = static_cast<std::size_t>(grid::kNumStateChannels + 2) * encoder_->floats_per_channel();
+  long parameters = 0;
+  for (const auto& p : dense->parameters()) parameters += p.numel();
+  Log(Fmt("[dense] %d samples (%zu free, %zu constrained), %d epochs x %d steps; %d velocity bins (vs %zu from %g to "
+          "%g m/s, vd %zu from %g to %g m/s), %ld parameters",
+          n, train_experts_.size(), constrained_.size(), dc.epochs, steps, dc.arch.num_bins(),
+          dc.arch.vs_bins_mps.size(), dc.arch.vs_bins_mps.front(), dc.arch.vs_bins_mps.back(),
+          dc.arch.vd_bins_mps.size(), dc.arch.vd_bins_mps.front(), dc.arch.vd_bins_mps.back(), parameters));
   std::mt19937_64 rng;
-  std::vector<float> inputs;
-  std::vector<int> cells;
   const auto phase_start = Clock::now();
   const int first_epoch = ck_.step;
   for (int epoch = ck_.step; epoch < dc.epochs; ++epoch) {
@@ -658,23 +660,9 @@ Status Pipeline::TrainDense() {
       for (int i = s * dc.batch_size; i < std::min(n, (s + 1) * dc.batch_size); ++i) {
         batch.push_back(samples[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])]);
       }
-      inputs.resize(batch.size() * per);
-      CURB_RETURN_IF_ERROR(EncodeDenseSamples(store_, *encoder_, batch, inputs.data(), cells));
-      std::vector<long> keep, cell_ids;
-      std::vector<float> labels;
-      for (std::size_t i = 0; i < batch.size(); ++i) {
-        if (cells[i] < 0) continue;
-        keep.push_back(static_cast<long>(i));
-        cell_ids.push_back(cells[i]);
-        labels.push_back(batch[i].free ? 1.f : 0.f);
-      }
-      if (keep.empty()) continue;
-      const torch::Tensor all = torch::from_blob(inputs.data(), {static_cast<long>(batch.size()),
-                                                                 grid::kNumStateChannels + 2, cfg_.grid.spec.rows,
-                                                                 cfg_.grid.spec.cols});
-      const torch::Tensor x = all.index_select(0, torch::tensor(keep, torch::kLong));
-      const DenseLosses l = DenseStep(dense, *optimizer_, x, torch::tensor(cell_ids, torch::kLong),
-                                      torch::tensor(labels));
+      CURB_ASSIGN_OR_RETURN(const DenseBatch b, MakeDenseBatch(store_, *encoder_, dc.arch, batch));
+      if (b.size() == 0) continue;
+      const DenseLosses l = DenseStep(dense, *optimizer_, b);
       bce += l.bce;
       acc += l.accuracy;
       ++used;
@@ -705,7 +693,7 @@ Status Pipeline::CalibrateThresholds(bool dense) {
   pairs.resize(std::min<std::size_t>(pairs.size(), 6000));
   std::vector<double> logits;
   if (dense) {
-    CURB_ASSIGN_OR_RETURN(logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64, cfg_.dense.check_vs_bin_mps, 0.0));
+    CURB_ASSIGN_OR_RETURN(logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64));
     logits.erase(std::remove_if(logits.begin(), logits.end(), [](double v) { return std::isnan(v); }), logits.end());
   } else {
     CURB_ASSIGN_OR_RETURN(logits, FreeLogits(model_->constraint, store_, *encoder_, pairs, 128));
@@ -800,8 +788,7 @@ Status Pipeline::MeasureDense() {
   auto t0 = Clock::now();
   CURB_ASSIGN_OR_RETURN(std::vector<double> g_logits, FreeLogits(model_->constraint, store_, *encoder_, pairs, 128));
   const double g_s = Seconds(t0);
-  CURB_ASSIGN_OR_RETURN(std::vector<double> d_logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64,
-                                                                            cfg_.dense.check_vs_bin_mps, 0.0));
+  CURB_ASSIGN_OR_RETURN(std::vector<double> d_logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64));
   const double th = model_->metadata.free_logit_threshold;
   const double dth = model_->metadata.dense_free_logit_threshold;
   int both = 0, agree = 0, g_free = 0, d_free = 0;
@@ -822,17 +809,42 @@ Status Pipeline::MeasureDense() {
           both ? 100.0 * d_free / both : 0.0, pairs.size() / std::max(g_s, 1e-9)));
   CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> dense_oracle,
                         model::MakeLearnedOracle(model_, "learned_dense", cfg_.grid));
-  std::vector<double> ms;
+  // Speed of the two dense paths on the same validation scenes: DrivableArea (11 slices) and
+  // the Check of the planner's candidates (every slice, no early stop: the worst case).
+  std::vector<double> area_ms, check_ms;
+  std::size_t candidates = 0;
   for (int d : subset) {
     const auto di = static_cast<std::size_t>(d);
-    t0 = Clock::now();
-    auto mask = dense_oracle->DrivableArea(store_.demos[di].scene, store_.road(di));
-    if (!mask.ok()) return mask.status();
-    ms.push_back(1e3 * Seconds(t0));
+    const Scene& scene = store_.demos[di].scene;
+    const RoadModel& road = store_.road(di);
+    for (int rep = 0; rep < 3; ++rep) {
+      t0 = Clock::now();
+      auto mask = dense_oracle->DrivableArea(scene, road);
+      if (!mask.ok()) return mask.status();
+      area_ms.push_back(1e3 * Seconds(t0));
+    }
+    auto cands = planner.Candidates(scene, road);
+    if (!cands.ok()) continue;
+    std::vector<Trajectory> trajectories;
+    for (const Candidate& c : *cands) trajectories.push_back(c.trajectory);
+    candidates = trajectories.size();
+    for (int rep = 0; rep < 3; ++rep) {
+      t0 = Clock::now();
+      auto verdicts = dense_oracle->Check(scene, road, trajectories, CheckOptions{false});
+      if (!verdicts.ok()) return verdicts.status();
+      check_ms.push_back(1e3 * Seconds(t0));
+    }
   }
-  ck_.reports["dense_drivable_area_ms_median"] = Quantile(ms, 0.5);
-  Log(Fmt("[dense] DrivableArea (11 slices incl. encoding and the OOD score): median %.2f ms over %zu scenes",
-          Quantile(ms, 0.5), ms.size()));
+  ck_.reports["dense_drivable_area_ms_median"] = Quantile(area_ms, 0.5);
+  ck_.reports["dense_drivable_area_ms_p99"] = Quantile(area_ms, 0.99);
+  ck_.reports["dense_check_ms_median"] = Quantile(check_ms, 0.5);
+  ck_.reports["dense_check_ms_p99"] = Quantile(check_ms, 0.99);
+  Log(Fmt("[dense] DrivableArea (11 slices incl. encoding and the OOD score): median %.2f ms, p99 %.2f ms over %zu "
+          "calls (%zu scenes x 3)",
+          Quantile(area_ms, 0.5), Quantile(area_ms, 0.99), area_ms.size(), subset.size()));
+  Log(Fmt("[dense] learned_dense Check of the planner's %zu candidates x 11 slices (no early stop, in-process): median "
+          "%.2f ms, p99 %.2f ms over %zu calls",
+          candidates, Quantile(check_ms, 0.5), Quantile(check_ms, 0.99), check_ms.size()));
   return Status::Ok();
 }
 

@@ -62,7 +62,6 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     d.Get("epochs", c.dense.epochs, 0, 10000);
     d.Get("batch_size", c.dense.batch_size, 1, 4096);
     d.Get("learning_rate", c.dense.learning_rate, 1e-7, 1.0);
-    d.Get("check_vs_bin_mps", c.dense.check_vs_bin_mps, 0.01, 30.0);
     d.Get("expert_free_quantile", c.dense.expert_free_quantile, 0.0, 0.5);
   });
   if (c.constraint.min_iterations > c.constraint.max_iterations) {
@@ -86,9 +85,11 @@ Result<TrainConfig> Finish(ConfigReader& r, TrainConfig c, const std::string& or
                                 std::to_string(grid::kNumChannels) + " x " + std::to_string(c.grid.spec.rows) + " x " +
                                 std::to_string(c.grid.spec.cols) + ")");
   }
-  if (c.dense.arch.in_channels != grid::kNumStateChannels + 2 || c.dense.arch.rows != c.grid.spec.rows ||
+  if (c.dense.arch.in_channels != grid::kNumStateChannels || c.dense.arch.rows != c.grid.spec.rows ||
       c.dense.arch.cols != c.grid.spec.cols) {
-    return InvalidArgumentError(origin + ": dense.arch: in_channels must be 6 and rows/cols match the grid");
+    return InvalidArgumentError(origin + ": dense.arch: in_channels must be " +
+                                std::to_string(grid::kNumStateChannels) +
+                                " (the state channels) and rows/cols match the grid");
   }
   const double horizon = (c.grid.num_slices - 1) * c.grid.slice_dt_s;
   if (std::abs(horizon - c.planner.horizon_s) > 1e-9 || std::abs(c.grid.slice_dt_s - c.planner.slice_dt_s) > 1e-9) {

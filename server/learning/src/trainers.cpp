@@ -3,7 +3,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <tuple>
 
 #include "curb/model/learned_oracle.hpp"
 
@@ -119,73 +118,134 @@ Result<std::vector<double>> FreeLogits(model::ConstraintNet& g, const DemoStore&
   return logits;
 }
 
-DenseLosses DenseStep(model::DenseNet& dense, torch::optim::Optimizer& optimizer, const torch::Tensor& inputs,
-                      const torch::Tensor& cells, const torch::Tensor& labels) {
-  dense->train();
-  optimizer.zero_grad();
-  const torch::Tensor maps = dense->forward(inputs).flatten(1);
-  const torch::Tensor logit = maps.gather(1, cells.view({-1, 1})).squeeze(1);
-  const torch::Tensor y = labels.to(torch::kFloat);
+Result<DenseBatch> MakeDenseBatch(const DemoStore& store, const grid::GridEncoder& encoder,
+                                  const model::DenseArchitecture& arch, std::span<const LabelledPair> pairs) {
+  const std::size_t per = static_cast<std::size_t>(grid::kNumStateChannels) * encoder.floats_per_channel();
+  std::vector<float> inputs(pairs.size() * per);
+  std::vector<int> cells;
+  CURB_RETURN_IF_ERROR(EncodeDenseSamples(store, encoder, pairs, inputs.data(), cells));
+  std::vector<long> keep, cell_ids;
+  std::vector<float> labels;
+  std::vector<double> vs, vd;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    if (cells[i] < 0) continue;
+    keep.push_back(static_cast<long>(i));
+    cell_ids.push_back(cells[i]);
+    labels.push_back(pairs[i].free ? 1.f : 0.f);
+    vs.push_back(pairs[i].ego.vs_mps);
+    vd.push_back(pairs[i].ego.vd_mps);
+  }
+  DenseBatch batch;
+  if (keep.empty()) return batch;
+  const torch::Tensor all = Grids(inputs, pairs.size(), grid::kNumStateChannels, encoder);
+  batch.inputs = all.index_select(0, torch::tensor(keep, torch::kLong));  // a copy: `inputs` dies here
+  batch.cells = torch::tensor(cell_ids, torch::kLong);
+  batch.bins = model::DenseBinTensorsAt(arch, vs, vd);
+  batch.labels = torch::tensor(labels);
+  return batch;
+}
+
+namespace {
+
+// Class-balanced BCE of the interpolated logits: each class contributes half of the loss
+// when both are present.
+torch::Tensor BalancedBce(const torch::Tensor& logit, const torch::Tensor& y) {
   const double n_free = y.sum().item<double>();
   const double n = static_cast<double>(y.size(0));
   const double n_con = n - n_free;
-  // Class-balanced weights: each class contributes half of the loss when both are present.
   const double w_free = n_free > 0 ? (n_con > 0 ? 0.5 * n / n_free : 1.0) : 0.0;
   const double w_con = n_con > 0 ? (n_free > 0 ? 0.5 * n / n_con : 1.0) : 0.0;
   const torch::Tensor weight = y * w_free + (1 - y) * w_con;
-  const torch::Tensor loss = torch::nn::functional::binary_cross_entropy_with_logits(
+  return torch::nn::functional::binary_cross_entropy_with_logits(
       logit, y, torch::nn::functional::BinaryCrossEntropyWithLogitsFuncOptions().weight(weight));
+}
+
+torch::Tensor BatchLogits(model::DenseNet& dense, const DenseBatch& batch) {
+  return dense->LogitsAtCells(dense->Features(batch.inputs), torch::arange(batch.size(), torch::kLong), batch.cells,
+                              batch.bins);
+}
+
+double Accuracy(const torch::Tensor& logit, const torch::Tensor& y) {
+  return ((logit.detach() >= 0).to(torch::kFloat) == y).to(torch::kFloat).mean().item<double>();
+}
+
+}  // namespace
+
+DenseLosses DenseEvaluate(model::DenseNet& dense, const DenseBatch& batch) {
+  if (batch.size() == 0) return {};
+  torch::NoGradGuard no_grad;
+  const torch::Tensor logit = BatchLogits(dense, batch);
+  return {BalancedBce(logit, batch.labels).item<double>(), Accuracy(logit, batch.labels)};
+}
+
+DenseLosses DenseStep(model::DenseNet& dense, torch::optim::Optimizer& optimizer, const DenseBatch& batch) {
+  if (batch.size() == 0) return {};
+  dense->train();
+  optimizer.zero_grad();
+  const torch::Tensor logit = BatchLogits(dense, batch);
+  const torch::Tensor loss = BalancedBce(logit, batch.labels);
   loss.backward();
   optimizer.step();
   dense->eval();
-  const double acc = ((logit.detach() >= 0).to(torch::kFloat) == y).to(torch::kFloat).mean().item<double>();
-  return {loss.item<double>(), acc};
+  return {loss.item<double>(), Accuracy(logit, batch.labels)};
 }
 
 Result<std::vector<double>> DenseLogits(model::DenseNet& dense, const DemoStore& store,
                                         const grid::GridEncoder& encoder, std::span<const LabelledPair> pairs,
-                                        int batch_size, double vs_bin_mps, double vd_bin_mps) {
+                                        int batch_size) {
   torch::NoGradGuard no_grad;
-  // One representative pair (at the bin centres) per (demo, slice, vs bin, vd bin).
-  std::map<std::tuple<int, int, long, long>, std::size_t> groups;
-  std::vector<LabelledPair> reps;
-  std::vector<std::size_t> group_of(pairs.size());
-  for (std::size_t i = 0; i < pairs.size(); ++i) {
-    const LabelledPair& p = pairs[i];
-    const long vs = std::lround(p.ego.vs_mps / vs_bin_mps);
-    const long vd = vd_bin_mps > 0 ? std::lround(p.ego.vd_mps / vd_bin_mps) : 0L;
-    const auto [it, inserted] = groups.emplace(std::make_tuple(p.demo, p.slice, vs, vd), reps.size());
-    if (inserted) {
-      LabelledPair r = p;
-      r.ego.vs_mps = vs * vs_bin_mps;
-      r.ego.vd_mps = vd * vd_bin_mps;
-      reps.push_back(r);
-    }
-    group_of[i] = it->second;
-  }
-  const std::size_t plane = encoder.floats_per_channel();
-  std::vector<float> maps(reps.size() * plane);
-  std::vector<float> buffer;
-  std::vector<int> cells;
-  for (std::size_t start = 0; start < reps.size(); start += static_cast<std::size_t>(batch_size)) {
-    const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(batch_size), reps.size() - start);
-    buffer.resize(n * (grid::kNumStateChannels + 2) * plane);
-    CURB_RETURN_IF_ERROR(
-        EncodeDenseSamples(store, encoder, std::span(reps).subspan(start, n), buffer.data(), cells));
-    const torch::Tensor out = dense->forward(Grids(buffer, n, grid::kNumStateChannels + 2, encoder)).contiguous();
-    std::copy_n(out.data_ptr<float>(), n * plane, maps.begin() + static_cast<long>(start * plane));
-  }
-  std::vector<double> logits;
-  logits.reserve(pairs.size());
   const GridSpec& spec = encoder.config().spec;
+  const double dt = encoder.config().slice_dt_s;
+  std::vector<double> logits(pairs.size(), std::numeric_limits<double>::quiet_NaN());
+  // One map per (demo, slice), in order of first appearance.
+  std::map<std::pair<int, int>, std::size_t> map_of;
+  std::vector<std::pair<int, int>> maps;
+  std::vector<std::size_t> map_index(pairs.size());
+  std::vector<long> cell(pairs.size(), -1);
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const LabelledPair& p = pairs[i];
-    const auto d = static_cast<std::size_t>(p.demo);
-    const FrenetAgentState centre = model::MaskCentreAt(store.ego_now[d], p.slice * encoder.config().slice_dt_s);
-    const auto cell = model::MaskCellOf(spec, centre, p.ego.s_m, p.ego.d_m);
-    logits.push_back(cell ? static_cast<double>(maps[group_of[i] * plane +
-                                                     static_cast<std::size_t>(cell->first * spec.cols + cell->second)])
-                          : std::numeric_limits<double>::quiet_NaN());
+    const FrenetAgentState centre = model::MaskCentreAt(store.ego_now[static_cast<std::size_t>(p.demo)], p.slice * dt);
+    const auto c = model::MaskCellOf(spec, centre, p.ego.s_m, p.ego.d_m);
+    if (!c) continue;
+    cell[i] = c->first * spec.cols + c->second;
+    const auto [it, inserted] = map_of.emplace(std::make_pair(p.demo, p.slice), maps.size());
+    if (inserted) maps.emplace_back(p.demo, p.slice);
+    map_index[i] = it->second;
+  }
+  std::vector<std::vector<std::size_t>> pairs_of_map(maps.size());
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    if (cell[i] >= 0) pairs_of_map[map_index[i]].push_back(i);
+  }
+  const std::size_t per = static_cast<std::size_t>(grid::kNumStateChannels) * encoder.floats_per_channel();
+  std::vector<float> buffer;
+  for (std::size_t start = 0; start < maps.size(); start += static_cast<std::size_t>(batch_size)) {
+    const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(batch_size), maps.size() - start);
+    buffer.resize(n * per);
+    std::vector<std::size_t> query;
+    std::vector<long> query_map, query_cell;
+    std::vector<double> vs, vd;
+    for (std::size_t m = 0; m < n; ++m) {
+      const auto [demo, slice] = maps[start + m];
+      const auto d = static_cast<std::size_t>(demo);
+      const FrenetAgentState centre = model::MaskCentreAt(store.ego_now[d], slice * dt);
+      CURB_RETURN_IF_ERROR(model::EncodeDenseInput(encoder, centre, store.others[d][static_cast<std::size_t>(slice)],
+                                                   store.road(d), buffer.data() + m * per));
+      for (std::size_t i : pairs_of_map[start + m]) {
+        query.push_back(i);
+        query_map.push_back(static_cast<long>(m));
+        query_cell.push_back(cell[i]);
+        vs.push_back(pairs[i].ego.vs_mps);
+        vd.push_back(pairs[i].ego.vd_mps);
+      }
+    }
+    const torch::Tensor features = dense->Features(Grids(buffer, n, grid::kNumStateChannels, encoder));
+    const torch::Tensor out =
+        dense
+            ->LogitsAtCells(features, torch::tensor(query_map, torch::kLong), torch::tensor(query_cell, torch::kLong),
+                            model::DenseBinTensorsAt(dense->arch(), vs, vd))
+            .contiguous();
+    const float* o = out.data_ptr<float>();
+    for (std::size_t q = 0; q < query.size(); ++q) logits[query[q]] = o[q];
   }
   return logits;
 }

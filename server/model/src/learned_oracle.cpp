@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <limits>
 #include <mutex>
-#include <tuple>
 
 #include "curb/model/networks.hpp"
 #include "curb/road/frenet_scene.hpp"
@@ -185,64 +184,74 @@ class LearnedOracle final : public ConstraintOracle {
     return Status::Ok();
   }
 
-  // The dense model's maps for the (slice, speed bin) combinations the poses need, slice by
-  // slice (with stop_at_first_violation, trajectories that already failed need no more maps);
-  // poses outside their slice's map get -inf.
+  // The dense model on every pose: one batched forward pass over the slices the poses need
+  // (slices whose poses all belong to trajectories already outside an earlier slice's map
+  // are skipped under stop_at_first_violation), then per pose the head at its cell,
+  // interpolated at its (vs, vd). Poses outside their slice's map get -inf; with
+  // stop_at_first_violation, poses after a trajectory's first violation stay NaN.
   Status DenseLogits(const Scene& scene, const std::vector<SlicePose>& poses,
                      const std::vector<std::vector<FrenetAgentState>>& others, const RoadModel& road,
                      std::size_t num_trajectories, const CheckOptions& options, std::vector<double>& logits) {
     torch::InferenceMode guard;
     const FrenetAgentState ego_now = ToFrenet(scene.ego, road);
     const double threshold = model_->metadata.dense_free_logit_threshold;
-    const std::size_t plane = encoder_.floats_per_channel();
-    const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels + 2) * plane;
-    constexpr std::size_t kMapsPerBatch = 16;
-    std::vector<char> failed(num_trajectories, 0);
-    std::vector<std::vector<std::size_t>> by_slice(static_cast<std::size_t>(cfg().num_slices));
-    for (std::size_t p = 0; p < poses.size(); ++p) by_slice[static_cast<std::size_t>(poses[p].slice)].push_back(p);
-    std::vector<float> buffer;
-    std::vector<float> maps;
-    for (std::size_t slice = 0; slice < by_slice.size(); ++slice) {
-      const FrenetAgentState centre = MaskCentreAt(ego_now, static_cast<double>(slice) * cfg().slice_dt_s);
-      std::map<std::pair<long, long>, std::size_t> keys;
-      std::vector<std::pair<std::size_t, std::size_t>> todo;  // (pose, map) with the cell index in `cells`
-      std::vector<std::size_t> cells;
-      for (std::size_t p : by_slice[slice]) {
+    const auto num_slices = static_cast<std::size_t>(cfg().num_slices);
+    std::vector<FrenetAgentState> centres;
+    for (std::size_t k = 0; k < num_slices; ++k) centres.push_back(MaskCentreAt(ego_now, k * cfg().slice_dt_s));
+    std::vector<char> outside_before(num_trajectories, 0);
+    std::vector<long> map_of_slice(num_slices, -1);
+    std::vector<std::size_t> slices;  // slice of each map
+    std::vector<std::size_t> query_pose;
+    std::vector<long> query_map, query_cell;
+    std::vector<double> query_vs, query_vd;
+    for (std::size_t p = 0; p < poses.size(); ++p) {  // grouped by trajectory, ordered by slice
+      const SlicePose& sp = poses[p];
+      const auto t = static_cast<std::size_t>(sp.trajectory);
+      if (options.stop_at_first_violation && outside_before[t]) continue;
+      const auto slice = static_cast<std::size_t>(sp.slice);
+      const auto cell = MaskCellOf(cfg().spec, centres[slice], sp.ego.s_m, sp.ego.d_m);
+      if (!cell) {
+        logits[p] = -std::numeric_limits<double>::infinity();
+        outside_before[t] = 1;
+        continue;
+      }
+      if (map_of_slice[slice] < 0) {
+        map_of_slice[slice] = static_cast<long>(slices.size());
+        slices.push_back(slice);
+      }
+      query_pose.push_back(p);
+      query_map.push_back(map_of_slice[slice]);
+      query_cell.push_back(static_cast<long>(cell->first * cols() + cell->second));
+      query_vs.push_back(sp.ego.vs_mps);
+      query_vd.push_back(sp.ego.vd_mps);
+    }
+    if (!query_pose.empty()) {
+      const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels) * encoder_.floats_per_channel();
+      std::vector<float> buffer(slices.size() * per_input);
+      for (std::size_t m = 0; m < slices.size(); ++m) {
+        CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centres[slices[m]], others[slices[m]], road,
+                                              buffer.data() + m * per_input));
+      }
+      const torch::Tensor x = torch::from_blob(
+          buffer.data(), {static_cast<long>(slices.size()), grid::kNumStateChannels, rows(), cols()});
+      const torch::Tensor features = model_->dense->Features(x);
+      const torch::Tensor out =
+          model_->dense
+              ->LogitsAtCells(features, torch::tensor(query_map, torch::kLong), torch::tensor(query_cell, torch::kLong),
+                              DenseBinTensorsAt(model_->metadata.dense, query_vs, query_vd))
+              .contiguous();
+      const float* o = out.data_ptr<float>();
+      for (std::size_t q = 0; q < query_pose.size(); ++q) logits[query_pose[q]] = o[q];
+    }
+    if (options.stop_at_first_violation) {
+      std::vector<char> failed(num_trajectories, 0);
+      for (std::size_t p = 0; p < poses.size(); ++p) {
         const auto t = static_cast<std::size_t>(poses[p].trajectory);
-        if (options.stop_at_first_violation && failed[t]) continue;
-        const SlicePose& sp = poses[p];
-        const auto cell = MaskCellOf(cfg().spec, centre, sp.ego.s_m, sp.ego.d_m);
-        if (!cell) {
-          logits[p] = -std::numeric_limits<double>::infinity();
+        if (failed[t]) {
+          logits[p] = std::numeric_limits<double>::quiet_NaN();
+        } else if (!(logits[p] >= threshold)) {
           failed[t] = 1;
-          continue;
         }
-        const std::pair<long, long> key{
-            std::lround(sp.ego.vs_mps / options_.dense_vs_bin_mps),
-            options_.dense_vd_bin_mps > 0 ? std::lround(sp.ego.vd_mps / options_.dense_vd_bin_mps) : 0L};
-        const auto it = keys.emplace(key, keys.size()).first;
-        todo.emplace_back(p, it->second);
-        cells.push_back(static_cast<std::size_t>(cell->first * cols() + cell->second));
-      }
-      if (keys.empty()) continue;
-      buffer.resize(keys.size() * per_input);
-      for (const auto& [key, index] : keys) {
-        CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centre, key.first * options_.dense_vs_bin_mps,
-                                              key.second * options_.dense_vd_bin_mps, others[slice], road,
-                                              buffer.data() + index * per_input));
-      }
-      maps.resize(keys.size() * plane);
-      for (std::size_t start = 0; start < keys.size(); start += kMapsPerBatch) {
-        const std::size_t n = std::min(kMapsPerBatch, keys.size() - start);
-        const torch::Tensor x = torch::from_blob(buffer.data() + start * per_input,
-                                                 {static_cast<long>(n), grid::kNumStateChannels + 2, rows(), cols()});
-        const torch::Tensor out = model_->dense->forward(x).contiguous();
-        std::copy_n(out.data_ptr<float>(), n * plane, maps.begin() + static_cast<long>(start * plane));
-      }
-      for (std::size_t j = 0; j < todo.size(); ++j) {
-        const auto [p, m] = todo[j];
-        logits[p] = maps[m * plane + cells[j]];
-        if (logits[p] < threshold) failed[static_cast<std::size_t>(poses[p].trajectory)] = 1;
       }
     }
     return Status::Ok();
@@ -251,24 +260,25 @@ class LearnedOracle final : public ConstraintOracle {
   Result<DrivableMask> DrivableAreaLocked(const Scene& scene, const RoadModel& road) {
     torch::InferenceMode guard;
     const FrenetAgentState ego_now = ToFrenet(scene.ego, road);
-    if (!std::isfinite(ego_now.s_m) || !std::isfinite(ego_now.d_m) || !std::isfinite(ego_now.vs_mps)) {
+    if (!std::isfinite(ego_now.s_m) || !std::isfinite(ego_now.d_m) || !std::isfinite(ego_now.vs_mps) ||
+        !std::isfinite(ego_now.vd_mps)) {
       return InvalidArgumentError("learned oracle: the scene's ego state is not finite");
     }
     const auto others = grid::OthersAtSlices(scene, road, cfg());
     const int n = cfg().num_slices;
     const std::size_t plane = encoder_.floats_per_channel();
-    const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels + 2) * plane;
+    const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels) * plane;
     std::vector<float> buffer(static_cast<std::size_t>(n) * per_input);
     std::vector<FrenetAgentState> centres;
     for (int k = 0; k < n; ++k) {
       centres.push_back(MaskCentreAt(ego_now, k * cfg().slice_dt_s));
-      CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centres.back(), ego_now.vs_mps, ego_now.vd_mps,
-                                            others[static_cast<std::size_t>(k)], road,
+      CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centres.back(), others[static_cast<std::size_t>(k)], road,
                                             buffer.data() + static_cast<std::size_t>(k) * per_input));
     }
     const torch::Tensor x =
-        torch::from_blob(buffer.data(), {static_cast<long>(n), grid::kNumStateChannels + 2, rows(), cols()});
-    const torch::Tensor prob = torch::sigmoid(model_->dense->forward(x) - model_->metadata.dense_free_logit_threshold)
+        torch::from_blob(buffer.data(), {static_cast<long>(n), grid::kNumStateChannels, rows(), cols()});
+    const torch::Tensor logit = model_->dense->MapsAt(model_->dense->Features(x), ego_now.vs_mps, ego_now.vd_mps);
+    const torch::Tensor prob = torch::sigmoid(logit - model_->metadata.dense_free_logit_threshold)
                                    .mul(255.0)
                                    .round()
                                    .to(torch::kUInt8)
@@ -339,18 +349,9 @@ std::optional<std::pair<int, int>> MaskCellOf(const GridSpec& spec, const Frenet
   return std::make_pair(static_cast<int>(r), static_cast<int>(c));
 }
 
-Status EncodeDenseInput(const grid::GridEncoder& encoder, const FrenetAgentState& centre, double ego_vs_mps,
-                        double ego_vd_mps, std::span<const FrenetAgentState> others, const RoadModel& road,
-                        float* out) {
-  if (!std::isfinite(ego_vs_mps) || !std::isfinite(ego_vd_mps)) {
-    return InvalidArgumentError("dense input: ego speed is not finite");
-  }
-  CURB_RETURN_IF_ERROR(encoder.EncodeState(centre, others, road, out));
-  const std::size_t plane = encoder.floats_per_channel();
-  std::fill_n(out + grid::kNumStateChannels * plane, plane, static_cast<float>(ego_vs_mps / encoder.config().vs_scale_mps));
-  std::fill_n(out + (grid::kNumStateChannels + 1) * plane, plane,
-              static_cast<float>(ego_vd_mps / encoder.config().vd_scale_mps));
-  return Status::Ok();
+Status EncodeDenseInput(const grid::GridEncoder& encoder, const FrenetAgentState& centre,
+                        std::span<const FrenetAgentState> others, const RoadModel& road, float* out) {
+  return encoder.EncodeState(centre, others, road, out);
 }
 
 Result<std::unique_ptr<ConstraintOracle>> MakeLearnedOracle(std::shared_ptr<LearnedModel> model,
@@ -363,9 +364,7 @@ Result<std::unique_ptr<ConstraintOracle>> MakeLearnedOracle(std::shared_ptr<Lear
   if (!model || !model->constraint || !model->dense || !model->density) {
     return FailedPreconditionError("learned oracle: the model has no networks");
   }
-  if (options.batch_size < 1 || !(options.dense_vs_bin_mps > 0) || !(options.dense_vd_bin_mps >= 0)) {
-    return InvalidArgumentError("learned oracle: batch_size and the vs bin must be positive, the vd bin >= 0");
-  }
+  if (options.batch_size < 1) return InvalidArgumentError("learned oracle: batch_size must be positive");
   CURB_RETURN_IF_ERROR(CheckCompatible(model->metadata, ExpectedInputsFor(grid)));
   CURB_ASSIGN_OR_RETURN(grid::GridEncoder encoder, grid::GridEncoder::Create(grid));
   return std::unique_ptr<ConstraintOracle>(

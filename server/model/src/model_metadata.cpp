@@ -11,6 +11,8 @@
 #include <iomanip>
 #include <sstream>
 
+#include "curb/grid/grid_encoder.hpp"
+
 namespace curb::model {
 namespace {
 
@@ -223,7 +225,10 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
   if (md.format_version != kModelFormatVersion) {
     return FailedPreconditionError(path + ": format_version " + std::to_string(md.format_version) +
                                    " is not supported (this build reads version " +
-                                   std::to_string(kModelFormatVersion) + ")");
+                                   std::to_string(kModelFormatVersion) + ")" +
+                                   (md.format_version < kModelFormatVersion
+                                        ? "; it was written by an older Curb: retrain it with `curb train`"
+                                        : "; it was written by a newer Curb"));
   }
   static const std::vector<std::string> kKnown = {
       "format_version", "grid",      "channels",        "normalisation", "horizon_s",        "slice_dt_s",
@@ -331,8 +336,11 @@ Status CheckCompatible(const ModelMetadata& md, const ExpectedInputs& expected) 
     return FailedPreconditionError("model vae architecture (" + ToYaml(md.vae) + ") does not fit its grid (" +
                                    std::to_string(channels) + " channels, " + spec_text(md.grid) + ")");
   }
-  if (md.dense.rows != md.grid.rows || md.dense.cols != md.grid.cols) {
-    return FailedPreconditionError("model dense architecture (" + ToYaml(md.dense) + ") does not fit its grid");
+  if (md.dense.rows != md.grid.rows || md.dense.cols != md.grid.cols ||
+      md.dense.in_channels != grid::kNumStateChannels) {
+    return FailedPreconditionError("model dense architecture (" + ToYaml(md.dense) + ") does not fit its grid (" +
+                                   std::to_string(grid::kNumStateChannels) + " state channels, " +
+                                   spec_text(md.grid) + ")");
   }
   CURB_RETURN_IF_ERROR(ValidateVaeArchitecture(md.vae));
   CURB_RETURN_IF_ERROR(ValidateClassifierArchitecture(md.classifier));

@@ -1,5 +1,6 @@
 #include "curb/model/network_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -20,6 +21,36 @@ void GetIntList(ConfigReader& reader, const std::string& key, std::vector<int>& 
     ints.push_back(static_cast<int>(v));
   }
   if (!values.empty()) out = ints;
+}
+
+// The segment of `bins` containing v: lower index and the fraction towards the next centre,
+// clamped to the ends.
+std::pair<int, double> Segment(const std::vector<double>& bins, double v) {
+  const int n = static_cast<int>(bins.size());
+  if (n <= 1 || !(v > bins.front())) return {0, 0.0};
+  if (v >= bins.back()) return {n - 1, 0.0};
+  const int i = static_cast<int>(std::upper_bound(bins.begin(), bins.end(), v) - bins.begin()) - 1;
+  return {i, (v - bins[static_cast<std::size_t>(i)]) / (bins[static_cast<std::size_t>(i) + 1] - bins[static_cast<std::size_t>(i)])};
+}
+
+Status ValidateBins(const std::vector<double>& bins, const std::string& name) {
+  if (bins.empty()) return InvalidArgumentError("dense." + name + ": needs at least one bin");
+  for (std::size_t i = 0; i < bins.size(); ++i) {
+    if (!std::isfinite(bins[i])) return InvalidArgumentError("dense." + name + ": bins must be finite");
+    if (i > 0 && !(bins[i] > bins[i - 1])) {
+      return InvalidArgumentError("dense." + name + ": bins must be strictly increasing");
+    }
+  }
+  return Status::Ok();
+}
+
+std::string DoubleList(const std::vector<double>& values) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "[";
+  for (std::size_t i = 0; i < values.size(); ++i) os << (i ? ", " : "") << values[i];
+  os << "]";
+  return os.str();
 }
 
 std::string IntList(const std::vector<int>& values) {
@@ -60,6 +91,28 @@ void ReadDenseArchitecture(ConfigReader& reader, DenseArchitecture& arch) {
   reader.Get("cols", arch.cols, 1, 4096);
   GetIntList(reader, "channels", arch.channels, 1, 4096);
   reader.Get("context_layers", arch.context_layers, 0, 16);
+  reader.Get("full_channels", arch.full_channels, 1, 4096);
+  reader.Get("vs_bins_mps", arch.vs_bins_mps, -100.0, 100.0);
+  reader.Get("vd_bins_mps", arch.vd_bins_mps, -100.0, 100.0);
+}
+
+DenseBinWeights DenseBinsAt(const DenseArchitecture& arch, double vs_mps, double vd_mps) {
+  const auto [i, a] = Segment(arch.vs_bins_mps, vs_mps);
+  const auto [j, b] = Segment(arch.vd_bins_mps, vd_mps);
+  const int nvs = static_cast<int>(arch.vs_bins_mps.size());
+  const int nvd = static_cast<int>(arch.vd_bins_mps.size());
+  const int i1 = std::min(i + 1, nvs - 1);
+  const int j1 = std::min(j + 1, nvd - 1);
+  DenseBinWeights w;
+  w.channel[0] = i * nvd + j;
+  w.channel[1] = i1 * nvd + j;
+  w.channel[2] = i * nvd + j1;
+  w.channel[3] = i1 * nvd + j1;
+  w.weight[0] = (1 - a) * (1 - b);
+  w.weight[1] = a * (1 - b);
+  w.weight[2] = (1 - a) * b;
+  w.weight[3] = a * b;
+  return w;
 }
 
 Status ValidateVaeArchitecture(const VaeArchitecture& arch) {
@@ -93,6 +146,9 @@ Status ValidateDenseArchitecture(const DenseArchitecture& arch) {
   for (int c : arch.channels) {
     if (c < 1) return InvalidArgumentError("dense.channels: every entry must be positive");
   }
+  if (arch.full_channels < 1) return InvalidArgumentError("dense.full_channels: must be positive");
+  CURB_RETURN_IF_ERROR(ValidateBins(arch.vs_bins_mps, "vs_bins_mps"));
+  CURB_RETURN_IF_ERROR(ValidateBins(arch.vd_bins_mps, "vd_bins_mps"));
   const int factor = 1 << arch.channels.size();
   if (arch.rows % factor != 0 || arch.cols % factor != 0) {
     return InvalidArgumentError("dense: rows and cols must be divisible by 2^layers = " + std::to_string(factor));
@@ -114,7 +170,9 @@ std::string ToYaml(const ClassifierArchitecture& a) { return "{hidden: " + IntLi
 std::string ToYaml(const DenseArchitecture& a) {
   std::ostringstream os;
   os << "{in_channels: " << a.in_channels << ", rows: " << a.rows << ", cols: " << a.cols
-     << ", channels: " << IntList(a.channels) << ", context_layers: " << a.context_layers << "}";
+     << ", channels: " << IntList(a.channels) << ", context_layers: " << a.context_layers
+     << ", full_channels: " << a.full_channels << ", vs_bins_mps: " << DoubleList(a.vs_bins_mps)
+     << ", vd_bins_mps: " << DoubleList(a.vd_bins_mps) << "}";
   return os.str();
 }
 

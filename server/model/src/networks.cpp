@@ -96,6 +96,23 @@ void ConstraintNetImpl::InitialiseFrom(ConvVae& trained) {
   for (const auto& p : trained->named_parameters(true)) dst[p.key()].copy_(p.value());
 }
 
+DenseBinTensors DenseBinTensorsAt(const DenseArchitecture& arch, const std::vector<double>& vs_mps,
+                                  const std::vector<double>& vd_mps) {
+  const auto n = static_cast<long>(vs_mps.size());
+  torch::Tensor channels = torch::empty({n, 4}, torch::kLong);
+  torch::Tensor weights = torch::empty({n, 4}, torch::kFloat);
+  auto* c = channels.data_ptr<std::int64_t>();
+  auto* w = weights.data_ptr<float>();
+  for (long i = 0; i < n; ++i) {
+    const DenseBinWeights b = DenseBinsAt(arch, vs_mps[static_cast<std::size_t>(i)], vd_mps[static_cast<std::size_t>(i)]);
+    for (int j = 0; j < 4; ++j) {
+      c[i * 4 + j] = b.channel[j];
+      w[i * 4 + j] = static_cast<float>(b.weight[j]);
+    }
+  }
+  return {channels, weights};
+}
+
 DenseNetImpl::DenseNetImpl(const DenseArchitecture& arch) : arch_(arch) {
   const auto& ch = arch.channels;
   down_ = register_module("down", nn::ModuleList());
@@ -114,11 +131,13 @@ DenseNetImpl::DenseNetImpl(const DenseArchitecture& arch) : arch_(arch) {
   for (std::size_t i = ch.size() - 1; i >= 1; --i) {
     up_->push_back(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(ch[i], ch[i - 1], 4).stride(2).padding(1)));
   }
-  to_full_ = register_module("to_full", nn::ConvTranspose2d(nn::ConvTranspose2dOptions(ch[0], 8, 4).stride(2).padding(1)));
-  head_ = register_module("head", nn::Conv2d(nn::Conv2dOptions(8 + arch.in_channels, 1, 3).padding(1)));
+  to_full_ = register_module(
+      "to_full", nn::ConvTranspose2d(nn::ConvTranspose2dOptions(ch[0], arch.full_channels, 4).stride(2).padding(1)));
+  head_ = register_module(
+      "head", nn::Conv2d(nn::Conv2dOptions(arch.full_channels + arch.in_channels, arch.num_bins(), 3).padding(1)));
 }
 
-torch::Tensor DenseNetImpl::forward(const torch::Tensor& x) {
+torch::Tensor DenseNetImpl::Features(const torch::Tensor& x) {
   std::vector<torch::Tensor> skips;
   torch::Tensor h = x;
   for (const auto& m : *down_) {
@@ -132,8 +151,49 @@ torch::Tensor DenseNetImpl::forward(const torch::Tensor& x) {
     h = torch::relu(m->as<nn::ConvTranspose2d>()->forward(h)) + skips[level];
   }
   h = torch::relu(to_full_->forward(h));
-  return head_->forward(torch::cat({h, x}, 1)).squeeze(1);
+  return torch::cat({h, x}, 1);
 }
+
+torch::Tensor DenseNetImpl::HeadAtCells(const torch::Tensor& features, const torch::Tensor& map,
+                                        const torch::Tensor& cells) {
+  // The 3x3 neighbourhood of every query cell (zero padding as the convolution's), laid out
+  // as the head's weights [bins, F, 3, 3], then one matrix product.
+  const long f = features.size(1);
+  const long rows = features.size(2), cols = features.size(3);
+  const long prow = rows + 2, pcol = cols + 2;
+  const torch::Tensor padded =
+      torch::constant_pad_nd(features, {1, 1, 1, 1}, 0.0).permute({0, 2, 3, 1}).reshape({-1, f});
+  const torch::Tensor r = torch::div(cells, cols, "floor");
+  const torch::Tensor c = cells - r * cols;
+  const torch::Tensor base = map * (prow * pcol) + r * pcol + c;  // top-left of the 3x3 window
+  const torch::Tensor offsets =
+      torch::tensor({0L, 1L, 2L, pcol, pcol + 1, pcol + 2, 2 * pcol, 2 * pcol + 1, 2 * pcol + 2}, torch::kLong);
+  const torch::Tensor index = (base.view({-1, 1}) + offsets.view({1, -1})).flatten();
+  const torch::Tensor patches =
+      padded.index_select(0, index).view({-1, 9, f}).permute({0, 2, 1}).reshape({-1, f * 9});
+  return torch::addmm(head_->bias, patches, head_->weight.view({head_->weight.size(0), -1}).t());
+}
+
+torch::Tensor DenseNetImpl::LogitsAtCells(const torch::Tensor& features, const torch::Tensor& map,
+                                          const torch::Tensor& cells, const DenseBinTensors& bins) {
+  return (HeadAtCells(features, map, cells).gather(1, bins.channels) * bins.weights).sum(1);
+}
+
+torch::Tensor DenseNetImpl::HeadMaps(const torch::Tensor& features) { return head_->forward(features); }
+
+torch::Tensor DenseNetImpl::MapsAt(const torch::Tensor& features, double vs_mps, double vd_mps) {
+  const DenseBinWeights b = DenseBinsAt(arch_, vs_mps, vd_mps);
+  torch::Tensor weight = torch::zeros_like(head_->weight[0]);
+  torch::Tensor bias = torch::zeros_like(head_->bias[0]);
+  for (int j = 0; j < 4; ++j) {
+    if (b.weight[j] == 0.0) continue;
+    weight = weight + b.weight[j] * head_->weight[b.channel[j]];
+    bias = bias + b.weight[j] * head_->bias[b.channel[j]];
+  }
+  return torch::conv2d(features, weight.unsqueeze(0), bias.view({1}), 1, 1).squeeze(1);
+}
+
+torch::Tensor DenseNetImpl::forward(const torch::Tensor& x) { return HeadMaps(Features(x)); }
 
 Result<std::shared_ptr<LearnedModel>> CreateModel(const ModelMetadata& metadata) {
   CURB_RETURN_IF_ERROR(ValidateVaeArchitecture(metadata.vae));

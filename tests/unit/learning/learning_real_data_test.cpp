@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "curb/learning/demo_store.hpp"
 #include "curb/learning/trainers.hpp"
@@ -217,16 +218,103 @@ TEST_F(LearningRealDataTest, OracleVerdictsHaveTheRightShapeOnARealScene) {
 
 TEST_F(LearningRealDataTest, DenseSamplesPutTheExpertNearTheMaskCentre) {
   const std::vector<LabelledPair> pairs = ExpertPairs(*store_, std::vector<int>{0});
-  std::vector<float> inputs(pairs.size() * 6 * 32 * 128);
+  const std::size_t per = 4u * 32u * 128u;
+  std::vector<float> inputs(pairs.size() * per);
   std::vector<int> cells;
   ASSERT_TRUE(EncodeDenseSamples(*store_, encoder_, pairs, inputs.data(), cells).ok());
   // At t = 0 the expert is the mask centre: one of the four cells around the centre corner.
   const int r0 = cells[0] / 128, c0 = cells[0] % 128;
   EXPECT_TRUE((r0 == 15 || r0 == 16) && (c0 == 63 || c0 == 64)) << r0 << "," << c0;
   for (int c : cells) EXPECT_GE(c, 0);
-  // The speed planes hold the pair's speed.
-  const float vs = inputs[4 * 4096];
-  EXPECT_NEAR(vs, pairs[0].ego.vs_mps / 30.0, 1e-5);
+  // The input is the 4 state channels of the slice's mask frame, nothing of the ego.
+  for (std::size_t k : {std::size_t{0}, std::size_t{6}}) {
+    std::vector<float> state(per);
+    const FrenetAgentState centre = model::MaskCentreAt(store_->ego_now[0], 0.5 * static_cast<double>(k));
+    ASSERT_TRUE(encoder_.EncodeState(centre, store_->others[0][k], store_->road(0), state.data()).ok());
+    EXPECT_TRUE(std::equal(state.begin(), state.end(), inputs.begin() + static_cast<long>(k * per))) << "slice " << k;
+  }
+}
+
+// A pose at a mask cell of slice k moving at the ego's current Frenet velocity gets the same
+// free probability from Check (margin = logit - threshold) as that cell of DrivableArea's slice k.
+TEST_F(LearningRealDataTest, DenseCheckAndDrivableAreaAgreeAtTheEgosVelocity) {
+  auto oracle = model::MakeLearnedOracle(model_, "learned_dense", grid::GridConfig{});
+  ASSERT_TRUE(oracle.ok()) << oracle.status().ToString();
+  int compared = 0, distinct = 0;
+  std::set<int> values;
+  for (std::size_t d : {std::size_t{0}, std::size_t{7}}) {
+    const Demonstration& demo = store_->demos[d];
+    const RoadModel& road = store_->road(d);
+    const FrenetAgentState now = store_->ego_now[d];
+    auto mask = (*oracle)->DrivableArea(demo.scene, road);
+    ASSERT_TRUE(mask.ok()) << mask.status().ToString();
+    // (ds, dd) offsets from the mask centre, a quarter cell inside the target cell.
+    const std::vector<std::pair<double, double>> offsets = {{0.25, -0.25}, {3.25, 1.75}, {-6.75, -3.25}, {12.25, 0.25}};
+    std::vector<Trajectory> trajectories;
+    std::vector<std::pair<std::size_t, int>> where;  // (slice, flat cell)
+    for (std::size_t k = 0; k < 11; ++k) {
+      const FrenetAgentState c = model::MaskCentreAt(now, 0.5 * static_cast<double>(k));
+      for (const auto& [ds, dd] : offsets) {
+        const double s = c.s_m + ds, lat = c.d_m + dd;
+        const Vec2 xy = road.reference().ToCartesian({s, lat});
+        const double yaw = road.reference().HeadingAt(s) + std::atan2(now.vd_mps, now.vs_mps);
+        Trajectory tr;
+        tr.points.push_back({0.5 * static_cast<double>(k), xy.x(), xy.y(), yaw, std::hypot(now.vs_mps, now.vd_mps)});
+        trajectories.push_back(tr);
+        const auto cell = model::MaskCellOf(GridSpec{}, c, s, lat);
+        ASSERT_TRUE(cell.has_value());
+        where.emplace_back(k, cell->first * 128 + cell->second);
+      }
+    }
+    auto verdicts = (*oracle)->Check(demo.scene, road, trajectories, CheckOptions{false});
+    ASSERT_TRUE(verdicts.ok()) << verdicts.status().ToString();
+    for (std::size_t i = 0; i < trajectories.size(); ++i) {
+      const TrajectoryVerdict& v = (*verdicts)[i];
+      ASSERT_NE(v.reason, ViolationReason::kOutsideGrid) << i;
+      const double from_check = 255.0 * (1.0 / (1.0 + std::exp(-v.margin)));
+      const int from_mask = mask->slices[where[i].first].free_probability[static_cast<std::size_t>(where[i].second)];
+      EXPECT_NEAR(from_check, from_mask, 0.51 + 1e-3) << "slice " << where[i].first << " cell " << where[i].second;
+      values.insert(from_mask);
+      ++compared;
+    }
+  }
+  distinct = static_cast<int>(values.size());
+  EXPECT_EQ(compared, 2 * 11 * 4);
+  EXPECT_GT(distinct, 5) << "the comparison must cover different probabilities";
+}
+
+TEST_F(LearningRealDataTest, FewDenseStepsReduceTheLossOnRealGrids) {
+  std::vector<int> demos;
+  for (int i = 0; i < 8; ++i) demos.push_back(i);
+  std::vector<LabelledPair> pairs = ExpertPairs(*store_, demos);
+  pairs.resize(48);
+  std::mt19937_64 rng(5);
+  std::vector<LabelledPair> bad = ObviousConstrainedPairs(*store_, demos, 4, rng);
+  ASSERT_GE(bad.size(), 16u);
+  bad.resize(16);
+  pairs.insert(pairs.end(), bad.begin(), bad.end());
+  auto batch = MakeDenseBatch(*store_, encoder_, model_->metadata.dense, pairs);
+  ASSERT_TRUE(batch.ok()) << batch.status().ToString();
+  ASSERT_GE(batch->size(), 56);
+  EXPECT_EQ(batch->inputs.size(1), 4);
+  torch::optim::Adam opt(model_->dense->parameters(), torch::optim::AdamOptions(3e-3));
+  const DenseLosses before = DenseEvaluate(model_->dense, *batch);
+  for (int s = 0; s < 40; ++s) DenseStep(model_->dense, opt, *batch);
+  const DenseLosses after = DenseEvaluate(model_->dense, *batch);
+  EXPECT_LT(after.bce, 0.6 * before.bce) << "before " << before.bce << " after " << after.bce;
+  EXPECT_GT(after.accuracy, 0.85);
+  // The trained model's interpolated logits of the same pairs (DenseLogits, as Check computes
+  // them) classify the batch as the training loss saw it.
+  auto logits = DenseLogits(model_->dense, *store_, encoder_, pairs, 16);
+  ASSERT_TRUE(logits.ok()) << logits.status().ToString();
+  int right = 0, n = 0;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    if (std::isnan((*logits)[i])) continue;
+    ++n;
+    right += ((*logits)[i] >= 0.0) == pairs[i].free;
+  }
+  EXPECT_EQ(n, batch->size());
+  EXPECT_NEAR(static_cast<double>(right) / n, after.accuracy, 1.5 / n);
 }
 
 }  // namespace

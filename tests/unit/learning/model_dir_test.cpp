@@ -69,7 +69,7 @@ TEST_F(ModelDirTest, RoundTripGivesIdenticalOutputs) {
   const torch::Tensor x = torch::rand({3, 7, 32, 128});
   EXPECT_TRUE(torch::equal(OodScore(model_->density, x), OodScore((*loaded)->density, x)));
   EXPECT_TRUE(torch::equal(model_->constraint->FreeLogit(x), (*loaded)->constraint->FreeLogit(x)));
-  const torch::Tensor xd = torch::rand({2, 6, 32, 128});
+  const torch::Tensor xd = torch::rand({2, 4, 32, 128});
   EXPECT_TRUE(torch::equal(model_->dense->forward(xd), (*loaded)->dense->forward(xd)));
   EXPECT_EQ((*loaded)->metadata.vae.channels, (std::vector<int>{8, 16}));
   EXPECT_DOUBLE_EQ((*loaded)->metadata.ood_threshold, 0.05);
@@ -78,7 +78,7 @@ TEST_F(ModelDirTest, RoundTripGivesIdenticalOutputs) {
 }
 
 TEST_F(ModelDirTest, RefusesAnotherFormatVersion) {
-  RewriteYaml("format_version: 1", "format_version: 99");
+  RewriteYaml("format_version: 2", "format_version: 99");
   auto r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);

@@ -69,9 +69,10 @@ std::vector<LabelledPair> ExpertPairs(const DemoStore& store, std::span<const in
 Status EncodePairs(const DemoStore& store, const grid::GridEncoder& encoder, std::span<const LabelledPair> pairs,
                    float* out);
 
-/// The dense model's inputs (6 x rows x cols each, MaskSlice frame of the pair's slice, the
-/// pair's ego speed as planes) and the flat target cell (row * cols + col) of each pair, or
-/// -1 when the pair's ego lies outside its slice's mask.
+/// The dense model's inputs (the 4 state channels, 4 x rows x cols each, in the MaskSlice
+/// frame of the pair's slice; the pair's ego enters only through its cell and velocity) and
+/// the flat target cell (row * cols + col) of each pair, or -1 when the pair's ego lies
+/// outside its slice's mask.
 Status EncodeDenseSamples(const DemoStore& store, const grid::GridEncoder& encoder,
                           std::span<const LabelledPair> pairs, float* inputs, std::vector<int>& cells);
 

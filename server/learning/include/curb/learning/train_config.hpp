@@ -99,15 +99,14 @@ struct ConstraintTrainConfig {
   double expert_free_quantile = 0.0;
 };
 
-/// The dense drivable-area model (beyond the paper).
+/// The dense drivable-area model (beyond the paper): the architecture (with its velocity
+/// bins) and the training of the class-balanced BCE on the interpolated logit at each
+/// labelled pair's cell and velocity.
 struct DenseTrainConfig {
   model::DenseArchitecture arch;
   int epochs = 4;
   int batch_size = 64;
   double learning_rate = 1e-3;
-  /// vs bin (m/s) used when measuring the dense model's agreement with g: candidate pairs
-  /// share a map per slice and bin (vd = 0), as in the learned_dense oracle's Check.
-  double check_vs_bin_mps = 2.0;
   /// As ConstraintTrainConfig::expert_free_quantile, for the dense model's threshold.
   double expert_free_quantile = 0.0;
 };

@@ -63,24 +63,41 @@ Result<std::vector<double>> FreeLogits(model::ConstraintNet& g, const DemoStore&
                                        const grid::GridEncoder& encoder, std::span<const LabelledPair> pairs,
                                        int batch_size);
 
-/// Losses of a dense batch: class-balanced binary cross entropy of the logit at each sample's
-/// target cell, and the share of samples classified correctly.
+/// A training batch of the dense model: the state inputs [N, 4, rows, cols] of the samples'
+/// slices, each sample's flat target cell [N] (int64, row * cols + col of the ego relative to
+/// its slice's mask centre), its velocity bins (interpolation at the sample's own (vs, vd))
+/// and its label [N] (1 = free). Samples whose ego lies outside its slice's mask are left out.
+struct DenseBatch {
+  torch::Tensor inputs;
+  torch::Tensor cells;
+  model::DenseBinTensors bins;
+  torch::Tensor labels;
+  int size() const { return inputs.defined() ? static_cast<int>(inputs.size(0)) : 0; }
+};
+
+/// Encodes `pairs` into a DenseBatch for `arch`'s bins (EncodeDenseSamples).
+Result<DenseBatch> MakeDenseBatch(const DemoStore& store, const grid::GridEncoder& encoder,
+                                  const model::DenseArchitecture& arch, std::span<const LabelledPair> pairs);
+
+/// Losses of a dense batch: class-balanced binary cross entropy of the interpolated logit at
+/// each sample's cell and velocity, and the share of samples classified correctly at logit 0.
 struct DenseLosses {
   double bce = 0.0;
   double accuracy = 0.0;
 };
 
-/// One Adam step of the dense model: inputs [N, 6, rows, cols], flat target cells [N] (int64),
-/// labels [N] (1 = free).
-DenseLosses DenseStep(model::DenseNet& dense, torch::optim::Optimizer& optimizer, const torch::Tensor& inputs,
-                      const torch::Tensor& cells, const torch::Tensor& labels);
+/// The class-balanced BCE of a batch without a gradient step.
+DenseLosses DenseEvaluate(model::DenseNet& dense, const DenseBatch& batch);
 
-/// The dense model's logit at each pair's target cell (NaN when the ego lies outside its
-/// slice's mask). As in the learned_dense oracle's Check, pairs of one demonstration and
-/// slice whose vs and vd round to the same bins share one map computed at the bin centres
-/// (vd_bin_mps = 0: vd = 0 in every map).
+/// One Adam step of the dense model on a batch (the loss reaches the up to four bins
+/// neighbouring each sample's velocity).
+DenseLosses DenseStep(model::DenseNet& dense, torch::optim::Optimizer& optimizer, const DenseBatch& batch);
+
+/// The dense model's logit at each pair's cell, interpolated at the pair's own (vs, vd) as the
+/// learned_dense oracle's Check does (NaN when the ego lies outside its slice's mask). Pairs of
+/// one demonstration and slice share one forward pass; up to `batch_size` slices per pass.
 Result<std::vector<double>> DenseLogits(model::DenseNet& dense, const DemoStore& store,
                                         const grid::GridEncoder& encoder, std::span<const LabelledPair> pairs,
-                                        int batch_size, double vs_bin_mps = 2.0, double vd_bin_mps = 0.0);
+                                        int batch_size);
 
 }  // namespace curb::learning

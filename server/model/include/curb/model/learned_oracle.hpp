@@ -10,16 +10,21 @@
 // the margin the smallest logit over the evaluated slices. Trajectories covering no slice
 // time (shorter than the slice step or outside 0..5 s) get kOutsideGrid; malformed ones
 // (empty, NaN, non-increasing t) kInvalidInput.
-// Check ("learned_dense"): the same slices, but each pair is looked up in the dense model's
-// map of its slice (MaskSlice frame; the ego's speed planes of the map are the pair's vs
-// rounded to the configured bin and vd = 0 by default, so pairs of similar speed share one
-// map: ~10 maps per slice for the planner's 91 candidates); an ego centre outside the map
-// gives kOutsideGrid.
+// Check ("learned_dense"): the same slices, each pose looked up in the dense model's output
+// for its slice (MaskSlice frame: the grid centred on the ego's constant-velocity prediction
+// at t_k): one batched forward pass over the slices the poses need gives, per slice, the
+// free-logit of every ego cell for every velocity bin of the model (DenseArchitecture); a
+// pose's logit is the head at its cell, bilinearly interpolated over the bins at its own
+// Frenet (vs, vd) (clamped to the outermost bins). An ego centre outside the map gives
+// kOutsideGrid. With stop_at_first_violation, slices whose poses all belong to trajectories
+// already outside an earlier map are not computed and later poses are not reported.
 // DrivableArea (both variants): the dense model's 11 maps in the MaskSlice frame (one batched
-// forward pass, speed planes from the ego's current Frenet velocity), free_probability =
-// 255 * sigmoid(logit); ood_score = the density VAE's reconstruction error (ConvVaeImpl::Rmse) of the scene's t_0
-// pair (the ego where it is now: no plan needed), out_of_distribution when above the
-// model's p_th.
+// forward pass), each at the ego's CURRENT Frenet velocity (vs0, vd0) interpolated over the
+// bins exactly as Check does (so a pose at slice k in cell c with velocity (vs0, vd0) gets the
+// same logit from Check as the mask's cell c of slice k, up to float rounding):
+// free_probability = 255 * sigmoid(logit - dense threshold); ood_score = the density VAE's
+// reconstruction error (ConvVaeImpl::Rmse) of the scene's t_0 pair (the ego where it is now:
+// no plan needed), out_of_distribution when above the model's p_th.
 #pragma once
 
 #include <memory>
@@ -47,10 +52,7 @@ ExpectedInputs ExpectedInputsFor(const grid::GridConfig& grid);
 
 /// Tuning of the learned oracles.
 struct LearnedOracleOptions {
-  int batch_size = 128;            ///< Pairs per forward pass of g.
-  double dense_vs_bin_mps = 2.0;   ///< Bin of vs in the dense Check, m/s.
-  /// Bin of vd in the dense Check, m/s; 0 puts vd = 0 into every map (one map per vs bin).
-  double dense_vd_bin_mps = 0.0;
+  int batch_size = 128;  ///< Pairs per forward pass of g.
 };
 
 /// Loads DIR (see model_metadata.hpp) for the default grid and returns the oracle `variant`
@@ -79,11 +81,10 @@ FrenetAgentState MaskCentreAt(const FrenetAgentState& ego_now, double t_s);
 std::optional<std::pair<int, int>> MaskCellOf(const GridSpec& spec, const FrenetAgentState& centre, double s_m,
                                               double d_m);
 
-/// The dense model's input for one slice: channels 0-3 the state grid centred on `centre`
-/// (others and markings), channels 4 and 5 constant planes vs / vs_scale and vd / vd_scale of
-/// the ego. Writes 6 * rows * cols floats.
-Status EncodeDenseInput(const grid::GridEncoder& encoder, const FrenetAgentState& centre, double ego_vs_mps,
-                        double ego_vd_mps, std::span<const FrenetAgentState> others, const RoadModel& road,
-                        float* out);
+/// The dense model's input for one slice: the 4 state channels (others occupancy / vs / vd,
+/// lane markings) of the grid centred on `centre` (the slice's mask centre). No ego channels:
+/// the model's output covers every ego cell and velocity bin. Writes 4 * rows * cols floats.
+Status EncodeDenseInput(const grid::GridEncoder& encoder, const FrenetAgentState& centre,
+                        std::span<const FrenetAgentState> others, const RoadModel& road, float* out);
 
 }  // namespace curb::model

@@ -24,8 +24,11 @@
 
 namespace curb::model {
 
-/// The model.yaml format this code writes and reads. Bumped on incompatible changes.
-inline constexpr int kModelFormatVersion = 1;
+/// The model.yaml format this code writes and reads. Bumped on incompatible changes:
+/// 2 = the dense model takes the 4 state channels only and outputs one logit map per ego
+/// velocity bin (DenseArchitecture::vs_bins_mps / vd_bins_mps); version 1 directories (one
+/// map per forward pass with the ego's speed as input planes) are refused and need retraining.
+inline constexpr int kModelFormatVersion = 2;
 
 /// File names inside a model directory.
 inline constexpr const char* kMetadataFile = "model.yaml";

@@ -38,18 +38,42 @@ struct ClassifierArchitecture {
   std::vector<int> hidden = {64};
 };
 
-/// The dense drivable-area model: input = the 4 state channels of a mask slice plus the ego's
-/// (vs, vd) as constant planes (6 channels); encoder of stride-2 convolutions (channels),
-/// `context_layers` dilated 3x3 convolutions at the coarsest scale, decoder of transposed
-/// convolutions with skip connections back to full resolution; output 1 x rows x cols logits
-/// of "free" for an ego centred on each cell.
+/// The dense drivable-area model: input = the 4 state channels of a mask slice (others
+/// occupancy / vs / vd, lane markings; no ego channels); encoder of 4x4 stride-2 convolutions
+/// (channels), `context_layers` dilated 3x3 residual convolutions at the coarsest scale,
+/// decoder of transposed convolutions with skip connections, a transposed convolution to
+/// `full_channels` features at full resolution, and a linear 3x3 head on [those features,
+/// the input] with one output channel per ego velocity bin: channel i_vs * |vd_bins| + i_vd
+/// is the logit of "free" for an ego centred on each cell moving at (vs_bins_mps[i_vs],
+/// vd_bins_mps[i_vd]) in the Frenet frame. Between bins the logit is bilinear in (vs, vd)
+/// (DenseBinWeights), clamped to the outermost bins.
 struct DenseArchitecture {
-  int in_channels = 6;
+  int in_channels = 4;
   int rows = 32;
   int cols = 128;
   std::vector<int> channels = {16, 32, 32};
   int context_layers = 2;
+  int full_channels = 16;  ///< Width of the full-resolution decoder features.
+  /// Centres of the velocity bins, m/s, strictly increasing.
+  std::vector<double> vs_bins_mps = {0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24};
+  std::vector<double> vd_bins_mps = {-2, -1, 0, 1, 2};
+
+  /// Output channels = |vs_bins| * |vd_bins|.
+  int num_bins() const { return static_cast<int>(vs_bins_mps.size() * vd_bins_mps.size()); }
 };
+
+/// The bilinear interpolation of the dense model's bins at one ego velocity: the logit is
+/// sum_j weight[j] * logit[channel[j]]. Exact at a bin centre (one weight 1), linear between
+/// neighbouring centres, and clamped outside the grid (the outermost bin's value). Weights
+/// are >= 0 and sum to 1; unused entries have weight 0.
+struct DenseBinWeights {
+  int channel[4] = {0, 0, 0, 0};
+  double weight[4] = {1, 0, 0, 0};
+};
+
+/// The interpolation weights of (vs_mps, vd_mps) over `arch`'s bins (NaN is treated as the
+/// lowest bin; callers reject non-finite speeds before).
+DenseBinWeights DenseBinsAt(const DenseArchitecture& arch, double vs_mps, double vd_mps);
 
 /// Reads an architecture from a YAML section (keys as the field names); errors name the key.
 void ReadVaeArchitecture(ConfigReader& reader, VaeArchitecture& arch);

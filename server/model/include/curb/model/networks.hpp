@@ -81,11 +81,38 @@ class ConstraintNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ConstraintNet);
 
-/// The dense drivable-area model: [N, 6, rows, cols] (state channels + ego speed planes) to
-/// [N, rows, cols] logits of "free" for an ego centred on each cell.
+/// The bin interpolation of DenseBinsAt for a batch of ego velocities, as tensors:
+/// channels [N, 4] (int64) and weights [N, 4] (float).
+struct DenseBinTensors {
+  torch::Tensor channels;
+  torch::Tensor weights;
+};
+DenseBinTensors DenseBinTensorsAt(const DenseArchitecture& arch, const std::vector<double>& vs_mps,
+                                  const std::vector<double>& vd_mps);
+
+/// The dense drivable-area model (see DenseArchitecture): [N, 4, rows, cols] state grids to
+/// one logit of "free" per ego cell and velocity bin. Its head is linear, so the logit at an
+/// interpolated velocity is the head with interpolated weights: the per-cell path
+/// (LogitsAtCells, training and Check) and the map path (MapsAt, DrivableArea) agree up to
+/// float rounding.
 class DenseNetImpl : public torch::nn::Module {
  public:
   explicit DenseNetImpl(const DenseArchitecture& arch);
+
+  /// The head's input: [N, full_channels + in_channels, rows, cols].
+  torch::Tensor Features(const torch::Tensor& x);
+  /// Every bin's logit at selected cells: features [M, F, rows, cols], map [P] (int64, the
+  /// map of each query), cells [P] (int64, row * cols + col) -> [P, num_bins].
+  torch::Tensor HeadAtCells(const torch::Tensor& features, const torch::Tensor& map, const torch::Tensor& cells);
+  /// The interpolated logit of each query at its velocity (bins from DenseBinTensorsAt), [P].
+  /// Differentiable: training's loss reaches the (up to) four neighbouring bins.
+  torch::Tensor LogitsAtCells(const torch::Tensor& features, const torch::Tensor& map, const torch::Tensor& cells,
+                              const DenseBinTensors& bins);
+  /// Full maps of every bin, [N, num_bins, rows, cols].
+  torch::Tensor HeadMaps(const torch::Tensor& features);
+  /// Full maps at one velocity (vs, vd), interpolated over the bins, [N, rows, cols].
+  torch::Tensor MapsAt(const torch::Tensor& features, double vs_mps, double vd_mps);
+  /// HeadMaps(Features(x)).
   torch::Tensor forward(const torch::Tensor& x);
 
   const DenseArchitecture& arch() const { return arch_; }
