@@ -97,6 +97,22 @@ int main(int argc, char** argv) {
     const double s = MedianSeconds(20, [&] { net->dense->MapsAt(net->dense->Features(xd), 12.0, 0.3); });
     std::printf("dense network only, 11 slices of 32x128 at one velocity: %.2f ms (%d velocity bins)\n", 1e3 * s,
                 net->dense->arch().num_bins());
+    const torch::Tensor features = net->dense->Features(xd);
+    const double trunk = MedianSeconds(20, [&] { net->dense->Features(xd); });
+    std::vector<long> map, cell;
+    std::vector<double> vs, vd;
+    for (int q = 0; q < 1001; ++q) {
+      map.push_back(q % 11);
+      cell.push_back((q * 37) % 4096);
+      vs.push_back(0.024 * q);
+      vd.push_back(-2.0 + 0.004 * q);
+    }
+    const torch::Tensor tm = torch::tensor(map), tc = torch::tensor(cell);
+    const double head = MedianSeconds(20, [&] {
+      net->dense->LogitsAtCells(features, tm, tc, model::DenseBinTensorsAt(net->dense->arch(), vs, vd));
+    });
+    std::printf("  of which: features of 11 slices %.2f ms; head at 1001 cells, interpolated over the bins %.2f ms\n",
+                1e3 * trunk, 1e3 * head);
   }
 
   DemonstrationConfig dc = learning::MakeDemonstrationConfig(*cfg);

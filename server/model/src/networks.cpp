@@ -154,10 +154,10 @@ torch::Tensor DenseNetImpl::Features(const torch::Tensor& x) {
   return torch::cat({h, x}, 1);
 }
 
-torch::Tensor DenseNetImpl::HeadAtCells(const torch::Tensor& features, const torch::Tensor& map,
-                                        const torch::Tensor& cells) {
+torch::Tensor DenseNetImpl::Patches(const torch::Tensor& features, const torch::Tensor& map,
+                                    const torch::Tensor& cells) const {
   // The 3x3 neighbourhood of every query cell (zero padding as the convolution's), laid out
-  // as the head's weights [bins, F, 3, 3], then one matrix product.
+  // as the head's weights [bins, F, 3, 3] flattened: [P, F * 9].
   const long f = features.size(1);
   const long rows = features.size(2), cols = features.size(3);
   const long prow = rows + 2, pcol = cols + 2;
@@ -169,14 +169,26 @@ torch::Tensor DenseNetImpl::HeadAtCells(const torch::Tensor& features, const tor
   const torch::Tensor offsets =
       torch::tensor({0L, 1L, 2L, pcol, pcol + 1, pcol + 2, 2 * pcol, 2 * pcol + 1, 2 * pcol + 2}, torch::kLong);
   const torch::Tensor index = (base.view({-1, 1}) + offsets.view({1, -1})).flatten();
-  const torch::Tensor patches =
-      padded.index_select(0, index).view({-1, 9, f}).permute({0, 2, 1}).reshape({-1, f * 9});
-  return torch::addmm(head_->bias, patches, head_->weight.view({head_->weight.size(0), -1}).t());
+  return padded.index_select(0, index).view({-1, 9, f}).permute({0, 2, 1}).reshape({-1, f * 9});
+}
+
+torch::Tensor DenseNetImpl::HeadAtCells(const torch::Tensor& features, const torch::Tensor& map,
+                                        const torch::Tensor& cells) {
+  return torch::addmm(head_->bias, Patches(features, map, cells),
+                      head_->weight.view({head_->weight.size(0), -1}).t());
 }
 
 torch::Tensor DenseNetImpl::LogitsAtCells(const torch::Tensor& features, const torch::Tensor& map,
                                           const torch::Tensor& cells, const DenseBinTensors& bins) {
-  return (HeadAtCells(features, map, cells).gather(1, bins.channels) * bins.weights).sum(1);
+  // Only the (up to) four bins of each query: their head weights blended by the interpolation
+  // weights, then one dot product per query (the same sum as interpolating the four logits).
+  const torch::Tensor patches = Patches(features, map, cells);
+  const long p = patches.size(0), k = patches.size(1);
+  const torch::Tensor ch = bins.channels.flatten();
+  const torch::Tensor w = head_->weight.view({head_->weight.size(0), -1}).index_select(0, ch).view({p, 4, k});
+  const torch::Tensor mixed = (w * bins.weights.unsqueeze(2)).sum(1);
+  const torch::Tensor bias = (head_->bias.index_select(0, ch).view({p, 4}) * bins.weights).sum(1);
+  return (mixed * patches).sum(1) + bias;
 }
 
 torch::Tensor DenseNetImpl::HeadMaps(const torch::Tensor& features) { return head_->forward(features); }

@@ -118,6 +118,8 @@ class DenseNetImpl : public torch::nn::Module {
   const DenseArchitecture& arch() const { return arch_; }
 
  private:
+  torch::Tensor Patches(const torch::Tensor& features, const torch::Tensor& map, const torch::Tensor& cells) const;
+
   DenseArchitecture arch_;
   torch::nn::ModuleList down_{nullptr};
   torch::nn::ModuleList context_{nullptr};
