@@ -111,8 +111,10 @@ int main(int argc, char** argv) {
     const double head = MedianSeconds(20, [&] {
       net->dense->LogitsAtCells(features, tm, tc, model::DenseBinTensorsAt(net->dense->arch(), vs, vd));
     });
-    std::printf("  of which: features of 11 slices %.2f ms; head at 1001 cells, interpolated over the bins %.2f ms\n",
-                1e3 * trunk, 1e3 * head);
+    const double map_head = MedianSeconds(20, [&] { net->dense->MapsAt(features, 12.0, 0.3); });
+    std::printf("  of which: features of 11 slices %.2f ms; head maps at one velocity %.2f ms; head at 1001 cells, "
+                "interpolated over the bins %.2f ms\n",
+                1e3 * trunk, 1e3 * map_head, 1e3 * head);
   }
 
   DemonstrationConfig dc = learning::MakeDemonstrationConfig(*cfg);

@@ -195,7 +195,7 @@ torch::Tensor DenseNetImpl::HeadMaps(const torch::Tensor& features) { return hea
 
 torch::Tensor DenseNetImpl::MapsAt(const torch::Tensor& features, double vs_mps, double vd_mps) {
   const DenseBinWeights b = DenseBinsAt(arch_, vs_mps, vd_mps);
-  torch::Tensor weight = torch::zeros_like(head_->weight[0]);
+  torch::Tensor weight = torch::zeros_like(head_->weight[0]);  // [F, 3, 3]
   torch::Tensor bias = torch::zeros_like(head_->bias[0]);
   for (int j = 0; j < 4; ++j) {
     if (b.weight[j] == 0.0) continue;
