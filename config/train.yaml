@@ -61,9 +61,11 @@ constraint:
   label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
   expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
   # beyond the paper: g's and the dense model's thresholds from the planner's own rates on
-  # 600 validation demonstrations (the smallest collision + off-road + no-solution sum over
-  # the thresholds -4, -3.75, ..., 2); see docs/learning.md
+  # 600 validation demonstrations: the smallest off-road + no-solution rate among the
+  # thresholds -4, -3.75, ..., 2 whose collision rate is at most half the paper's 0.5 %
+  # (safety first; validation windows are easier than the held-out ones); docs/learning.md
   planner_calibration_demos: 600
+  planner_calibration_max_collision_pct: 0.25
   planner_calibration_min_logit: -4.0
   planner_calibration_max_logit: 2.0
   planner_calibration_step: 0.25

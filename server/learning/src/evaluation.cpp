@@ -180,9 +180,10 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
     const double own = std::string(variant) == "learned" ? md.free_logit_threshold : md.dense_free_logit_threshold;
     CURB_ASSIGN_OR_RETURN(std::vector<ThresholdRates> rates,
                           SweepFreeLogitThreshold(planner, *oracle, own, instances, thresholds, train.planner.metrics));
-    char line[200];
-    std::snprintf(line, sizeof(line), "\n%s: model threshold %.3f, best of the sweep %.3f (%zu demonstrations)\n\n",
-                  variant, own, BestThreshold(rates), instances.size());
+    char line[300];
+    std::snprintf(line, sizeof(line), "\n%s: model threshold %.3f, best of the sweep (planner_calibration_max_collision_pct of its training config) %.3f (%zu demonstrations)\n\n",
+                  variant, own, BestThreshold(rates, train.constraint.planner_calibration_max_collision_pct),
+                  instances.size());
     out += line + ThresholdSweepMarkdown(variant, rates);
   }
   return out;

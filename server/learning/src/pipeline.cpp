@@ -745,7 +745,7 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
                         SweepFreeLogitThreshold(planner, *oracle, threshold, instances, thresholds,
                                                 cfg_.planner.metrics));
   const double before = threshold;
-  threshold = BestThreshold(rates);
+  threshold = BestThreshold(rates, gc.planner_calibration_max_collision_pct);
   const std::string name = dense ? "dense" : "g";
   ck_.reports[name + "_free_logit_threshold"] = threshold;
   for (const ThresholdRates& r : rates) {
@@ -756,9 +756,10 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
   }
   std::istringstream table(ThresholdSweepMarkdown(name, rates));
   for (std::string line; std::getline(table, line);) Log("[calibration] " + line);
-  Log(Fmt("[calibration] %s: free-logit threshold %.3f -> %.3f (smallest collision + off-road + no-solution %% of "
-          "the planner on %zu validation demonstrations, beyond the paper) in %s",
-          name.c_str(), before, threshold, instances.size(), Hms(Seconds(start)).c_str()));
+  Log(Fmt("[calibration] %s: free-logit threshold %.3f -> %.3f (smallest off-road + no-solution %% of the planner "
+          "with collisions <= %.2f %% on %zu validation demonstrations, beyond the paper) in %s",
+          name.c_str(), before, threshold, gc.planner_calibration_max_collision_pct, instances.size(),
+          Hms(Seconds(start)).c_str()));
   return Status::Ok();
 }
 

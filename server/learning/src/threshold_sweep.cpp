@@ -77,13 +77,17 @@ Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner&
   return out;
 }
 
-double BestThreshold(std::span<const ThresholdRates> rates) {
+double BestThreshold(std::span<const ThresholdRates> rates, double max_collision_pct) {
+  const bool any_safe = std::any_of(rates.begin(), rates.end(), [&](const ThresholdRates& r) {
+    return r.summary.collision_pct <= max_collision_pct + 1e-12;
+  });
   double best = std::numeric_limits<double>::infinity();
   double threshold = 0.0;
   for (const ThresholdRates& r : rates) {
-    const double total = r.summary.collision_pct + r.summary.offroad_pct + r.summary.no_solution_pct;
-    if (total < best - 1e-12 || (std::abs(total - best) <= 1e-12 && r.threshold > threshold)) {
-      best = total;
+    if (any_safe && r.summary.collision_pct > max_collision_pct + 1e-12) continue;
+    const double cost = any_safe ? r.summary.offroad_pct + r.summary.no_solution_pct : r.summary.collision_pct;
+    if (cost < best - 1e-12 || (std::abs(cost - best) <= 1e-12 && r.threshold > threshold)) {
+      best = cost;
       threshold = r.threshold;
     }
   }

@@ -55,6 +55,7 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("planner_calibration_min_logit", c.constraint.planner_calibration_min_logit, -50.0, 50.0);
     g.Get("planner_calibration_max_logit", c.constraint.planner_calibration_max_logit, -50.0, 50.0);
     g.Get("planner_calibration_step", c.constraint.planner_calibration_step, 0.01, 10.0);
+    g.Get("planner_calibration_max_collision_pct", c.constraint.planner_calibration_max_collision_pct, 0.0, 100.0);
     g.Get("expert_free_quantile", c.constraint.expert_free_quantile, 0.0, 0.5);
   });
   r.Section("dense", [&](ConfigReader& d) {

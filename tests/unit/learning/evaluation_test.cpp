@@ -125,13 +125,20 @@ TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
     EXPECT_GE(got.num_no_solution, previous_no_solution) << "a stricter threshold never adds solutions";
     previous_no_solution = got.num_no_solution;
   }
-  const double best = learning::BestThreshold(*rates);
-  const auto sum = [](const learning::ThresholdRates& r) {
-    return r.summary.collision_pct + r.summary.offroad_pct + r.summary.no_solution_pct;
-  };
+  // Safety first: the chosen threshold has the fewest off-road + no-solution among those within
+  // the collision cap (the largest collision rate of the sweep always admits some).
+  double cap = 0.0;
+  for (const auto& r : *rates) cap = std::max(cap, r.summary.collision_pct);
+  const double best = learning::BestThreshold(*rates, cap);
+  const auto rest = [](const learning::ThresholdRates& r) { return r.summary.offroad_pct + r.summary.no_solution_pct; };
   const auto chosen = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == best; });
   ASSERT_NE(chosen, rates->end());
-  for (const auto& r : *rates) EXPECT_LE(sum(*chosen), sum(r)) << r.threshold;
+  for (const auto& r : *rates) EXPECT_LE(rest(*chosen), rest(r)) << r.threshold;
+  // A cap below every rate: the threshold with the fewest collisions.
+  const double strict = learning::BestThreshold(*rates, -1.0);
+  const auto safest = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == strict; });
+  ASSERT_NE(safest, rates->end());
+  for (const auto& r : *rates) EXPECT_LE(safest->summary.collision_pct, r.summary.collision_pct);
 }
 
 TEST(EvaluationTest, MissingModelIsAnErrorNamingTheDirectory) {

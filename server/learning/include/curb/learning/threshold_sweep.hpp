@@ -43,9 +43,10 @@ Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner&
                                                             std::span<const double> thresholds,
                                                             const MetricsConfig& metrics);
 
-/// The threshold of `rates` with the smallest collision + off-road + no-solution percentage
-/// (ties: the higher threshold, the stricter).
-double BestThreshold(std::span<const ThresholdRates> rates);
+/// Safety first: among the thresholds of `rates` whose collision percentage is at most
+/// `max_collision_pct`, the one with the smallest off-road + no-solution percentage; when
+/// none is, the one with the fewest collisions. Ties: the higher threshold, the stricter.
+double BestThreshold(std::span<const ThresholdRates> rates, double max_collision_pct);
 
 /// A markdown table of the sweep.
 std::string ThresholdSweepMarkdown(const std::string& name, std::span<const ThresholdRates> rates);

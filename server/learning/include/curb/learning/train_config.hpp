@@ -88,8 +88,11 @@ struct ConstraintTrainConfig {
   /// 0 = off: keep the pair-level thresholds) the planner's collision, off-road and
   /// no-solution rates are measured for every threshold from planner_calibration_min_logit to
   /// planner_calibration_max_logit in steps of planner_calibration_step
-  /// (SweepFreeLogitThreshold), and the threshold with the smallest sum is kept.
+  /// (SweepFreeLogitThreshold), and BestThreshold keeps the one with the smallest off-road +
+  /// no-solution rate among those with at most planner_calibration_max_collision_pct
+  /// collisions (safety first).
   int planner_calibration_demos = 0;
+  double planner_calibration_max_collision_pct = 0.25;
   double planner_calibration_min_logit = -4.0;
   double planner_calibration_max_logit = 2.0;
   double planner_calibration_step = 0.25;
