@@ -202,7 +202,16 @@ torch::Tensor DenseNetImpl::MapsAt(const torch::Tensor& features, double vs_mps,
     weight = weight + b.weight[j] * head_->weight[b.channel[j]];
     bias = bias + b.weight[j] * head_->bias[b.channel[j]];
   }
-  return torch::conv2d(features, weight.unsqueeze(0), bias.view({1}), 1, 1).squeeze(1);
+  // The one-output 3x3 convolution as a 1x1 convolution to the 9 taps and a shifted sum
+  // (oneDNN's 3x3 convolution with a single output channel is several times slower).
+  const long n = features.size(0), rows = features.size(2), cols = features.size(3);
+  const torch::Tensor taps = weight.permute({1, 2, 0}).reshape({9, -1, 1, 1});
+  const torch::Tensor projected = torch::constant_pad_nd(torch::conv2d(features, taps), {1, 1, 1, 1}, 0.0);
+  torch::Tensor out = bias.expand({n, rows, cols}).clone();
+  for (int ky = 0; ky < 3; ++ky) {
+    for (int kx = 0; kx < 3; ++kx) out.add_(projected.select(1, ky * 3 + kx).narrow(1, ky, rows).narrow(2, kx, cols));
+  }
+  return out;
 }
 
 torch::Tensor DenseNetImpl::forward(const torch::Tensor& x) { return HeadMaps(Features(x)); }
