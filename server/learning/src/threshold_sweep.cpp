@@ -85,7 +85,7 @@ double BestThreshold(std::span<const ThresholdRates> rates, double max_collision
   double threshold = 0.0;
   for (const ThresholdRates& r : rates) {
     if (any_safe && r.summary.collision_pct > max_collision_pct + 1e-12) continue;
-    const double cost = any_safe ? r.summary.offroad_pct + r.summary.no_solution_pct : r.summary.collision_pct;
+    const double cost = r.summary.offroad_pct + r.summary.no_solution_pct + (any_safe ? 0.0 : r.summary.collision_pct);
     if (cost < best - 1e-12 || (std::abs(cost - best) <= 1e-12 && r.threshold > threshold)) {
       best = cost;
       threshold = r.threshold;

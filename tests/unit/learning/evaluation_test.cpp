@@ -134,11 +134,14 @@ TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
   const auto chosen = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == best; });
   ASSERT_NE(chosen, rates->end());
   for (const auto& r : *rates) EXPECT_LE(rest(*chosen), rest(r)) << r.threshold;
-  // A cap below every rate: the threshold with the fewest collisions.
-  const double strict = learning::BestThreshold(*rates, -1.0);
-  const auto safest = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == strict; });
-  ASSERT_NE(safest, rates->end());
-  for (const auto& r : *rates) EXPECT_LE(safest->summary.collision_pct, r.summary.collision_pct);
+  // A cap below every rate: the smallest sum of all three.
+  const double balanced = learning::BestThreshold(*rates, -1.0);
+  const auto all = [](const learning::ThresholdRates& r) {
+    return r.summary.collision_pct + r.summary.offroad_pct + r.summary.no_solution_pct;
+  };
+  const auto pick = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == balanced; });
+  ASSERT_NE(pick, rates->end());
+  for (const auto& r : *rates) EXPECT_LE(all(*pick), all(r));
 }
 
 TEST(EvaluationTest, MissingModelIsAnErrorNamingTheDirectory) {

@@ -45,7 +45,9 @@ Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner&
 
 /// Safety first: among the thresholds of `rates` whose collision percentage is at most
 /// `max_collision_pct`, the one with the smallest off-road + no-solution percentage; when
-/// none is, the one with the fewest collisions. Ties: the higher threshold, the stricter.
+/// none is, the one with the smallest collision + off-road + no-solution sum (the fewest
+/// collisions alone would pick the strictest end of the sweep, where the planner mostly has
+/// no solution). Ties: the higher threshold, the stricter.
 double BestThreshold(std::span<const ThresholdRates> rates, double max_collision_pct);
 
 /// A markdown table of the sweep.

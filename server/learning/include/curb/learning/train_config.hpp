@@ -90,7 +90,7 @@ struct ConstraintTrainConfig {
   /// planner_calibration_max_logit in steps of planner_calibration_step
   /// (SweepFreeLogitThreshold), and BestThreshold keeps the one with the smallest off-road +
   /// no-solution rate among those with at most planner_calibration_max_collision_pct
-  /// collisions (safety first).
+  /// collisions (safety first; when no threshold meets it, the smallest sum of all three).
   int planner_calibration_demos = 0;
   double planner_calibration_max_collision_pct = 0.25;
   double planner_calibration_min_logit = -4.0;
