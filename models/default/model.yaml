@@ -1,5 +1,5 @@
 # Curb model directory metadata (see server/model/include/curb/model/model_metadata.hpp)
-format_version: 1
+format_version: 2
 grid: {rows: 32, cols: 128, resolution_m: 0.5}
 channels: [others_occupancy, others_vs, others_vd, lane_markings, ego_occupancy, ego_vs, ego_vd]
 normalisation:
@@ -12,12 +12,12 @@ horizon_s: 5
 slice_dt_s: 0.5
 vae: {in_channels: 7, rows: 32, cols: 128, patch: 4, channels: [32, 64, 64], latent_dim: 32, score_centre_weight: 50, score_sigma_rows: 4, score_sigma_cols: 12}
 classifier: {hidden: [64]}
-dense: {in_channels: 6, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2}
+dense: {in_channels: 4, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2, full_channels: 16, vs_bins_mps: [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], vd_bins_mps: [-2, -1, 0, 1, 2]}
 thresholds:
   ood_score: 0.10092796415090576
   ood_quantile: 0.96999999999999997
   free_logit: 0
-  dense_free_logit: 0
+  dense_free_logit: -0.25
 data_fingerprint: 6bdb3642173c614b
 data_files:
   - {name: us101_crwin_02.csv, hash: 7b254ca079c4090a, size_bytes: 250245}
@@ -38,38 +38,48 @@ data_files:
   - {name: us101_crwin_25.csv, hash: 41c0920eaffec749, size_bytes: 175070}
   - {name: us101_crwin_26.csv, hash: 61963abe6eca384b, size_bytes: 136955}
   - {name: us101_crwin_28.csv, hash: 095bfd6ce52ac5c4, size_bytes: 156652}
-source_revision: 77c8ddb146346d064b4f51c6051fc25073d3d291-dirty
-created_utc: 2026-12-12T13:35:23Z
+source_revision: 445c732a6bf7e9de62ac84b8a590f23574f927cf
+created_utc: 2026-12-12T16:07:57Z
 weight_checksums:
-  dense.pt: a569d656322cf00c
-  g.pt: d9a77f02bf333a7f
+  dense.pt: 7e37892f7b854971
+  g.pt: 9c41817bcfc7fbff
   vae.pt: 7236b0f056cc94c6
 reports:
-  alg1_constrained_labels: 4879
+  alg1_constrained_labels: 4875
   alg1_converged: 0
   alg1_iterations: 6
-  alg1_last_collision_pct: 0.40000000000000002
-  alg1_last_no_solution_pct: 6.7999999999999998
-  alg1_last_offroad_pct: 2.7999999999999998
+  alg1_last_collision_pct: 0
+  alg1_last_no_solution_pct: 8.8000000000000007
+  alg1_last_offroad_pct: 2.3999999999999999
+  alg1_planner_free_labels: 0
   dense_agreement_pairs: 18168
-  dense_agreement_pct: 83.333333333333329
-  dense_drivable_area_ms_median: 6.9586695000000001
-  dense_free_logit_threshold: 0
-  dense_validation_expert_free_pct: 96.75
-  dense_validation_expert_free_pct_at_0: 96.75
+  dense_agreement_pct: 78.076838397181859
+  dense_calibration_collision_pct: 1.1666666666666667
+  dense_calibration_no_solution_pct: 1.3333333333333333
+  dense_calibration_offroad_pct: 1
+  dense_check_ms_median: 6.7153589999999994
+  dense_check_ms_p99: 9.2389791899999878
+  dense_drivable_area_ms_median: 6.4300744999999999
+  dense_drivable_area_ms_p99: 10.575165259999991
+  dense_free_logit_threshold: -0.25
+  dense_validation_expert_free_pct: 93.75
+  dense_validation_expert_free_pct_at_0: 93.75
   figure2_expert_above_p_th_pct: 3.7000000000000002
   figure2_expert_score_median: 0.062213925644755363
   figure2_samples: 2000
   figure2_too_close_above_expert_q95_pct: 95.25
   figure2_too_close_above_p_th_pct: 89.25
   figure2_too_close_score_median: 0.11780785024166107
+  g_calibration_collision_pct: 0.16666666666666666
+  g_calibration_no_solution_pct: 1.8333333333333333
+  g_calibration_offroad_pct: 1.1666666666666667
   g_free_logit_threshold: 0
-  g_pairs_per_s: 23933.299127079168
-  g_validation_expert_free_pct: 95.833333333333329
-  g_validation_expert_free_pct_at_0: 95.833333333333329
+  g_pairs_per_s: 21857.194055255208
+  g_validation_expert_free_pct: 97
+  g_validation_expert_free_pct_at_0: 97
   ood_threshold: 0.10092796415090576
   train_demos: 1817
-  train_wall_s_this_run: 1012.7279073780001
+  train_wall_s_this_run: 276.20388309600003
   vae_validation_rmse: 0.07770730322226882
   validation_demos: 1073
   validation_expert_score_median: 0.062328703701496124
@@ -136,12 +146,23 @@ training_config: |
     obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
     label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
     expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
+    # beyond the paper: g's and the dense model's thresholds from the planner's own rates on
+    # 600 validation demonstrations: the smallest off-road + no-solution rate among the
+    # thresholds -4, -3.75, ..., 2 whose collision rate is at most half the paper's 0.5 %
+    # (safety first; validation windows are easier than the held-out ones); docs/learning.md
+    planner_calibration_demos: 600
+    planner_calibration_max_collision_pct: 0.25
+    planner_calibration_min_logit: -4.0
+    planner_calibration_max_logit: 2.0
+    planner_calibration_step: 0.25
 
   dense:
-    arch: {in_channels: 6, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2}
+    # Input: the 4 state channels of each mask slice; output: one free-logit map per ego velocity
+    # bin (vs x vd), bilinear between bins, clamped at the ends (docs/learning.md)
+    arch: {in_channels: 4, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2, full_channels: 16,
+           vs_bins_mps: [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], vd_bins_mps: [-2, -1, 0, 1, 2]}
     epochs: 2
     batch_size: 64
     learning_rate: 0.001
-    check_vs_bin_mps: 1.0         # vs bin when measuring the dense model's agreement with g
     expert_free_quantile: 0.0
 
