@@ -435,6 +435,17 @@ Status Pipeline::RunAlgorithm1() {
     int planner_errors = 0;
     int fallback_pairs = 0;  // pairs of no-solution fallback candidates (no_solution_fallback_candidates)
     std::string first_error;
+    // The pair of a planned candidate at slice k: constrained until labelled otherwise.
+    const auto planner_pair = [&](int demo_index, std::size_t k, const Candidate& candidate) {
+      LabelledPair p;
+      p.demo = demo_index;
+      p.slice = static_cast<int>(k);
+      p.ego = candidate.ego_at_slices[k];
+      p.free = false;
+      p.source = PairSource::kPlanner;
+      p.iteration = it + 1;
+      return p;
+    };
     for (std::size_t j = 0; j < subset.size(); ++j) {
       const auto d = static_cast<std::size_t>(subset[j]);
       const Demonstration& demo = store_.demos[d];
@@ -459,14 +470,7 @@ Status Pipeline::RunAlgorithm1() {
             if (!fo.ok() || fo->collision || fo->off_road) continue;
             ++taken;
             for (std::size_t k = 1; k < fc.ego_at_slices.size(); ++k) {
-              LabelledPair p;
-              p.demo = subset[j];
-              p.slice = static_cast<int>(k);
-              p.ego = fc.ego_at_slices[k];
-              p.free = false;
-              p.source = PairSource::kPlanner;
-              p.iteration = it + 1;
-              planned.push_back(p);
+              planned.push_back(planner_pair(subset[j], k, fc));
               violating.push_back(0);
               clean.push_back(1);
               ++fallback_pairs;
@@ -482,14 +486,7 @@ Status Pipeline::RunAlgorithm1() {
         metrics.AddSolved(*outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
       }
       for (std::size_t k = 1; k < c.ego_at_slices.size(); ++k) {
-        LabelledPair p;
-        p.demo = subset[j];
-        p.slice = static_cast<int>(k);
-        p.ego = c.ego_at_slices[k];
-        p.free = false;
-        p.source = PairSource::kPlanner;
-        p.iteration = it + 1;
-        planned.push_back(p);
+        planned.push_back(planner_pair(subset[j], k, c));
         bool bad = false;
         if (gc.label_metric_violations && outcome.ok() && (outcome->collision || outcome->off_road)) {
           const double t = static_cast<double>(k) * cfg_.grid.slice_dt_s;
