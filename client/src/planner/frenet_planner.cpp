@@ -284,6 +284,15 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
   return out;
 }
 
+Trajectory PlannedFuture(const Trajectory& candidate, int* dropped) {
+  const auto& pts = candidate.points;
+  const auto first = std::find_if(pts.begin(), pts.end(), [](const TrajectoryPoint& p) { return p.t_s > 0.0; });
+  if (dropped) *dropped = static_cast<int>(first - pts.begin());
+  Trajectory future;
+  future.points.assign(first, pts.end());
+  return future;
+}
+
 Result<PlanResult> FrenetPlanner::Plan(const Scene& scene, const RoadModel& road, ConstraintOracle& oracle) const {
   PlanResult result;
   CURB_ASSIGN_OR_RETURN(result.candidates, Candidates(scene, road));
@@ -295,16 +304,10 @@ Result<PlanResult> FrenetPlanner::Plan(const Scene& scene, const RoadModel& road
   // The oracle judges what the planner decides: every point after the start. The start point
   // (t = 0) is the ego's current state, the same for every candidate.
   std::vector<Trajectory> trajectories;
-  std::vector<int> dropped;
+  std::vector<int> dropped(result.candidates.size(), 0);
   trajectories.reserve(result.candidates.size());
-  dropped.reserve(result.candidates.size());
-  for (const Candidate& c : result.candidates) {
-    const auto& pts = c.trajectory.points;
-    const auto first = std::find_if(pts.begin(), pts.end(), [](const TrajectoryPoint& p) { return p.t_s > 0.0; });
-    Trajectory future;
-    future.points.assign(first, pts.end());
-    dropped.push_back(static_cast<int>(first - pts.begin()));
-    trajectories.push_back(std::move(future));
+  for (std::size_t i = 0; i < result.candidates.size(); ++i) {
+    trajectories.push_back(PlannedFuture(result.candidates[i].trajectory, &dropped[i]));
   }
   CheckOptions options;
   options.stop_at_first_violation = true;

@@ -29,13 +29,7 @@ Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner&
     }
     std::vector<Trajectory> futures;
     futures.reserve(candidates->size());
-    for (const Candidate& c : *candidates) {
-      Trajectory f;
-      for (const TrajectoryPoint& p : c.trajectory.points) {
-        if (p.t_s > 0.0) f.points.push_back(p);
-      }
-      futures.push_back(std::move(f));
-    }
+    for (const Candidate& c : *candidates) futures.push_back(PlannedFuture(c.trajectory));
     CheckOptions all_slices;
     all_slices.stop_at_first_violation = false;
     CURB_ASSIGN_OR_RETURN(std::vector<TrajectoryVerdict> verdicts,

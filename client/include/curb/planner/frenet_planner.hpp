@@ -108,6 +108,11 @@ struct LateralTargets {
 Result<LateralTargets> ComputeLateralTargets(const RoadModel& road, double s_m, double d_m,
                                              const PlannerConfig& config);
 
+/// The part of a candidate trajectory the planner asks its oracle about: its points with
+/// t > 0 (the start point is the ego's current state, the same for every candidate).
+/// Returns the future and sets `dropped` (when given) to the number of leading points left out.
+Trajectory PlannedFuture(const Trajectory& candidate, int* dropped = nullptr);
+
 /// The sampling planner. Immutable, thread-compatible (const methods may run concurrently).
 class FrenetPlanner {
  public:
