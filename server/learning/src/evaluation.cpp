@@ -24,6 +24,21 @@ std::string Num(double v) {
   return buf;
 }
 
+// What every evaluation takes from the model directory: its metadata, its training config
+// (planner, grid, demonstration cut) and the planner built from it.
+struct EvalSetup {
+  model::ModelMetadata metadata;
+  TrainConfig train;
+  FrenetPlanner planner;
+};
+
+Result<EvalSetup> LoadEvalSetup(const std::string& model_dir) {
+  CURB_ASSIGN_OR_RETURN(model::ModelMetadata md, model::ReadModelMetadata(model_dir));
+  CURB_ASSIGN_OR_RETURN(TrainConfig train, ParseTrainConfig(md.training_config, model_dir + "/model.yaml: training_config"));
+  CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(train.planner));
+  return EvalSetup{std::move(md), std::move(train), std::move(planner)};
+}
+
 }  // namespace
 
 Result<EvalReport> RunEvaluation(const EvalOptions& options) {
@@ -35,9 +50,9 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
       std::fflush(stdout);
     }
   };
-  CURB_ASSIGN_OR_RETURN(model::ModelMetadata md, model::ReadModelMetadata(options.model_dir));
-  CURB_ASSIGN_OR_RETURN(TrainConfig train, ParseTrainConfig(md.training_config, options.model_dir + "/model.yaml: training_config"));
-  CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(train.planner));
+  CURB_ASSIGN_OR_RETURN(EvalSetup setup, LoadEvalSetup(options.model_dir));
+  const TrainConfig& train = setup.train;
+  const FrenetPlanner& planner = setup.planner;
   std::vector<std::pair<std::string, std::shared_ptr<ConstraintOracle>>> oracles;
   for (const char* variant : {"learned", "learned_dense"}) {
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> o,
@@ -154,9 +169,9 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
 }
 
 Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<const double> thresholds) {
-  CURB_ASSIGN_OR_RETURN(model::ModelMetadata md, model::ReadModelMetadata(options.model_dir));
-  CURB_ASSIGN_OR_RETURN(TrainConfig train, ParseTrainConfig(md.training_config, options.model_dir + "/model.yaml: training_config"));
-  CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(train.planner));
+  CURB_ASSIGN_OR_RETURN(EvalSetup setup, LoadEvalSetup(options.model_dir));
+  const model::ModelMetadata& md = setup.metadata;
+  const TrainConfig& train = setup.train;
   DemonstrationConfig dc = MakeDemonstrationConfig(train);
   dc.frame_stride = options.frame_stride;
   std::vector<Recording> recordings;
@@ -179,7 +194,7 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
                           model::LoadLearnedOracle(options.model_dir, variant, train.grid));
     const double own = std::string(variant) == "learned" ? md.free_logit_threshold : md.dense_free_logit_threshold;
     CURB_ASSIGN_OR_RETURN(std::vector<ThresholdRates> rates,
-                          SweepFreeLogitThreshold(planner, *oracle, own, instances, thresholds, train.planner.metrics));
+                          SweepFreeLogitThreshold(setup.planner, *oracle, own, instances, thresholds, train.planner.metrics));
     char line[300];
     std::snprintf(line, sizeof(line), "\n%s: model threshold %.3f, best of the sweep (planner_calibration_max_collision_pct of its training config) %.3f (%zu demonstrations)\n\n",
                   variant, own, BestThreshold(rates, train.constraint.planner_calibration_max_collision_pct),
