@@ -710,26 +710,19 @@ int main(int argc, char** argv) {
     if (r.backend == kTargetBackend) dense = &r;
   }
   char buf[256];
-  {
-    Verdict v{"check p99 <= 15 ms", kTargetBackend, "not measured (no model)"};
-    if (dense && dense->check.n > 0) {
+  // A p99 latency target of the dense backend; `stats` is null when it was not measured.
+  const auto p99_verdict = [&](const char* target, const Stats* stats, double limit_ms) {
+    Verdict v{target, kTargetBackend, "not measured (no model)"};
+    if (stats && stats->n > 0) {
       v.measured_ok = true;
-      v.pass = dense->check.p99_ms <= kCheckP99TargetMs;
-      std::snprintf(buf, sizeof(buf), "%.2f ms (n = %d)", dense->check.p99_ms, dense->check.n);
+      v.pass = stats->p99_ms <= limit_ms;
+      std::snprintf(buf, sizeof(buf), "%.2f ms (n = %d)", stats->p99_ms, stats->n);
       v.measured = buf;
     }
     verdicts.push_back(v);
-  }
-  {
-    Verdict v{"mask p99 <= 25 ms (under load)", kTargetBackend, "not measured (no model)"};
-    if (dense && dense->mask_loaded.n > 0) {
-      v.measured_ok = true;
-      v.pass = dense->mask_loaded.p99_ms <= kMaskP99TargetMs;
-      std::snprintf(buf, sizeof(buf), "%.2f ms (n = %d)", dense->mask_loaded.p99_ms, dense->mask_loaded.n);
-      v.measured = buf;
-    }
-    verdicts.push_back(v);
-  }
+  };
+  p99_verdict("check p99 <= 15 ms", dense ? &dense->check : nullptr, kCheckP99TargetMs);
+  p99_verdict("mask p99 <= 25 ms (under load)", dense ? &dense->mask_loaded : nullptr, kMaskP99TargetMs);
   for (const auto& r : results) {
     for (int p = 0; p < 2; ++p) {
       const double over = p == 0 ? r.check_overhead.p50_ms : r.check_overhead.p99_ms;
