@@ -70,8 +70,9 @@ int RunCheck(const std::vector<std::string>& argv) {
                 c.target_speed_mps, v.is_valid ? "yes" : "no", ViolationReasonName(v.reason),
                 v.first_violation_index, v.first_violation_time_s, v.margin, c.cost);
   }
-  std::printf("%d of %zu candidates allowed; round trip %.2f ms (request %s)\n", valid, candidates->size(),
-              reply->round_trip_s * 1e3, reply->request_id.c_str());
+  std::printf("%d of %zu candidates allowed; round trip %.2f ms (curbd: %.2f ms queued, %.2f ms computing; request %s)\n",
+              valid, candidates->size(), reply->round_trip_s * 1e3, reply->queue_time_s * 1e3,
+              reply->compute_time_s * 1e3, reply->request_id.c_str());
   return 0;
 }
 

@@ -6,12 +6,16 @@
 //     with a 91-verdict response on rr/curb/check_trajectoriesReply (no curbd, no conversion, no
 //     queue): the transport's floor;
 //  2. per backend (rule_based always; learned and learned_dense when --model DIR holds a model):
-//     the check round trip as the planner sees it (Client::Check, conversion included), paired
-//     with the same oracle computation in this process (same scene, same candidates, the backend
-//     built by curb::daemon::MakeBackend as curbd builds it, one thread, road model prebuilt):
-//       overhead_i = round_trip_i - in_process_i  (per request; blocks of 10 requests, in-process
-//       first, then through curbd);
-//     the ratio overhead / raw ping-pong (p50 / p50 and p99 / p99);
+//     the check round trip as the planner sees it (Client::Check, conversion included) and the
+//     service overhead, what the service adds to its backend's computation:
+//       service_overhead_i = round_trip_i - compute_time_s_i  (the reply's backend time, measured
+//       by curbd around the oracle call alone: transport, conversions and dispatch remain);
+//     its ratio to the raw ping-pong (p50 / p50 and p99 / p99), the target's measure. As a
+//     cross-check, each request is paired with the same oracle computation in this process (same
+//     scene and candidates, the backend built by curb::daemon::MakeBackend as curbd builds it, one
+//     thread, road model prebuilt; blocks of 10 requests, in-process first): the paired difference
+//     round_trip_i - in_process_i, which also counts the backend running slower or faster in curbd
+//     (another process, cold caches, the bench sharing the 2 cores);
 //  3. scene -> drivable area: idle (one scene at a time) and under load (scenes published at
 //     twice the in-process mask rate, at most 1 kHz; latest wins): the latency of every mask
 //     produced, from the publish time of the scene it answers (matched by stamp), and the
@@ -339,6 +343,9 @@ struct BackendResult {
   Stats check;            // Client::Check wall time
   Stats check_inproc;     // oracle Check in this process
   Stats check_overhead;   // paired differences
+  Stats check_model;      // curbd's backend time, from the reply (compute_time_s)
+  Stats check_queue;      // curbd's wait before processing, from the reply (queue_time_s)
+  Stats service_overhead; // round trip - curbd's backend time (the verdict's overhead)
   Stats mask_idle;        // publish -> mask, one scene at a time
   Stats mask_inproc;      // oracle DrivableArea in this process
   Stats mask_loaded;      // publish -> mask of every mask produced under load
@@ -410,7 +417,7 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
   // request would let this process's BLAS threads, still spinning after a computation, compete
   // with curbd's). At most `requests` pairs and about 30 s per backend; 3 warm-up requests.
   constexpr int kBlock = 10;
-  std::vector<double> rtt, inproc, overhead;
+  std::vector<double> rtt, inproc, overhead, model, queue, service;
   const auto budget_end = Clock::now() + 30s;
   const int total = requests + 3;
   for (int block = 0; block < total && Clock::now() < budget_end && r.error.empty(); block += kBlock) {
@@ -449,11 +456,17 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
       rtt.push_back(ms);
       inproc.push_back(local_ms[static_cast<size_t>(i - block)]);
       overhead.push_back(ms - inproc.back());
+      model.push_back(reply->compute_time_s * 1e3);
+      queue.push_back(reply->queue_time_s * 1e3);
+      service.push_back(ms - model.back());
     }
   }
   r.check = Summarise(rtt);
   r.check_inproc = Summarise(inproc);
   r.check_overhead = Summarise(overhead);
+  r.check_model = Summarise(model);
+  r.check_queue = Summarise(queue);
+  r.service_overhead = Summarise(service);
   if (r.verdict_mismatches > 0 && r.error.empty()) {
     r.error = std::to_string(r.verdict_mismatches) + " requests with verdicts different from in-process";
   }
@@ -674,8 +687,10 @@ int main(int argc, char** argv) {
               "scenes, load average %s at start, %s at end\n",
               cases->size(), load_start.c_str(), load_end.c_str());
   std::printf("check request: %d candidates x %zu poses = %zu bytes serialized; reply %zu bytes\n"
-              "overhead_i = Client::Check wall time - the same Check in-process (same backend, scene, candidates;"
-              " blocks of 10), p50/p99 over requests\n\n",
+              "service overhead_i = Client::Check wall time - the time curbd's backend computed (the reply's "
+              "compute_time_s): transport, conversions, dispatch; the target's measure\n"
+              "paired difference_i = Client::Check wall time - the same Check in-process (same backend, scene, "
+              "candidates; blocks of 10): also counts the backend running slower or faster inside curbd\n\n",
               kCandidates, wire_requests.front().candidates().front().points().size(), request_bytes, reply_bytes);
   PrintStats("raw Fast DDS ping-pong, service bytes+QoS, echo proc", raw.rtt);
   if (!raw.error.empty()) std::printf("  ERROR: %s\n", raw.error.c_str());
@@ -683,8 +698,14 @@ int main(int argc, char** argv) {
     std::printf("backend %s%s\n", r.backend.c_str(), r.error.empty() ? "" : (" ERROR: " + r.error).c_str());
     PrintStats("check_trajectories round trip (Client::Check)", r.check);
     PrintStats("  same Check in-process", r.check_inproc);
-    PrintStats("  service overhead (paired difference)", r.check_overhead);
-    std::printf("  %-52s p50 %6.2fx      p99 %6.2fx\n", "  overhead / raw ping-pong",
+    PrintStats("  curbd's backend time (reply compute_time_s)", r.check_model);
+    PrintStats("  curbd's wait before processing (queue_time_s)", r.check_queue);
+    PrintStats("  service overhead (round trip - backend time)", r.service_overhead);
+    std::printf("  %-52s p50 %6.2fx      p99 %6.2fx\n", "  service overhead / raw ping-pong",
+                raw.rtt.p50_ms > 0 ? r.service_overhead.p50_ms / raw.rtt.p50_ms : 0.0,
+                raw.rtt.p99_ms > 0 ? r.service_overhead.p99_ms / raw.rtt.p99_ms : 0.0);
+    PrintStats("  paired difference (round trip - in-process)", r.check_overhead);
+    std::printf("  %-52s p50 %6.2fx      p99 %6.2fx\n", "  paired difference / raw ping-pong",
                 raw.rtt.p50_ms > 0 ? r.check_overhead.p50_ms / raw.rtt.p50_ms : 0.0,
                 raw.rtt.p99_ms > 0 ? r.check_overhead.p99_ms / raw.rtt.p99_ms : 0.0);
     PrintStats("scene -> drivable area, idle (one at a time)", r.mask_idle);
@@ -725,7 +746,7 @@ int main(int argc, char** argv) {
   p99_verdict("mask p99 <= 25 ms (under load)", dense ? &dense->mask_loaded : nullptr, kMaskP99TargetMs);
   for (const auto& r : results) {
     for (int p = 0; p < 2; ++p) {
-      const double over = p == 0 ? r.check_overhead.p50_ms : r.check_overhead.p99_ms;
+      const double over = p == 0 ? r.service_overhead.p50_ms : r.service_overhead.p99_ms;
       const double base = p == 0 ? raw.rtt.p50_ms : raw.rtt.p99_ms;
       Verdict v{std::string("overhead / raw ping-pong <= 1.5x (") + (p == 0 ? "p50" : "p99") + ")", r.backend,
                 "not measured"};
@@ -753,7 +774,10 @@ int main(int argc, char** argv) {
       << "  \"definitions\": {\"check\": \"Client::Check wall time\", \"check_inproc\": \"the same oracle Check in "
          "the bench process (backend from curb::daemon::MakeBackend, road model prebuilt, one thread)\", "
          "\"check_overhead\": \"per request: check - check_inproc (blocks of 10 requests: in-process, then through curbd); p50/p99 over requests\", "
-         "\"overhead_ratio\": \"check_overhead p50 / raw p50 and p99 / raw p99\", \"raw_ping_pong\": \"the same "
+         "\"check_model\": \"curbd's backend time per request (the reply's compute_time_s)\", \"check_queue\": \"the "
+         "reply's queue_time_s\", \"service_overhead\": \"per request: check - check_model\", "
+         "\"overhead_ratio\": \"service_overhead p50 / raw p50 and p99 / raw p99\", \"paired_ratio\": \"check_overhead "
+         "p50 / raw p50 and p99 / raw p99\", \"raw_ping_pong\": \"the same "
          "request bytes on rq/curb/check_trajectoriesRequest, a 91-verdict reply on rr/curb/check_trajectoriesReply "
          "from an echo process's listener, same QoS and transports as curbd\", \"mask_loaded\": \"receive time - "
          "publish time of the scene each produced mask answers, scenes published at publish_hz (latest wins)\"},\n"
@@ -768,8 +792,12 @@ int main(int argc, char** argv) {
       const auto& r = results[i];
       j << "    {\"backend\": \"" << r.backend << "\", \"check\": " << JsonStats(r.check)
         << ", \"check_inproc\": " << JsonStats(r.check_inproc) << ", \"check_overhead\": " << JsonStats(r.check_overhead)
-        << ", \"overhead_ratio_p50\": " << (raw.rtt.p50_ms > 0 ? r.check_overhead.p50_ms / raw.rtt.p50_ms : 0.0)
-        << ", \"overhead_ratio_p99\": " << (raw.rtt.p99_ms > 0 ? r.check_overhead.p99_ms / raw.rtt.p99_ms : 0.0)
+        << ", \"check_model\": " << JsonStats(r.check_model) << ", \"check_queue\": " << JsonStats(r.check_queue)
+        << ", \"service_overhead\": " << JsonStats(r.service_overhead)
+        << ", \"overhead_ratio_p50\": " << (raw.rtt.p50_ms > 0 ? r.service_overhead.p50_ms / raw.rtt.p50_ms : 0.0)
+        << ", \"overhead_ratio_p99\": " << (raw.rtt.p99_ms > 0 ? r.service_overhead.p99_ms / raw.rtt.p99_ms : 0.0)
+        << ", \"paired_ratio_p50\": " << (raw.rtt.p50_ms > 0 ? r.check_overhead.p50_ms / raw.rtt.p50_ms : 0.0)
+        << ", \"paired_ratio_p99\": " << (raw.rtt.p99_ms > 0 ? r.check_overhead.p99_ms / raw.rtt.p99_ms : 0.0)
         << ", \"mask_idle\": " << JsonStats(r.mask_idle) << ", \"mask_inproc\": " << JsonStats(r.mask_inproc)
         << ", \"mask_loaded\": " << JsonStats(r.mask_loaded) << ", \"publish_hz\": " << r.publish_hz
         << ", \"published_per_s\": " << r.published_per_s << ", \"masks_per_s\": " << r.masks_per_s

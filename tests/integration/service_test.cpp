@@ -91,6 +91,23 @@ class Service : public ::testing::Test {
       EXPECT_EQ(rc, 0) << "curbd log:\n" << server_->Log();
     }
   }
+  // The health report once it counts `answered` requests (ok + failed; rt/curb/health is
+  // periodic), or the last one received within 5 s.
+  std::optional<ServiceHealth> HealthAfter(std::uint64_t answered) {
+    const auto until = std::chrono::steady_clock::now() + 5s;
+    std::optional<ServiceHealth> health;
+    while (std::chrono::steady_clock::now() < until) {
+      auto h = client_->GetHealth(2s);
+      if (!h.ok()) {
+        ADD_FAILURE() << h.status().ToString();
+        return std::nullopt;
+      }
+      health = *h;
+      if (health->requests_ok + health->requests_failed >= answered) break;
+      std::this_thread::sleep_for(100ms);
+    }
+    return health;
+  }
   int domain_ = 0;
   std::optional<CurbdProcess> server_;
   std::unique_ptr<client::Client> client_;
@@ -113,10 +130,22 @@ TEST_F(Service, VerdictsEqualTheInProcessOracleOnRealScenes) {
     ASSERT_TRUE(reply.ok()) << what << ": " << reply.status().ToString();
     ExpectSameVerdicts(reply->verdicts, *expected, what);
     for (const auto& v : reply->verdicts) (v.is_valid ? valid : invalid) += 1;
+    // curbd's own timing is part of the round trip.
+    EXPECT_GT(reply->compute_time_s, 0.0) << what;
+    EXPECT_GE(reply->queue_time_s, 0.0) << what;
+    EXPECT_LT(reply->compute_time_s + reply->queue_time_s, reply->round_trip_s) << what;
   }
   // Real traffic: the rule-based constraints reject some candidates and allow others.
   EXPECT_GT(valid, 0);
   EXPECT_GT(invalid, 0);
+  // The rule-based checks are cheap (well under config/curbd.yaml's inline_max_compute_s): after
+  // the first one (measured on a worker) they are answered on the receiving thread.
+  const auto health = HealthAfter(Cases().size());
+  ASSERT_TRUE(health.has_value());
+  EXPECT_EQ(health->requests_ok, Cases().size());
+  EXPECT_GE(health->requests_inline, Cases().size() / 2) << "curbd log:\n" << server_->Log();
+  EXPECT_LT(health->requests_inline, health->requests_ok) << "the first request goes to a worker";
+  EXPECT_NE(server_->Log().find("on the receiving thread"), std::string::npos);
 }
 
 TEST_F(Service, RemotePlannerChoosesWhatTheLocalPlannerChooses) {
@@ -261,7 +290,8 @@ TEST_F(Service, DeadlinesAndStatusCodes) {
 
 TEST_F(Service, AFullQueueAnswersResourceExhausted) {
   const std::string cfg = testing::WriteTempFile(
-      "curbd_small_queue.yaml", testing::CurbdConfigWith({{"worker_threads", "1"}, {"queue_capacity", "1"}}));
+      "curbd_small_queue.yaml",
+      testing::CurbdConfigWith({{"worker_threads", "1"}, {"queue_capacity", "1"}, {"inline_max_compute_s", "0"}}));
   StartServer(115, cfg);
   const auto& c = Cases()[5];
   std::vector<std::future<Result<client::CheckReply>>> futures;
@@ -281,6 +311,9 @@ TEST_F(Service, AFullQueueAnswersResourceExhausted) {
   EXPECT_GT(ok, 0);
   EXPECT_GT(exhausted, 0);
   EXPECT_EQ(ok + exhausted, 40);
+  const auto health = HealthAfter(40);
+  ASSERT_TRUE(health.has_value());
+  EXPECT_EQ(health->requests_inline, 0u) << "inline_max_compute_s 0: every request goes to the worker";
 }
 
 TEST_F(Service, ManyClientsEachGetTheirOwnReplies) {
@@ -328,15 +361,7 @@ TEST_F(Service, ManyClientsEachGetTheirOwnReplies) {
   for (auto& th : threads) th.join();
   EXPECT_EQ(failures.load(), 0) << server_->Log();
   // Health counts the served requests (handshakes are not counted).
-  const auto until = std::chrono::steady_clock::now() + 5s;
-  std::optional<ServiceHealth> health;
-  while (std::chrono::steady_clock::now() < until) {
-    auto h = client_->GetHealth(2s);
-    ASSERT_TRUE(h.ok());
-    health = *h;
-    if (health->requests_ok >= static_cast<std::uint64_t>(kClients * kRequests)) break;
-    std::this_thread::sleep_for(100ms);
-  }
+  const auto health = HealthAfter(static_cast<std::uint64_t>(kClients * kRequests));
   ASSERT_TRUE(health.has_value());
   EXPECT_EQ(health->requests_ok, static_cast<std::uint64_t>(kClients * kRequests));
   EXPECT_EQ(health->requests_failed, 0u);
@@ -407,6 +432,8 @@ TEST(Curbd, BadConfigExitsNonZeroNamingTheKey) {
       {testing::WriteTempFile("type.yaml", testing::CurbdConfigWith({{"default_deadline_s", "soon"}})), {}, 1,
        "default_deadline_s"},
       {testing::WriteTempFile("backend.yaml", testing::CurbdConfigWith({{"backend", "magic"}})), {}, 1, "backend"},
+      {testing::WriteTempFile("inline.yaml", testing::CurbdConfigWith({{"inline_max_compute_s", "-0.001"}})), {}, 1,
+       "inline_max_compute_s"},
       {"config/does_not_exist.yaml", {}, 1, "does_not_exist.yaml"},
       {"config/curbd.yaml", {"--domain", "999"}, 2, "--domain"},
       {"config/curbd.yaml", {"--bogus", "1"}, 2, "--bogus"},

@@ -318,6 +318,14 @@ Result<std::unique_ptr<Client>> Client::Create(const ClientOptions& options) {
         CURB_RETURN_IF_ERROR(msgs::FromWire(r.verdicts(), "verdicts", &reply.verdicts));
         reply.request_id = r.request_id();
         reply.round_trip_s = rtt;
+        if (!(r.queue_time_s() >= 0.0 && r.queue_time_s() < 1e6) ||
+            !(r.compute_time_s() >= 0.0 && r.compute_time_s() < 1e6)) {
+          return InternalError("check_trajectories: the reply's queue_time_s " + std::to_string(r.queue_time_s()) +
+                               " or compute_time_s " + std::to_string(r.compute_time_s()) +
+                               " is not a duration in 0..1e6 s");
+        }
+        reply.queue_time_s = r.queue_time_s();
+        reply.compute_time_s = r.compute_time_s();
         return reply;
       },
       "check_trajectories");

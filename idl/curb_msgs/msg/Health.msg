@@ -34,6 +34,10 @@ uint64 requests_failed
 # Service requests rejected because the queue was full (RESOURCE_EXHAUSTED) since start.
 uint64 requests_rejected
 
+# Service requests answered on the DDS thread that received them (cheap requests, no hand-off
+# to a worker; curbd's inline_max_compute_s) since start. Included in requests_ok / _failed.
+uint64 requests_inline
+
 # Service requests waiting for a worker now.
 uint32 queue_depth
 

@@ -27,6 +27,7 @@ void Read(ConfigReader& r, CurbdConfig& c) {
   r.Get("default_deadline_s", c.default_deadline_s, 0.001, 3600.0);
   r.Get("health_period_s", c.health_period_s, 0.01, 3600.0);
   r.Get("reply_match_timeout_s", c.reply_match_timeout_s, 0.0, 60.0);
+  r.Get("inline_max_compute_s", c.inline_max_compute_s, 0.0, 1.0);
   r.GetEnum("log_level", c.log_level, kLogLevels);
   r.Section("limits", [&c](ConfigReader& l) {
     auto& m = c.limits;
@@ -72,6 +73,10 @@ Status ValidateCurbdConfig(const CurbdConfig& c) {
   }
   if (c.backend == "rule_based" && c.rule_based_config.empty()) {
     return InvalidArgumentError("rule_based_config: required by backend rule_based");
+  }
+  if (!(c.inline_max_compute_s >= 0.0 && c.inline_max_compute_s <= 1.0)) {
+    return InvalidArgumentError("inline_max_compute_s: " + std::to_string(c.inline_max_compute_s) +
+                                " is outside 0..1 s");
   }
   return Status::Ok();
 }

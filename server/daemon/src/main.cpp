@@ -160,8 +160,14 @@ int main(int argc, char** argv) {
   }
   auto scene_oracle = curb::daemon::MakeBackend(config);
   if (!scene_oracle.ok()) return Fail("cannot load backend " + config.backend + ": " + scene_oracle.status().ToString());
-  LogInfo("curbd", "backend " + workers.front()->name() + " loaded (" + std::to_string(config.worker_threads + 1) +
-                       " instances)");
+  std::unique_ptr<curb::ConstraintOracle> inline_oracle;
+  if (config.inline_max_compute_s > 0.0) {
+    auto oracle = curb::daemon::MakeBackend(config);
+    if (!oracle.ok()) return Fail("cannot load backend " + config.backend + ": " + oracle.status().ToString());
+    inline_oracle = std::move(oracle).value();
+  }
+  LogInfo("curbd", "backend " + workers.front()->name() + " loaded (" +
+                       std::to_string(config.worker_threads + 1 + (inline_oracle ? 1 : 0)) + " instances)");
 
   // ---- activate -------------------------------------------------------------------------
   curb::dds::ServerOptions options;
@@ -175,10 +181,12 @@ int main(int argc, char** argv) {
   options.default_deadline_s = config.default_deadline_s;
   options.health_period_s = config.health_period_s;
   options.reply_match_timeout_s = config.reply_match_timeout_s;
+  options.inline_max_compute_s = config.inline_max_compute_s;
   options.oracle_thread_init = [config] { curb::daemon::PrepareBackendThread(config); };
   options.backend = config.backend;
   options.model = config.backend == "rule_based" ? "" : config.model_dir;
-  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value());
+  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value(),
+                                             std::move(inline_oracle));
   if (!server.ok()) return Fail("cannot activate: " + server.status().ToString());
   LogInfo("curbd", "active on domain " + std::to_string(config.domain_id) + " (profile " +
                        (config.fastdds_profile_file.empty() ? std::string("Fast DDS defaults")

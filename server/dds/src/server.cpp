@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "curb/dds/compute_cost.hpp"
 #include "curb/dds/log.hpp"
 #include "curb/dds/road_cache.hpp"
 #include "curb/dds/worker_pool.hpp"
@@ -104,6 +105,12 @@ struct DdsServer::Impl {
   // the scene pipeline, each used by its thread only.
   std::vector<RoadModelCache> worker_roads;
   RoadModelCache scene_roads;
+  // Requests answered on the receiving DDS thread: one at a time (inline_mu), with their own
+  // oracle and road cache; the recent compute time of each service decides (ComputeCost).
+  std::unique_ptr<ConstraintOracle> inline_oracle;
+  RoadModelCache inline_roads;
+  std::mutex inline_mu;
+  ComputeCost check_cost, area_cost;
 
   ReplyMatchTracker check_reply_tracker;
   ReplyMatchTracker area_reply_tracker;
@@ -120,7 +127,7 @@ struct DdsServer::Impl {
   std::mutex check_reply_mu, area_reply_mu;
 
   std::atomic<std::uint64_t> scenes_received{0}, scenes_dropped{0}, areas_published{0};
-  std::atomic<std::uint64_t> requests_ok{0}, requests_failed{0}, requests_rejected{0};
+  std::atomic<std::uint64_t> requests_ok{0}, requests_failed{0}, requests_rejected{0}, requests_inline{0};
 
   // One-slot scene mailbox.
   std::mutex scene_mu;
@@ -182,27 +189,34 @@ struct DdsServer::Impl {
     return Status::Ok();
   }
 
-  void HandleCheck(int worker, const CheckRequest& req, const rtps::SampleIdentity& id, Clock::time_point received,
-                   Clock::time_point deadline) {
+  // Answers a check with `oracle` and `roads` (owned by the calling thread for the call).
+  void HandleCheck(ConstraintOracle& oracle, RoadModelCache& roads, const CheckRequest& req,
+                   const rtps::SampleIdentity& id, Clock::time_point received, Clock::time_point deadline,
+                   const char* where) {
     CheckResponse resp;
     resp.request_id(req.request_id());
     Status status;
     const double queued_ms = MillisSince(received);
+    resp.queue_time_s(queued_ms * 1e-3);
     if (Clock::now() > deadline) {
       status = DeadlineExceededError("curbd: the deadline passed before the request was processed (queued " +
                                      std::to_string(queued_ms) + " ms)");
     } else {
+      const auto t0 = Clock::now();
       Scene scene;
       std::shared_ptr<const RoadModel> road;
       std::vector<Trajectory> candidates;
-      status = ReadScene(req.scene(), worker_roads[static_cast<size_t>(worker)], &scene, &road);
+      status = ReadScene(req.scene(), roads, &scene, &road);
       if (status.ok()) status = msgs::FromWire(req.candidates(), options.limits, "candidates", &candidates);
       if (status.ok()) {
         CheckOptions check_options;
         check_options.stop_at_first_violation = req.stop_at_first_violation();
-        auto verdicts = request_oracles[static_cast<size_t>(worker)]->Check(scene, *road, candidates, check_options);
+        const auto t_model = Clock::now();
+        auto verdicts = oracle.Check(scene, *road, candidates, check_options);
         if (verdicts.ok()) {
+          resp.compute_time_s(std::chrono::duration<double>(Clock::now() - t_model).count());
           msgs::ToWire(*verdicts, &resp.verdicts());
+          check_cost.Add(std::chrono::duration<double>(Clock::now() - t0).count());
         } else {
           status = verdicts.status();
         }
@@ -213,7 +227,7 @@ struct DdsServer::Impl {
     if (LogEnabled(LogLevel::kDebug)) {
       LogDebug(kComponent, "check_trajectories " + req.request_id() + " from " + GuidText(id.writer_guid()) + ": " +
                                status.ToString() + ", " + std::to_string(req.candidates().size()) + " candidates, " +
-                               std::to_string(MillisSince(received)) + " ms");
+                               std::to_string(MillisSince(received)) + " ms on " + where);
     }
     if (!status.ok()) {
       LogInfo(kComponent, "check_trajectories " + req.request_id() + ": " + status.ToString());
@@ -221,8 +235,10 @@ struct DdsServer::Impl {
     SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
   }
 
-  void HandleArea(int worker, const AreaRequest& req, const rtps::SampleIdentity& id, Clock::time_point received,
-                  Clock::time_point deadline) {
+  // Answers a drivable-area request with `oracle` and `roads` (owned by the calling thread).
+  void HandleArea(ConstraintOracle& oracle, RoadModelCache& roads, const AreaRequest& req,
+                  const rtps::SampleIdentity& id, Clock::time_point received, Clock::time_point deadline,
+                  const char* where) {
     AreaResponse resp;
     resp.request_id(req.request_id());
     Status status;
@@ -230,13 +246,15 @@ struct DdsServer::Impl {
       status = DeadlineExceededError("curbd: the deadline passed before the request was processed (queued " +
                                      std::to_string(MillisSince(received)) + " ms)");
     } else {
+      const auto t0 = Clock::now();
       Scene scene;
       std::shared_ptr<const RoadModel> road;
-      status = ReadScene(req.scene(), worker_roads[static_cast<size_t>(worker)], &scene, &road);
+      status = ReadScene(req.scene(), roads, &scene, &road);
       if (status.ok()) {
-        auto mask = request_oracles[static_cast<size_t>(worker)]->DrivableArea(scene, *road);
+        auto mask = oracle.DrivableArea(scene, *road);
         if (mask.ok()) {
           msgs::ToWire(*mask, &resp.area());
+          area_cost.Add(std::chrono::duration<double>(Clock::now() - t0).count());
         } else {
           status = mask.status();
         }
@@ -244,8 +262,34 @@ struct DdsServer::Impl {
     }
     msgs::ToWire(status, &resp.status());
     Count(status);
+    if (LogEnabled(LogLevel::kDebug)) {
+      LogDebug(kComponent, "get_drivable_area " + req.request_id() + " from " + GuidText(id.writer_guid()) + ": " +
+                               status.ToString() + ", " + std::to_string(MillisSince(received)) + " ms on " + where);
+    }
     if (!status.ok()) LogInfo(kComponent, "get_drivable_area " + req.request_id() + ": " + status.ToString());
     SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
+  }
+
+  // Answers the request on this (the receiving) thread when its service is cheap (ComputeCost
+  // at most options.inline_max_compute_s) and the inline oracle is free; false otherwise.
+  template <typename Request>
+  bool TryAnswerInline(const Request& req, const rtps::SampleIdentity& id, Clock::time_point received,
+                       Clock::time_point deadline) {
+    constexpr bool kIsCheck = std::is_same_v<Request, CheckRequest>;
+    if (!inline_oracle || !(kIsCheck ? check_cost : area_cost).AtMost(options.inline_max_compute_s)) return false;
+    std::unique_lock<std::mutex> lock(inline_mu, std::try_to_lock);
+    if (!lock.owns_lock()) return false;
+    // The receiving thread is Fast DDS's: prepare it for the oracle once.
+    thread_local bool prepared = false;
+    if (!prepared && options.oracle_thread_init) options.oracle_thread_init();
+    prepared = true;
+    ++requests_inline;
+    if constexpr (kIsCheck) {
+      HandleCheck(*inline_oracle, inline_roads, req, id, received, deadline, "the receiving thread");
+    } else {
+      HandleArea(*inline_oracle, inline_roads, req, id, received, deadline, "the receiving thread");
+    }
+    return true;
   }
 
   template <typename Request, typename Response>
@@ -271,11 +315,14 @@ struct DdsServer::Impl {
       }
       const auto received = Clock::now();
       const auto deadline = DeadlineOf(req->deadline(), received);
+      if (TryAnswerInline(*req, id, received, deadline)) continue;
       const bool queued = pool->TryPush([this, req, id, received, deadline](int worker) {
+        ConstraintOracle& oracle = *request_oracles[static_cast<size_t>(worker)];
+        RoadModelCache& roads = worker_roads[static_cast<size_t>(worker)];
         if constexpr (std::is_same_v<Request, CheckRequest>) {
-          HandleCheck(worker, *req, id, received, deadline);
+          HandleCheck(oracle, roads, *req, id, received, deadline, "a worker");
         } else {
-          HandleArea(worker, *req, id, received, deadline);
+          HandleArea(oracle, roads, *req, id, received, deadline, "a worker");
         }
       });
       if (!queued) {
@@ -370,6 +417,7 @@ struct DdsServer::Impl {
     h.requests_ok = requests_ok.load();
     h.requests_failed = requests_failed.load();
     h.requests_rejected = requests_rejected.load();
+    h.requests_inline = requests_inline.load();
     h.queue_depth = static_cast<std::uint32_t>(pool->depth());
     h.queue_capacity = static_cast<std::uint32_t>(pool->capacity());
     const auto now = Clock::now();
@@ -397,7 +445,8 @@ struct DdsServer::Impl {
 
 Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& options,
                                                      std::vector<std::unique_ptr<ConstraintOracle>> request_oracles,
-                                                     std::unique_ptr<ConstraintOracle> scene_oracle) {
+                                                     std::unique_ptr<ConstraintOracle> scene_oracle,
+                                                     std::unique_ptr<ConstraintOracle> inline_oracle) {
   if (options.worker_threads < 1 || static_cast<int>(request_oracles.size()) != options.worker_threads) {
     return InvalidArgumentError("DdsServer: " + std::to_string(request_oracles.size()) + " oracles for " +
                                 std::to_string(options.worker_threads) + " worker threads");
@@ -405,12 +454,19 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   if (!scene_oracle) return InvalidArgumentError("DdsServer: no scene oracle");
   if (options.queue_capacity < 1) return InvalidArgumentError("DdsServer: queue_capacity must be >= 1");
   if (!(options.health_period_s > 0.0)) return InvalidArgumentError("DdsServer: health_period_s must be > 0");
+  if (!(options.inline_max_compute_s >= 0.0)) {
+    return InvalidArgumentError("DdsServer: inline_max_compute_s must be >= 0");
+  }
+  if (options.inline_max_compute_s > 0.0 && !inline_oracle) {
+    return InvalidArgumentError("DdsServer: inline_max_compute_s > 0 needs an inline oracle");
+  }
   std::unique_ptr<DdsServer> server(new DdsServer());
   server->impl_ = std::make_unique<Impl>();
   Impl& s = *server->impl_;
   s.options = options;
   s.request_oracles = std::move(request_oracles);
   s.scene_oracle = std::move(scene_oracle);
+  if (options.inline_max_compute_s > 0.0) s.inline_oracle = std::move(inline_oracle);
   s.worker_roads.resize(static_cast<size_t>(options.worker_threads));
   CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(options.participant));
   s.pool = std::make_unique<WorkerPool>(options.worker_threads, static_cast<std::size_t>(options.queue_capacity),

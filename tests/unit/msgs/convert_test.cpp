@@ -283,6 +283,7 @@ TEST(Convert, HealthRoundTripsThroughCdrAndChecksFields) {
   h.requests_ok = 12345;
   h.requests_failed = 6;
   h.requests_rejected = 2;
+  h.requests_inline = 5;
   h.queue_depth = 3;
   h.queue_capacity = 64;
   h.uptime_s = 42.25;
@@ -302,6 +303,7 @@ TEST(Convert, HealthRoundTripsThroughCdrAndChecksFields) {
   EXPECT_EQ(out.requests_ok, 12345u);
   EXPECT_EQ(out.requests_failed, 6u);
   EXPECT_EQ(out.requests_rejected, 2u);
+  EXPECT_EQ(out.requests_inline, 5u);
   EXPECT_EQ(out.queue_depth, 3u);
   EXPECT_EQ(out.queue_capacity, 64u);
   EXPECT_DOUBLE_EQ(out.uptime_s, 42.25);

@@ -47,6 +47,11 @@ struct CheckReply {
   std::vector<TrajectoryVerdict> verdicts;  ///< One per candidate, in order.
   std::string request_id;                   ///< The id the request carried.
   double round_trip_s = 0.0;                ///< Time from sending to receiving the reply.
+  /// Time the request waited in curbd before its processing began (from the reply), s.
+  double queue_time_s = 0.0;
+  /// Time curbd's backend spent computing the verdicts (from the reply; the rest of
+  /// round_trip_s is transport, conversion and queueing), s.
+  double compute_time_s = 0.0;
 };
 
 /// A connection to curbd.

@@ -1,8 +1,9 @@
 // The DDS face of curbd: subscribes to scenes and publishes a drivable area (plus its first
 // slice as nav_msgs/OccupancyGrid) for each, serves check_trajectories and get_drivable_area
 // in the manner of rmw_fastrtps (replies correlated through related_sample_identity), and
-// publishes health. Requests run on a bounded worker pool; scenes go through a one-slot
-// mailbox (latest wins when the server is behind).
+// publishes health. Requests run on a bounded worker pool, or, when they are cheap, on the DDS
+// thread that received them (see ServerOptions::inline_max_compute_s); scenes go through a
+// one-slot mailbox (latest wins when the server is behind).
 #pragma once
 
 #include <cstdint>
@@ -30,6 +31,14 @@ struct ServerOptions {
   /// How long a reply waits for the requester's reply reader to be discovered (a reply sent
   /// before that would be lost), s.
   double reply_match_timeout_s = 1.0;
+  /// A request is answered on the DDS thread that received it (no hand-off to a worker, which
+  /// costs about 0.2 ms on 2 cores) when the recent compute time of its service (an
+  /// exponential moving average over the last ~10 requests of that service, check or area) is
+  /// at most this, s, and the inline oracle is free; otherwise it goes to the worker pool. The
+  /// first requests of a service always go to the pool (nothing measured yet). A request
+  /// answered inline delays the messages received behind it, so keep this small (a learned
+  /// backend's 5-30 ms checks belong on the workers). 0 disables inline answers.
+  double inline_max_compute_s = 0.0;
   /// Runs once at the start of every thread that calls an oracle (each worker and the scene
   /// pipeline), before its first call: per-thread settings of the backend's libraries (e.g.
   /// libtorch's OpenMP threads, which a new thread does not inherit). May be empty.
@@ -42,11 +51,13 @@ class DdsServer {
  public:
   /// Creates every DDS entity and starts serving. `request_oracles` must hold one oracle per
   /// worker thread (each used by one thread only); `scene_oracle` computes the published
-  /// areas. kInvalidArgument for inconsistent options, kUnavailable when DDS entities cannot
-  /// be created.
+  /// areas; `inline_oracle` answers the requests run on the receiving thread (one at a time),
+  /// required when options.inline_max_compute_s > 0 and unused otherwise. kInvalidArgument for
+  /// inconsistent options, kUnavailable when DDS entities cannot be created.
   static Result<std::unique_ptr<DdsServer>> Create(const ServerOptions& options,
                                                    std::vector<std::unique_ptr<ConstraintOracle>> request_oracles,
-                                                   std::unique_ptr<ConstraintOracle> scene_oracle);
+                                                   std::unique_ptr<ConstraintOracle> scene_oracle,
+                                                   std::unique_ptr<ConstraintOracle> inline_oracle = nullptr);
   /// Stops serving (Stop()).
   ~DdsServer();
   DdsServer(const DdsServer&) = delete;
