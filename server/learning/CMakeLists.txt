@@ -7,6 +7,7 @@ curb_add_server_library(NAME learning SOURCES
   src/trainers.cpp
   src/pipeline.cpp
   src/evaluation.cpp
+  src/hindsight_oracle.cpp
   src/threshold_sweep.cpp
   src/figures.cpp
 )

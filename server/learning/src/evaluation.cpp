@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "curb/learning/demo_store.hpp"
+#include "curb/learning/hindsight_oracle.hpp"
 #include "curb/learning/threshold_sweep.hpp"
 #include "curb/learning/train_config.hpp"
 #include "curb/model/learned_oracle.hpp"
@@ -62,6 +63,9 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   CURB_ASSIGN_OR_RETURN(RuleBasedOracle rule, RuleBasedOracle::Create(options.rule_based));
   oracles.emplace_back("rule_based", std::make_unique<RuleBasedOracle>(std::move(rule)));
   oracles.emplace_back("unconstrained", std::make_unique<UnconstrainedOracle>());
+  // The planner passes it each demonstration's scene, whose others carry their logged futures:
+  // the same scene, road and metrics config the outcomes below are evaluated with.
+  oracles.emplace_back("hindsight", std::make_unique<HindsightOracle>(train.planner.metrics));
   for (const auto& extra : options.extra_oracles) oracles.push_back(extra);
 
   DemonstrationConfig dc = MakeDemonstrationConfig(train);

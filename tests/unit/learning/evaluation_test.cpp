@@ -40,7 +40,7 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
   auto report = learning::RunEvaluation(options);
   ASSERT_TRUE(report.ok()) << report.status().ToString();
   EXPECT_EQ(report->demonstrations, 40);
-  for (const char* name : {"learned", "learned_dense", "rule_based", "unconstrained", "human"}) {
+  for (const char* name : {"learned", "learned_dense", "rule_based", "unconstrained", "hindsight", "human"}) {
     const auto* all = Find(report->methods, name);
     const auto* valid = Find(report->methods_valid_start, name);
     ASSERT_NE(all, nullptr) << name;
@@ -71,7 +71,7 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
   std::getline(details, line);
   EXPECT_EQ(line.rfind("window,ego_id,frame,method,solved,", 0), 0u) << line;
   while (std::getline(details, line)) ++rows;
-  EXPECT_EQ(rows, 40 * 5);
+  EXPECT_EQ(rows, 40 * 6);
   std::remove(options.details_csv_path.c_str());
 }
 

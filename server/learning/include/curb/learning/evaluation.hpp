@@ -1,8 +1,18 @@
 // `curb eval`: the paper's Table II on held-out windows. Every demonstration of the given
 // windows is planned once (a single horizon; the others replayed from the log) with each
 // oracle in the same run: the learned g ("learned"), the dense model ("learned_dense"), the
-// rule-based baseline, no constraints at all ("unconstrained"), and the human trajectory
-// itself ("human": the logged future evaluated with the same metrics).
+// rule-based baseline, no constraints at all ("unconstrained"), the "hindsight" bound, and
+// the human trajectory itself ("human": the logged future evaluated with the same metrics).
+//
+// "hindsight" (HindsightOracle) allows a candidate exactly when these metrics find no
+// collision with the replayed others and no road departure over its planned future (t > 0):
+// it reads the logged future, so it is not a deployable method but an upper bound on what
+// any constraint model can achieve with this planner on this data. Its collision and
+// off-road rates over the valid starts are 0 by construction; its no-solution rate counts
+// the demonstrations where none of the planner's candidates is clean, and every oracle fails
+// there one way or another: for any method, collision % + off-road % + no-solution % >=
+// hindsight's no-solution % (in either table). Over all demonstrations its collisions and
+// road departures are the logged start states that already collide or leave the road.
 #pragma once
 
 #include <functional>
@@ -46,7 +56,8 @@ struct MethodResult {
 
 /// The whole evaluation.
 struct EvalReport {
-  std::vector<MethodResult> methods;  ///< learned, learned_dense, rule_based, unconstrained, extras, human.
+  /// learned, learned_dense, rule_based, unconstrained, hindsight, extras, human.
+  std::vector<MethodResult> methods;
   /// The same methods over the demonstrations whose logged start state is valid: the human's
   /// box at t = 0 is on the road and overlaps no other vehicle. The others start off the road
   /// or in a collision because of NGSIM's position and size noise; no planner can undo that,
