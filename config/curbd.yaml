@@ -22,10 +22,11 @@ default_deadline_s: 1.0
 health_period_s: 1.0
 # How long a reply waits for the requester's reply reader to be discovered, s.
 reply_match_timeout_s: 1.0
-# Requests of a service (check or area) whose recent compute time is at most this are answered
-# on the DDS thread that received them, saving the hand-off to a worker (~0.2 ms); slower ones
-# (the learned backends) go to the workers. 0 = always the workers. s.
-inline_max_compute_s: 0.002
+# A request of a service (check or area) whose recent compute time is at most this is answered
+# on the DDS thread that received it when no other request waits behind it, saving the hand-off to a worker (0.1-0.2 ms); it delays messages arriving
+# meanwhile by at most that time. 15 ms: rule_based (0.3 ms) and learned_dense (7 ms) checks
+# inline when idle, learned g (30 ms) always on the workers. 0 = always the workers. s.
+inline_max_compute_s: 0.015
 # debug | info | warning | error
 log_level: info
 

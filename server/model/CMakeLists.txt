@@ -6,4 +6,4 @@ curb_add_server_library(NAME model SOURCES
   src/networks.cpp
   src/learned_oracle.cpp
 )
-target_link_libraries(curb_model PUBLIC curb::core curb::grid curb::planner ${TORCH_LIBRARIES} PRIVATE yaml-cpp)
+target_link_libraries(curb_model PUBLIC curb::core curb::grid curb::planner ${TORCH_LIBRARIES} PRIVATE yaml-cpp ${CMAKE_DL_LIBS})

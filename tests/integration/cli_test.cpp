@@ -36,9 +36,18 @@ Output RunCurb(const std::string& args) {
 
 class Cli : public ::testing::Test {
  protected:
-  static constexpr int kDomain = 122;
+  // Each test its own domain (CTest runs them in parallel, each with its own curbd).
+  static int DomainOfThisTest() {
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    if (name == "CheckPrintsOneVerdictPerCandidateAsTheLocalOracle") return 122;
+    if (name == "QueryWritesTheMaskAsAPicture") return 160;
+    if (name == "ReplayGetsADrivableAreaPerScene") return 161;
+    ADD_FAILURE() << name << ": give this test a domain of its own";
+    return 162;
+  }
   void SetUp() override {
-    auto p = testing::CurbdProcess::Start(kDomain);
+    domain_ = DomainOfThisTest();
+    auto p = testing::CurbdProcess::Start(domain_);
     ASSERT_TRUE(p.ok());
     server_.emplace(std::move(p).value());
     auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_02.csv");
@@ -59,8 +68,9 @@ class Cli : public ::testing::Test {
   }
   std::string SceneFlags() const {
     return "--data data/ngsim/us101_crwin_02.csv --vehicle " + std::to_string(vehicle_) + " --domain " +
-           std::to_string(kDomain);
+           std::to_string(domain_);
   }
+  int domain_ = 0;
   std::optional<testing::CurbdProcess> server_;
   std::optional<Recording> recording_;
   std::int64_t vehicle_ = 0;

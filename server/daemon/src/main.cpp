@@ -12,6 +12,7 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cerrno>
@@ -152,22 +153,39 @@ int main(int argc, char** argv) {
                        (config.backend == "rule_based" ? " (" + config.rule_based_config + ")"
                                                        : " (model " + config.model_dir + ")"));
 
+  LogInfo("curbd", curb::daemon::ConfigureBackendProcess(config));
+  // One backend instance per worker, one for the scene pipeline and one for inline answers, each
+  // warmed up before curbd activates.
+  const auto t_load = std::chrono::steady_clock::now();
+  std::string load_error;
+  const auto load_instance = [&config, &load_error]() -> std::unique_ptr<curb::ConstraintOracle> {
+    auto oracle = curb::daemon::MakeBackend(config);
+    if (!oracle.ok()) {
+      load_error = "cannot load backend " + config.backend + ": " + oracle.status().ToString();
+      return nullptr;
+    }
+    if (const curb::Status st = curb::daemon::WarmUpBackend(**oracle); !st.ok()) {
+      load_error = "backend " + config.backend + " failed its warm-up: " + st.ToString();
+      return nullptr;
+    }
+    return std::move(oracle).value();
+  };
   std::vector<std::unique_ptr<curb::ConstraintOracle>> workers;
   for (int i = 0; i < config.worker_threads; ++i) {
-    auto oracle = curb::daemon::MakeBackend(config);
-    if (!oracle.ok()) return Fail("cannot load backend " + config.backend + ": " + oracle.status().ToString());
-    workers.push_back(std::move(oracle).value());
+    workers.push_back(load_instance());
+    if (!workers.back()) return Fail(load_error);
   }
-  auto scene_oracle = curb::daemon::MakeBackend(config);
-  if (!scene_oracle.ok()) return Fail("cannot load backend " + config.backend + ": " + scene_oracle.status().ToString());
+  std::unique_ptr<curb::ConstraintOracle> scene_oracle = load_instance();
+  if (!scene_oracle) return Fail(load_error);
   std::unique_ptr<curb::ConstraintOracle> inline_oracle;
   if (config.inline_max_compute_s > 0.0) {
-    auto oracle = curb::daemon::MakeBackend(config);
-    if (!oracle.ok()) return Fail("cannot load backend " + config.backend + ": " + oracle.status().ToString());
-    inline_oracle = std::move(oracle).value();
+    inline_oracle = load_instance();
+    if (!inline_oracle) return Fail(load_error);
   }
-  LogInfo("curbd", "backend " + workers.front()->name() + " loaded (" +
-                       std::to_string(config.worker_threads + 1 + (inline_oracle ? 1 : 0)) + " instances)");
+  const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
+  LogInfo("curbd", "backend " + workers.front()->name() + " loaded and warmed up (" +
+                       std::to_string(config.worker_threads + 1 + (inline_oracle ? 1 : 0)) + " instances, " +
+                       std::to_string(load_s) + " s)");
 
   // ---- activate -------------------------------------------------------------------------
   curb::dds::ServerOptions options;
@@ -185,7 +203,7 @@ int main(int argc, char** argv) {
   options.oracle_thread_init = [config] { curb::daemon::PrepareBackendThread(config); };
   options.backend = config.backend;
   options.model = config.backend == "rule_based" ? "" : config.model_dir;
-  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value(),
+  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle),
                                              std::move(inline_oracle));
   if (!server.ok()) return Fail("cannot activate: " + server.status().ToString());
   LogInfo("curbd", "active on domain " + std::to_string(config.domain_id) + " (profile " +

@@ -271,12 +271,14 @@ struct DdsServer::Impl {
   }
 
   // Answers the request on this (the receiving) thread when its service is cheap (ComputeCost
-  // at most options.inline_max_compute_s) and the inline oracle is free; false otherwise.
+  // at most options.inline_max_compute_s), no request waits for a worker, and the inline oracle
+  // is free; false otherwise.
   template <typename Request>
   bool TryAnswerInline(const Request& req, const rtps::SampleIdentity& id, Clock::time_point received,
                        Clock::time_point deadline) {
     constexpr bool kIsCheck = std::is_same_v<Request, CheckRequest>;
     if (!inline_oracle || !(kIsCheck ? check_cost : area_cost).AtMost(options.inline_max_compute_s)) return false;
+    if (pool->depth() > 0) return false;
     std::unique_lock<std::mutex> lock(inline_mu, std::try_to_lock);
     if (!lock.owns_lock()) return false;
     // The receiving thread is Fast DDS's: prepare it for the oracle once.
@@ -292,54 +294,70 @@ struct DdsServer::Impl {
     return true;
   }
 
+  // Takes every request the reader holds. A request is answered on this thread only when it is
+  // the last one waiting (TryAnswerInline); the ones with others behind them go to the workers,
+  // so that a burst of requests is served in parallel.
   template <typename Request, typename Response>
   void OnRequests(fdds::DataReader* reader, bool is_check) {
+    auto req = std::make_shared<Request>();
+    fdds::SampleInfo info;
+    if (reader->take_next_sample(req.get(), &info) != ReturnCode_t::RETCODE_OK) return;
     for (;;) {
-      auto req = std::make_shared<Request>();
-      fdds::SampleInfo info;
-      if (reader->take_next_sample(req.get(), &info) != ReturnCode_t::RETCODE_OK) return;
-      if (!info.valid_data) continue;
-      const rtps::SampleIdentity id = info.sample_identity;
-      if (req->deadline().sec() == 0 && req->deadline().nanosec() == 1) {
-        // A handshake (see the .srv files): answered at once, neither queued nor counted.
-        Response resp;
-        resp.request_id(req->request_id());
-        msgs::ToWire(DeadlineExceededError("curbd: handshake"), &resp.status());
-        if (LogEnabled(LogLevel::kDebug)) LogDebug(kComponent, "handshake from " + GuidText(id.writer_guid()));
-        if (is_check) {
-          SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
-        } else {
-          SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
-        }
-        continue;
+      auto next = std::make_shared<Request>();
+      fdds::SampleInfo next_info;
+      const bool more = reader->take_next_sample(next.get(), &next_info) == ReturnCode_t::RETCODE_OK;
+      Dispatch<Request, Response>(std::move(req), info, is_check, /*last=*/!more);
+      if (!more) return;
+      req = std::move(next);
+      info = next_info;
+    }
+  }
+
+  // Answers a handshake at once, a cheap last request inline, and queues the others (answering
+  // RESOURCE_EXHAUSTED when the queue is full).
+  template <typename Request, typename Response>
+  void Dispatch(std::shared_ptr<Request> req, const fdds::SampleInfo& info, bool is_check, bool last) {
+    if (!info.valid_data) return;
+    const rtps::SampleIdentity id = info.sample_identity;
+    if (req->deadline().sec() == 0 && req->deadline().nanosec() == 1) {
+      // A handshake (see the .srv files): answered at once, neither queued nor counted.
+      Response resp;
+      resp.request_id(req->request_id());
+      msgs::ToWire(DeadlineExceededError("curbd: handshake"), &resp.status());
+      if (LogEnabled(LogLevel::kDebug)) LogDebug(kComponent, "handshake from " + GuidText(id.writer_guid()));
+      if (is_check) {
+        SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
+      } else {
+        SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
       }
-      const auto received = Clock::now();
-      const auto deadline = DeadlineOf(req->deadline(), received);
-      if (TryAnswerInline(*req, id, received, deadline)) continue;
-      const bool queued = pool->TryPush([this, req, id, received, deadline](int worker) {
-        ConstraintOracle& oracle = *request_oracles[static_cast<size_t>(worker)];
-        RoadModelCache& roads = worker_roads[static_cast<size_t>(worker)];
-        if constexpr (std::is_same_v<Request, CheckRequest>) {
-          HandleCheck(oracle, roads, *req, id, received, deadline, "a worker");
-        } else {
-          HandleArea(oracle, roads, *req, id, received, deadline, "a worker");
-        }
-      });
-      if (!queued) {
-        ++requests_rejected;
-        ++requests_failed;
-        Response resp;
-        resp.request_id(req->request_id());
-        const Status status = ResourceExhaustedError("curbd: the request queue is full (" +
-                                                     std::to_string(pool->capacity()) + " waiting)");
-        msgs::ToWire(status, &resp.status());
-        LogWarning(kComponent, std::string(is_check ? "check_trajectories " : "get_drivable_area ") +
-                                   req->request_id() + ": " + status.ToString());
-        if (is_check) {
-          SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
-        } else {
-          SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
-        }
+      return;
+    }
+    const auto received = Clock::now();
+    const auto deadline = DeadlineOf(req->deadline(), received);
+    if (last && TryAnswerInline(*req, id, received, deadline)) return;
+    const bool queued = pool->TryPush([this, req, id, received, deadline](int worker) {
+      ConstraintOracle& oracle = *request_oracles[static_cast<size_t>(worker)];
+      RoadModelCache& roads = worker_roads[static_cast<size_t>(worker)];
+      if constexpr (std::is_same_v<Request, CheckRequest>) {
+        HandleCheck(oracle, roads, *req, id, received, deadline, "a worker");
+      } else {
+        HandleArea(oracle, roads, *req, id, received, deadline, "a worker");
+      }
+    });
+    if (!queued) {
+      ++requests_rejected;
+      ++requests_failed;
+      Response resp;
+      resp.request_id(req->request_id());
+      const Status status = ResourceExhaustedError("curbd: the request queue is full (" +
+                                                   std::to_string(pool->capacity()) + " waiting)");
+      msgs::ToWire(status, &resp.status());
+      LogWarning(kComponent, std::string(is_check ? "check_trajectories " : "get_drivable_area ") +
+                                 req->request_id() + ": " + status.ToString());
+      if (is_check) {
+        SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
+      } else {
+        SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
       }
     }
   }

@@ -1,5 +1,6 @@
 #include "curb/model/networks.hpp"
 
+#include <dlfcn.h>
 #include <filesystem>
 
 namespace curb::model {
@@ -302,6 +303,14 @@ Result<std::shared_ptr<LearnedModel>> LoadModelDirectory(const std::string& dir,
 
 void ConfigureTorchThreads(int threads) {
   if (at::get_num_threads() != threads) torch::set_num_threads(threads);
+}
+
+bool SetBlasThreads(int threads) {
+  using SetThreads = void (*)(int);
+  auto* set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (set == nullptr) return false;
+  set(threads);
+  return true;
 }
 
 }  // namespace curb::model

@@ -27,8 +27,9 @@ struct CurbdConfig {
   double health_period_s = 1.0;     ///< Health publication period, 0.01..3600.
   double reply_match_timeout_s = 1.0;  ///< Wait for a requester's reply reader, 0..60.
   /// Requests of a service whose recent compute time is at most this are answered on the
-  /// receiving DDS thread (dds::ServerOptions::inline_max_compute_s), 0..1 s; 0 = never.
-  double inline_max_compute_s = 0.002;
+  /// receiving DDS thread when no other request waits (dds::ServerOptions::inline_max_compute_s),
+  /// 0..1 s; 0 = never.
+  double inline_max_compute_s = 0.015;
   std::string log_level = "info";   ///< debug, info, warning, error.
   msgs::WireLimits limits;          ///< Section `limits`.
 };

@@ -32,12 +32,14 @@ struct ServerOptions {
   /// before that would be lost), s.
   double reply_match_timeout_s = 1.0;
   /// A request is answered on the DDS thread that received it (no hand-off to a worker, which
-  /// costs about 0.2 ms on 2 cores) when the recent compute time of its service (an
-  /// exponential moving average over the last ~10 requests of that service, check or area) is
-  /// at most this, s, and the inline oracle is free; otherwise it goes to the worker pool. The
-  /// first requests of a service always go to the pool (nothing measured yet). A request
-  /// answered inline delays the messages received behind it, so keep this small (a learned
-  /// backend's 5-30 ms checks belong on the workers). 0 disables inline answers.
+  /// costs 0.1-0.2 ms on 2 cores) when all of these hold: the recent compute time of its
+  /// service (an exponential moving average over the last ~10 requests of that service, check
+  /// or area) is at most this, s; no other request is waiting behind it on the reader or for a
+  /// worker; the inline oracle is free. Otherwise it goes to the
+  /// worker pool: a burst of requests (several clients at once) is served in parallel, and the
+  /// first request of a service always goes to the pool (nothing measured yet). A request
+  /// answered inline delays the messages received behind it (scenes, other clients' requests)
+  /// by at most its compute time. 0 disables inline answers.
   double inline_max_compute_s = 0.0;
   /// Runs once at the start of every thread that calls an oracle (each worker and the scene
   /// pipeline), before its first call: per-thread settings of the backend's libraries (e.g.

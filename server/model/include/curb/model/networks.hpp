@@ -158,4 +158,9 @@ Result<std::shared_ptr<LearnedModel>> LoadModelDirectory(const std::string& dir,
 /// oneDNN/OpenBLAS; more torch threads oversubscribe a 2-core machine).
 void ConfigureTorchThreads(int threads);
 
+/// Sets the size of OpenBLAS's thread pool, process-wide (1: every BLAS call runs on its calling
+/// thread only). Found at run time (openblas_set_num_threads), so that any BLAS behind libtorch
+/// links; returns false when the loaded BLAS is not OpenBLAS (nothing was set).
+bool SetBlasThreads(int threads);
+
 }  // namespace curb::model
