@@ -60,6 +60,10 @@ constraint:
   obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
   label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
   expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
+  # beyond the paper: in a scene the density model finds rare as a whole (the expert pair scores
+  # above p_th), a planner pair is constrained only when its score is (1 + margin) x the
+  # expert's own; session 3: held-out no-solution 8.2 -> 3.0 % (valid starts), docs/learning.md
+  expert_relative_margin: 0.5
   # beyond the paper: g's and the dense model's thresholds from the planner's own rates on
   # 600 validation demonstrations: the smallest off-road + no-solution rate among the
   # thresholds -4, -3.75, ..., 2 whose collision rate is at most half the paper's 0.5 %

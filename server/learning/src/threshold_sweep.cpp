@@ -75,11 +75,17 @@ double BestThreshold(std::span<const ThresholdRates> rates, double max_collision
   const bool any_safe = std::any_of(rates.begin(), rates.end(), [&](const ThresholdRates& r) {
     return r.summary.collision_pct <= max_collision_pct + 1e-12;
   });
+  // Without a threshold under the cap, the cap becomes the fewest collisions of the sweep.
+  double cap = max_collision_pct;
+  if (!any_safe) {
+    cap = std::numeric_limits<double>::infinity();
+    for (const ThresholdRates& r : rates) cap = std::min(cap, r.summary.collision_pct);
+  }
   double best = std::numeric_limits<double>::infinity();
   double threshold = 0.0;
   for (const ThresholdRates& r : rates) {
-    if (any_safe && r.summary.collision_pct > max_collision_pct + 1e-12) continue;
-    const double cost = r.summary.offroad_pct + r.summary.no_solution_pct + (any_safe ? 0.0 : r.summary.collision_pct);
+    if (r.summary.collision_pct > cap + 1e-12) continue;
+    const double cost = r.summary.offroad_pct + r.summary.no_solution_pct;
     if (cost < best - 1e-12 || (std::abs(cost - best) <= 1e-12 && r.threshold > threshold)) {
       best = cost;
       threshold = r.threshold;

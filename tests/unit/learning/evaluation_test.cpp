@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "curb/data/demonstrations.hpp"
@@ -134,14 +135,17 @@ TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
   const auto chosen = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == best; });
   ASSERT_NE(chosen, rates->end());
   for (const auto& r : *rates) EXPECT_LE(rest(*chosen), rest(r)) << r.threshold;
-  // A cap below every rate: the smallest sum of all three.
-  const double balanced = learning::BestThreshold(*rates, -1.0);
-  const auto all = [](const learning::ThresholdRates& r) {
-    return r.summary.collision_pct + r.summary.offroad_pct + r.summary.no_solution_pct;
-  };
-  const auto pick = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == balanced; });
+  // A cap below every rate: the fewest collisions of the sweep, then the fewest off-road +
+  // no-solution among those.
+  const double fallback = learning::BestThreshold(*rates, -1.0);
+  double fewest = std::numeric_limits<double>::infinity();
+  for (const auto& r : *rates) fewest = std::min(fewest, r.summary.collision_pct);
+  const auto pick = std::find_if(rates->begin(), rates->end(), [&](const auto& r) { return r.threshold == fallback; });
   ASSERT_NE(pick, rates->end());
-  for (const auto& r : *rates) EXPECT_LE(all(*pick), all(r));
+  EXPECT_DOUBLE_EQ(pick->summary.collision_pct, fewest);
+  for (const auto& r : *rates) {
+    if (r.summary.collision_pct == fewest) EXPECT_LE(rest(*pick), rest(r)) << r.threshold;
+  }
 }
 
 TEST(EvaluationTest, MissingModelIsAnErrorNamingTheDirectory) {

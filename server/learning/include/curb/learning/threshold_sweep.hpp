@@ -45,9 +45,11 @@ Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner&
 
 /// Safety first: among the thresholds of `rates` whose collision percentage is at most
 /// `max_collision_pct`, the one with the smallest off-road + no-solution percentage; when
-/// none is, the one with the smallest collision + off-road + no-solution sum (the fewest
-/// collisions alone would pick the strictest end of the sweep, where the planner mostly has
-/// no solution). Ties: the higher threshold, the stricter.
+/// none is, the same among the thresholds with the fewest collisions of the sweep. (Until
+/// session 3 the fallback was the smallest collision + off-road + no-solution sum: it gave the
+/// dense model of an `expert_relative_margin` run a threshold with 0.83 % validation
+/// collisions, where 0.33 % was possible, and 6.6 % collisions on the held-out windows.)
+/// Ties: the higher threshold, the stricter.
 double BestThreshold(std::span<const ThresholdRates> rates, double max_collision_pct);
 
 /// A markdown table of the sweep.
