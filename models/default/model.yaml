@@ -16,8 +16,8 @@ dense: {in_channels: 4, rows: 32, cols: 128, channels: [16, 32, 32], context_lay
 thresholds:
   ood_score: 0.10092796415090576
   ood_quantile: 0.96999999999999997
-  free_logit: 0
-  dense_free_logit: -0.25
+  free_logit: -0.25
+  dense_free_logit: 0.5
 data_fingerprint: 6bdb3642173c614b
 data_files:
   - {name: us101_crwin_02.csv, hash: 7b254ca079c4090a, size_bytes: 250245}
@@ -38,32 +38,32 @@ data_files:
   - {name: us101_crwin_25.csv, hash: 41c0920eaffec749, size_bytes: 175070}
   - {name: us101_crwin_26.csv, hash: 61963abe6eca384b, size_bytes: 136955}
   - {name: us101_crwin_28.csv, hash: 095bfd6ce52ac5c4, size_bytes: 156652}
-source_revision: 445c732a6bf7e9de62ac84b8a590f23574f927cf
-created_utc: 2026-12-12T16:07:57Z
+source_revision: 2d9a1ae8aae55572c041d3f92ad310094503ade3
+created_utc: 2026-12-12T17:51:52Z
 weight_checksums:
-  dense.pt: 7e37892f7b854971
-  g.pt: 9c41817bcfc7fbff
+  dense.pt: 9073ed8a63349dcd
+  g.pt: 05dd46851c46dad3
   vae.pt: 7236b0f056cc94c6
 reports:
-  alg1_constrained_labels: 4875
+  alg1_constrained_labels: 4681
   alg1_converged: 0
   alg1_iterations: 6
   alg1_last_collision_pct: 0
-  alg1_last_no_solution_pct: 8.8000000000000007
-  alg1_last_offroad_pct: 2.3999999999999999
+  alg1_last_no_solution_pct: 5.2000000000000002
+  alg1_last_offroad_pct: 2.7999999999999998
   alg1_planner_free_labels: 0
   dense_agreement_pairs: 18168
-  dense_agreement_pct: 78.076838397181859
-  dense_calibration_collision_pct: 1.1666666666666667
-  dense_calibration_no_solution_pct: 1.3333333333333333
-  dense_calibration_offroad_pct: 1
-  dense_check_ms_median: 6.7153589999999994
-  dense_check_ms_p99: 9.2389791899999878
-  dense_drivable_area_ms_median: 6.4300744999999999
-  dense_drivable_area_ms_p99: 10.575165259999991
-  dense_free_logit_threshold: -0.25
-  dense_validation_expert_free_pct: 93.75
-  dense_validation_expert_free_pct_at_0: 93.75
+  dense_agreement_pct: 77.102597974460593
+  dense_calibration_collision_pct: 0.33333333333333331
+  dense_calibration_no_solution_pct: 2.1666666666666665
+  dense_calibration_offroad_pct: 1.1666666666666667
+  dense_check_ms_median: 8.61463
+  dense_check_ms_p99: 9.8056861499999926
+  dense_drivable_area_ms_median: 8.5644860000000005
+  dense_drivable_area_ms_p99: 12.630583159999995
+  dense_free_logit_threshold: 0.5
+  dense_validation_expert_free_pct: 93.566666666666663
+  dense_validation_expert_free_pct_at_0: 93.566666666666663
   figure2_expert_above_p_th_pct: 3.7000000000000002
   figure2_expert_score_median: 0.062213925644755363
   figure2_samples: 2000
@@ -71,15 +71,15 @@ reports:
   figure2_too_close_above_p_th_pct: 89.25
   figure2_too_close_score_median: 0.11780785024166107
   g_calibration_collision_pct: 0.16666666666666666
-  g_calibration_no_solution_pct: 1.8333333333333333
-  g_calibration_offroad_pct: 1.1666666666666667
-  g_free_logit_threshold: 0
-  g_pairs_per_s: 21857.194055255208
-  g_validation_expert_free_pct: 97
-  g_validation_expert_free_pct_at_0: 97
+  g_calibration_no_solution_pct: 0.33333333333333331
+  g_calibration_offroad_pct: 0.83333333333333337
+  g_free_logit_threshold: -0.25
+  g_pairs_per_s: 19388.965203495707
+  g_validation_expert_free_pct: 97.783333333333331
+  g_validation_expert_free_pct_at_0: 97.783333333333331
   ood_threshold: 0.10092796415090576
   train_demos: 1817
-  train_wall_s_this_run: 276.20388309600003
+  train_wall_s_this_run: 307.57406803800001
   vae_validation_rmse: 0.07770730322226882
   validation_demos: 1073
   validation_expert_score_median: 0.062328703701496124
@@ -146,6 +146,10 @@ training_config: |
     obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
     label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
     expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
+    # beyond the paper: in a scene the density model finds rare as a whole (the expert pair scores
+    # above p_th), a planner pair is constrained only when its score is (1 + margin) x the
+    # expert's own; session 3: held-out no-solution 8.2 -> 3.0 % (valid starts), docs/learning.md
+    expert_relative_margin: 0.5
     # beyond the paper: g's and the dense model's thresholds from the planner's own rates on
     # 600 validation demonstrations: the smallest off-road + no-solution rate among the
     # thresholds -4, -3.75, ..., 2 whose collision rate is at most half the paper's 0.5 %

@@ -745,18 +745,21 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
   threshold = BestThreshold(rates, gc.planner_calibration_max_collision_pct);
   const std::string name = dense ? "dense" : "g";
   ck_.reports[name + "_free_logit_threshold"] = threshold;
+  double chosen_collision_pct = 0.0;
   for (const ThresholdRates& r : rates) {
     if (std::abs(r.threshold - threshold) > 1e-9) continue;
+    chosen_collision_pct = r.summary.collision_pct;
     ck_.reports[name + "_calibration_collision_pct"] = r.summary.collision_pct;
     ck_.reports[name + "_calibration_offroad_pct"] = r.summary.offroad_pct;
     ck_.reports[name + "_calibration_no_solution_pct"] = r.summary.no_solution_pct;
   }
   std::istringstream table(ThresholdSweepMarkdown(name, rates));
   for (std::string line; std::getline(table, line);) Log("[calibration] " + line);
+  const bool capped = chosen_collision_pct <= gc.planner_calibration_max_collision_pct + 1e-12;
   Log(Fmt("[calibration] %s: free-logit threshold %.3f -> %.3f (smallest off-road + no-solution %% of the planner "
-          "with collisions <= %.2f %% on %zu validation demonstrations, beyond the paper) in %s",
-          name.c_str(), before, threshold, gc.planner_calibration_max_collision_pct, instances.size(),
-          Hms(Seconds(start)).c_str()));
+          "with collisions <= %.2f %%%s on %zu validation demonstrations, beyond the paper) in %s",
+          name.c_str(), before, threshold, capped ? gc.planner_calibration_max_collision_pct : chosen_collision_pct,
+          capped ? "" : ", the fewest of the sweep: none met the cap", instances.size(), Hms(Seconds(start)).c_str()));
   return Status::Ok();
 }
 
