@@ -64,6 +64,9 @@ constraint:
   # above p_th), a planner pair is constrained only when its score is (1 + margin) x the
   # expert's own; session 3: held-out no-solution 8.2 -> 3.0 % (valid starts), docs/learning.md
   expert_relative_margin: 0.5
+  # beyond the paper: the planner pairs only the margin kept from g's constrained label (above
+  # p_th) are constrained for the dense model, which keeps the paper's labels (docs/learning.md)
+  dense_learns_rare_scene_pairs: true
   # beyond the paper: g's and the dense model's thresholds from the planner's own rates on
   # 600 validation demonstrations: the smallest off-road + no-solution rate among the
   # thresholds -4, -3.75, ..., 2 whose collision rate is at most half the paper's 0.5 %

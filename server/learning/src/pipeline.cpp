@@ -115,7 +115,7 @@ Result<std::vector<LabelledPair>> ReadLabels(const std::string& path, std::size_
     f.read(reinterpret_cast<char*>(bytes), sizeof(bytes));
     f.read(reinterpret_cast<char*>(&p.ego.id), sizeof(p.ego.id));
     f.read(reinterpret_cast<char*>(d), sizeof(d));
-    if (!f || ints[0] < 0 || static_cast<std::size_t>(ints[0]) >= num_demos || bytes[1] > 2) {
+    if (!f || ints[0] < 0 || static_cast<std::size_t>(ints[0]) >= num_demos || bytes[1] > 3) {
       return DataLossError(path + ": corrupt labels");
     }
     p.demo = ints[0];
@@ -170,6 +170,9 @@ class Pipeline {
   std::vector<LabelledPair> train_experts_, val_experts_;
   std::vector<LabelledPair> constrained_;
   std::vector<LabelledPair> planner_free_;  // beyond the paper: ordinary-density planner pairs, free
+  // Beyond the paper: rare-scene planner pairs constrained for the dense model only
+  // (dense_learns_rare_scene_pairs).
+  std::vector<LabelledPair> dense_only_constrained_;
   std::unique_ptr<grid::GridEncoder> encoder_;
   std::shared_ptr<model::LearnedModel> model_;
   Checkpoint ck_;
@@ -207,6 +210,7 @@ Status Pipeline::SaveCheckpoint(torch::optim::Optimizer* optimizer) {
   }
   std::vector<LabelledPair> labels = constrained_;
   labels.insert(labels.end(), planner_free_.begin(), planner_free_.end());
+  labels.insert(labels.end(), dense_only_constrained_.begin(), dense_only_constrained_.end());
   WriteLabels((dir / "labels.bin").string(), labels);
   YAML::Emitter out;
   out.SetDoublePrecision(17);
@@ -254,7 +258,16 @@ Result<bool> Pipeline::LoadCheckpoint() {
   CURB_ASSIGN_OR_RETURN(std::vector<LabelledPair> labels, ReadLabels((dir / "labels.bin").string(), store_.demos.size()));
   constrained_.clear();
   planner_free_.clear();
-  for (const LabelledPair& l : labels) (l.free ? planner_free_ : constrained_).push_back(l);
+  dense_only_constrained_.clear();
+  for (const LabelledPair& l : labels) {
+    if (l.free) {
+      planner_free_.push_back(l);
+    } else if (l.source == PairSource::kPlannerRareScene) {
+      dense_only_constrained_.push_back(l);
+    } else {
+      constrained_.push_back(l);
+    }
+  }
   ck_ = ck;
   log_lines_ = log;
   return true;
@@ -512,7 +525,7 @@ Status Pipeline::RunAlgorithm1() {
               first_error.c_str()));
     }
     CURB_ASSIGN_OR_RETURN(std::vector<double> scores, ScorePairs(model_->density, store_, *encoder_, planned, 128));
-    int added = 0, added_metric = 0, added_free = 0;
+    int added = 0, added_metric = 0, added_free = 0, added_dense_only = 0;
     for (std::size_t i = 0; i < planned.size(); ++i) {
       double threshold = ck_.ood_threshold;
       if (gc.expert_relative_margin > 0.0) {
@@ -526,6 +539,11 @@ Status Pipeline::RunAlgorithm1() {
         planned[i].source = PairSource::kObvious;
         constrained_.push_back(planned[i]);
         ++added_metric;
+      } else if (gc.dense_learns_rare_scene_pairs && scores[i] > ck_.ood_threshold) {
+        // beyond the paper: kept from g's constrained label by the margin only
+        planned[i].source = PairSource::kPlannerRareScene;
+        dense_only_constrained_.push_back(planned[i]);
+        ++added_dense_only;
       } else if (gc.planner_free_share > 0.0 && clean[i]) {  // beyond the paper: ordinary density, no violation
         planned[i].free = true;
         planner_free_.push_back(planned[i]);
@@ -536,6 +554,11 @@ Status Pipeline::RunAlgorithm1() {
       Log(Fmt("[alg1] iteration %d: %d planner pairs of ordinary density without a violation labelled free (total "
               "%zu, beyond the paper)",
               it + 1, added_free, planner_free_.size()));
+    }
+    if (gc.dense_learns_rare_scene_pairs) {
+      Log(Fmt("[alg1] iteration %d: %d rare-scene planner pairs above p_th kept free of g's constrained label by the "
+              "margin, constrained for the dense model (total %zu, beyond the paper)",
+              it + 1, added_dense_only, dense_only_constrained_.size()));
     }
     if (gc.no_solution_fallback_candidates > 0) {
       Log(Fmt("[alg1] iteration %d: %d pairs of violation-free fallback candidates of no-solution demonstrations "
@@ -632,13 +655,15 @@ Status Pipeline::TrainDense() {
   }
   std::vector<LabelledPair> samples = train_experts_;
   samples.insert(samples.end(), constrained_.begin(), constrained_.end());
+  samples.insert(samples.end(), dense_only_constrained_.begin(), dense_only_constrained_.end());
   const int n = static_cast<int>(samples.size());
   const int steps = (n + dc.batch_size - 1) / dc.batch_size;
   long parameters = 0;
   for (const auto& p : dense->parameters()) parameters += p.numel();
-  Log(Fmt("[dense] %d samples (%zu free, %zu constrained), %d epochs x %d steps; %d velocity bins (vs %zu from %g to "
-          "%g m/s, vd %zu from %g to %g m/s), %ld parameters",
-          n, train_experts_.size(), constrained_.size(), dc.epochs, steps, dc.arch.num_bins(),
+  Log(Fmt("[dense] %d samples (%zu free, %zu constrained, %zu of them for the dense model only), %d epochs x %d "
+          "steps; %d velocity bins (vs %zu from %g to %g m/s, vd %zu from %g to %g m/s), %ld parameters",
+          n, train_experts_.size(), constrained_.size() + dense_only_constrained_.size(),
+          dense_only_constrained_.size(), dc.epochs, steps, dc.arch.num_bins(),
           dc.arch.vs_bins_mps.size(), dc.arch.vs_bins_mps.front(), dc.arch.vs_bins_mps.back(),
           dc.arch.vd_bins_mps.size(), dc.arch.vd_bins_mps.front(), dc.arch.vd_bins_mps.back(), parameters));
   std::mt19937_64 rng;

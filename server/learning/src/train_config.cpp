@@ -50,6 +50,7 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("label_metric_violations", c.constraint.label_metric_violations);
     g.Get("planner_free_share", c.constraint.planner_free_share, 0.0, 0.9);
     g.Get("expert_relative_margin", c.constraint.expert_relative_margin, 0.0, 10.0);
+    g.Get("dense_learns_rare_scene_pairs", c.constraint.dense_learns_rare_scene_pairs);
     g.Get("no_solution_fallback_candidates", c.constraint.no_solution_fallback_candidates, 0, 91);
     g.Get("planner_calibration_demos", c.constraint.planner_calibration_demos, 0, 1000000);
     g.Get("planner_calibration_min_logit", c.constraint.planner_calibration_min_logit, -50.0, 50.0);

@@ -50,6 +50,9 @@ enum class PairSource : std::uint8_t {
   kExpert = 0,   ///< The demonstration itself (label free).
   kPlanner = 1,  ///< The planner's solution with low density (label constrained), Algorithm 1.
   kObvious = 2,  ///< Beyond the paper: the ego placed onto another vehicle or off the road (constrained).
+  /// Beyond the paper: a planner pair of a scene rare as a whole, above p_th but kept free of
+  /// g's constrained label by expert_relative_margin: constrained for the dense model only.
+  kPlannerRareScene = 3,
 };
 
 /// A state-action pair of demonstration `demo` at slice `slice`, with the ego at `ego`.

@@ -78,6 +78,12 @@ struct ConstraintTrainConfig {
   /// the expert's pair is already above p_th, and only actions less likely than the expert's
   /// count as constrained. Ordinary scenes keep the paper's rule. 0 = off (the paper).
   double expert_relative_margin = 0.0;
+  /// Beyond the paper, with expert_relative_margin > 0: the planner pairs that only the margin
+  /// kept from the constrained label (density score above p_th, not above the margin) are
+  /// constrained for the dense model (PairSource::kPlannerRareScene), so that the dense model
+  /// learns the paper's labels while g learns the relative ones. false = both learn the
+  /// relative labels.
+  bool dense_learns_rare_scene_pairs = false;
   /// Beyond the paper: when g leaves the planner no solution, this many of the cheapest
   /// candidates that neither collide nor leave the road are labelled like a solution's pairs
   /// (low density: constrained; ordinary density: free when planner_free_share > 0), so that
