@@ -38,10 +38,10 @@ data_files:
   - {name: us101_crwin_25.csv, hash: 41c0920eaffec749, size_bytes: 175070}
   - {name: us101_crwin_26.csv, hash: 61963abe6eca384b, size_bytes: 136955}
   - {name: us101_crwin_28.csv, hash: 095bfd6ce52ac5c4, size_bytes: 156652}
-source_revision: 2d9a1ae8aae55572c041d3f92ad310094503ade3
-created_utc: 2026-12-12T17:51:52Z
+source_revision: a64dbe971ea6e0d9128a21e5ed3156f436943d1e
+created_utc: 2026-12-12T18:21:37Z
 weight_checksums:
-  dense.pt: 9073ed8a63349dcd
+  dense.pt: 67b00f8ee8310cc4
   g.pt: 05dd46851c46dad3
   vae.pt: 7236b0f056cc94c6
 reports:
@@ -53,17 +53,17 @@ reports:
   alg1_last_offroad_pct: 2.7999999999999998
   alg1_planner_free_labels: 0
   dense_agreement_pairs: 18168
-  dense_agreement_pct: 77.102597974460593
-  dense_calibration_collision_pct: 0.33333333333333331
-  dense_calibration_no_solution_pct: 2.1666666666666665
-  dense_calibration_offroad_pct: 1.1666666666666667
-  dense_check_ms_median: 8.61463
-  dense_check_ms_p99: 9.8056861499999926
-  dense_drivable_area_ms_median: 8.5644860000000005
-  dense_drivable_area_ms_p99: 12.630583159999995
+  dense_agreement_pct: 79.210700132100399
+  dense_calibration_collision_pct: 1.1666666666666667
+  dense_calibration_no_solution_pct: 1.1666666666666667
+  dense_calibration_offroad_pct: 1.3333333333333333
+  dense_check_ms_median: 10.318421499999999
+  dense_check_ms_p99: 15.557833609999989
+  dense_drivable_area_ms_median: 10.0230815
+  dense_drivable_area_ms_p99: 13.75449626999999
   dense_free_logit_threshold: 0.5
-  dense_validation_expert_free_pct: 93.566666666666663
-  dense_validation_expert_free_pct_at_0: 93.566666666666663
+  dense_validation_expert_free_pct: 95.766666666666666
+  dense_validation_expert_free_pct_at_0: 95.766666666666666
   figure2_expert_above_p_th_pct: 3.7000000000000002
   figure2_expert_score_median: 0.062213925644755363
   figure2_samples: 2000
@@ -74,12 +74,12 @@ reports:
   g_calibration_no_solution_pct: 0.33333333333333331
   g_calibration_offroad_pct: 0.83333333333333337
   g_free_logit_threshold: -0.25
-  g_pairs_per_s: 19388.965203495707
+  g_pairs_per_s: 18513.442956173021
   g_validation_expert_free_pct: 97.783333333333331
   g_validation_expert_free_pct_at_0: 97.783333333333331
   ood_threshold: 0.10092796415090576
   train_demos: 1817
-  train_wall_s_this_run: 307.57406803800001
+  train_wall_s_this_run: 335.36220148299998
   vae_validation_rmse: 0.07770730322226882
   validation_demos: 1073
   validation_expert_score_median: 0.062328703701496124
@@ -150,6 +150,9 @@ training_config: |
     # above p_th), a planner pair is constrained only when its score is (1 + margin) x the
     # expert's own; session 3: held-out no-solution 8.2 -> 3.0 % (valid starts), docs/learning.md
     expert_relative_margin: 0.5
+    # beyond the paper: the planner pairs only the margin kept from g's constrained label (above
+    # p_th) are constrained for the dense model, which keeps the paper's labels (docs/learning.md)
+    dense_learns_rare_scene_pairs: true
     # beyond the paper: g's and the dense model's thresholds from the planner's own rates on
     # 600 validation demonstrations: the smallest off-road + no-solution rate among the
     # thresholds -4, -3.75, ..., 2 whose collision rate is at most half the paper's 0.5 %
