@@ -729,7 +729,7 @@ int main(int argc, char** argv) {
   std::vector<CheckRequest> wire_requests;
   for (size_t k = 0; k < cases->size(); ++k) {
     wire_requests.push_back(MakeRequest((*cases)[k].scene, AtSlices((*cases)[k].candidates)));
-    char id[32];  // as long as a client's id; the last 3 digits name the case (the backend echo reads them)
+    char id[48];  // as long as a client's id; the last 3 digits name the case (the backend echo reads them)
     std::snprintf(id, sizeof(id), "curb_client-1234567.1-%03zu", k);
     wire_requests.back().request_id(id);
   }

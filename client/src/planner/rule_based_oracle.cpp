@@ -148,13 +148,7 @@ Result<std::vector<TrajectoryVerdict>> RuleBasedOracle::Check(const Scene& scene
   const double ego_radius = BoundingRadius(ego_length, ego_width);
   OthersCache others_at(scene, road, config_);
 
-  std::vector<TrajectoryVerdict> verdicts;
-  verdicts.reserve(trajectories.size());
-  for (const Trajectory& trajectory : trajectories) {
-    if (std::optional<TrajectoryVerdict> invalid = ValidateTrajectory(trajectory)) {
-      verdicts.push_back(*invalid);
-      continue;
-    }
+  return JudgeEach(trajectories, [&](const Trajectory& trajectory) -> Result<TrajectoryVerdict> {
     TrajectoryVerdict verdict;
     double margin = std::numeric_limits<double>::infinity();
     double previous_s = std::numeric_limits<double>::quiet_NaN();  // search hint along the trajectory
@@ -237,9 +231,8 @@ Result<std::vector<TrajectoryVerdict>> RuleBasedOracle::Check(const Scene& scene
       if (!verdict.is_valid && options.stop_at_first_violation) break;
     }
     verdict.margin = margin;
-    verdicts.push_back(verdict);
-  }
-  return verdicts;
+    return verdict;
+  });
 }
 
 Result<DrivableMask> RuleBasedOracle::DrivableArea(const Scene& scene, const RoadModel& road) {

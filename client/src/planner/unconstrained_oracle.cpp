@@ -9,19 +9,12 @@ Result<std::vector<TrajectoryVerdict>> UnconstrainedOracle::Check(const Scene& s
                                                                  const CheckOptions& options) {
   CURB_RETURN_IF_ERROR(ValidateCheckRequest(trajectories));
   CURB_RETURN_IF_ERROR(ValidateScene(scene));
-  std::vector<TrajectoryVerdict> verdicts;
-  verdicts.reserve(trajectories.size());
-  for (const Trajectory& trajectory : trajectories) {
-    if (std::optional<TrajectoryVerdict> invalid = ValidateTrajectory(trajectory)) {
-      verdicts.push_back(*invalid);
-      continue;
-    }
+  return JudgeEach(trajectories, [](const Trajectory&) -> Result<TrajectoryVerdict> {
     TrajectoryVerdict verdict;
     // Nothing constrains the ego: the boundary is infinitely far away.
     verdict.margin = std::numeric_limits<double>::infinity();
-    verdicts.push_back(verdict);
-  }
-  return verdicts;
+    return verdict;
+  });
 }
 
 Result<DrivableMask> UnconstrainedOracle::DrivableArea(const Scene& scene, const RoadModel& road) {

@@ -8,13 +8,7 @@ Result<std::vector<TrajectoryVerdict>> HindsightOracle::Check(const Scene& scene
                                                              const std::vector<Trajectory>& trajectories,
                                                              const CheckOptions&) {
   CURB_RETURN_IF_ERROR(ValidateCheckRequest(trajectories));
-  std::vector<TrajectoryVerdict> verdicts;
-  verdicts.reserve(trajectories.size());
-  for (const Trajectory& trajectory : trajectories) {
-    if (std::optional<TrajectoryVerdict> invalid = ValidateTrajectory(trajectory)) {
-      verdicts.push_back(*invalid);
-      continue;
-    }
+  return JudgeEach(trajectories, [&](const Trajectory& trajectory) -> Result<TrajectoryVerdict> {
     CURB_ASSIGN_OR_RETURN(const TrajectoryOutcome o, EvaluateOutcome(trajectory, scene, road, metrics_));
     TrajectoryVerdict v;
     v.margin = o.min_edge_clearance_m;
@@ -25,9 +19,8 @@ Result<std::vector<TrajectoryVerdict>> HindsightOracle::Check(const Scene& scene
       v.first_violation_index = collision_first ? o.collision_index : o.off_road_index;
       v.first_violation_time_s = collision_first ? o.collision_time_s : o.off_road_time_s;
     }
-    verdicts.push_back(v);
-  }
-  return verdicts;
+    return v;
+  });
 }
 
 Result<DrivableMask> HindsightOracle::DrivableArea(const Scene&, const RoadModel&) {

@@ -144,7 +144,9 @@ TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
   ASSERT_NE(pick, rates->end());
   EXPECT_DOUBLE_EQ(pick->summary.collision_pct, fewest);
   for (const auto& r : *rates) {
-    if (r.summary.collision_pct == fewest) EXPECT_LE(rest(*pick), rest(r)) << r.threshold;
+    if (r.summary.collision_pct == fewest) {
+      EXPECT_LE(rest(*pick), rest(r)) << r.threshold;
+    }
   }
 }
 

@@ -92,6 +92,24 @@ Status ValidateScene(const Scene& scene);
 /// the later point). std::nullopt when the trajectory is well-formed.
 std::optional<TrajectoryVerdict> ValidateTrajectory(const Trajectory& trajectory);
 
+/// One verdict per trajectory, in order: ValidateTrajectory's for a malformed one, else
+/// `judge(trajectory)`, a Result<TrajectoryVerdict> (its first error is returned). The loop of
+/// an oracle whose trajectories are judged one by one.
+template <typename Judge>
+Result<std::vector<TrajectoryVerdict>> JudgeEach(const std::vector<Trajectory>& trajectories, Judge&& judge) {
+  std::vector<TrajectoryVerdict> verdicts;
+  verdicts.reserve(trajectories.size());
+  for (const Trajectory& trajectory : trajectories) {
+    if (std::optional<TrajectoryVerdict> invalid = ValidateTrajectory(trajectory)) {
+      verdicts.push_back(*invalid);
+      continue;
+    }
+    CURB_ASSIGN_OR_RETURN(TrajectoryVerdict verdict, judge(trajectory));
+    verdicts.push_back(std::move(verdict));
+  }
+  return verdicts;
+}
+
 /// The frame of slice `k` of a drivable-area mask (the MaskSlice convention): t_s = k *
 /// kMaskSliceDtS, origin at Frenet (s0 + vs0 * t_s, d0) of the ego's current state with yaw
 /// along the road tangent there. free_probability is left empty.
