@@ -163,6 +163,23 @@ curb::msgs::ParticipantOptions RawParticipantOptions(int domain, const char* nam
   return po;
 }
 
+// What the in-process checks of the scene cases need, built once: each case's road model and
+// its candidates at the slice times.
+struct PreparedCases {
+  std::vector<curb::RoadModel> roads;
+  std::vector<std::vector<curb::Trajectory>> sliced;
+};
+
+curb::Result<PreparedCases> Prepare(const std::vector<curb::testing::SceneCase>& cases) {
+  PreparedCases p;
+  for (const auto& c : cases) {
+    CURB_ASSIGN_OR_RETURN(curb::RoadModel road, curb::RoadModel::Create(c.scene.road));
+    p.roads.push_back(std::move(road));
+    p.sliced.push_back(AtSlices(c.candidates));
+  }
+  return p;
+}
+
 // The index of the scene case a raw request was built from: the last 3 characters of its id
 // (see main), -1 when they are not digits.
 int CaseIndexOf(const std::string& request_id) {
@@ -192,25 +209,22 @@ curb::Result<std::unique_ptr<curb::ConstraintOracle>> InProcessBackend(const std
   pthread_sigmask(SIG_BLOCK, &s, nullptr);
   std::unique_ptr<curb::ConstraintOracle> oracle;
   std::vector<curb::testing::SceneCase> cases;
-  std::vector<curb::RoadModel> roads;
-  std::vector<std::vector<curb::Trajectory>> sliced;
+  PreparedCases prepared;
   if (!backend.empty()) {
     curb::daemon::ConfigureServingProcess();
     auto o = InProcessBackend(backend, model_dir);
     auto c = curb::testing::LoadSceneCases(kSceneCases);
-    if (!o.ok() || !c.ok()) {
-      std::fprintf(stderr, "bench echo: %s\n", (!o.ok() ? o.status() : c.status()).ToString().c_str());
+    auto p = c.ok() ? Prepare(*c) : curb::Result<PreparedCases>(c.status());
+    if (!o.ok() || !p.ok()) {
+      std::fprintf(stderr, "bench echo: %s\n", (!o.ok() ? o.status() : p.status()).ToString().c_str());
       _exit(1);
     }
     oracle = std::move(o).value();
     cases = std::move(c).value();
-    for (const auto& sc : cases) {
-      auto road = curb::RoadModel::Create(sc.scene.road);
-      if (!road.ok()) _exit(1);
-      roads.push_back(std::move(road).value());
-      sliced.push_back(AtSlices(sc.candidates));
-    }
+    prepared = std::move(p).value();
   }
+  const std::vector<curb::RoadModel>& roads = prepared.roads;
+  const std::vector<std::vector<curb::Trajectory>>& sliced = prepared.sliced;
   auto participant = curb::msgs::Participant::Create(RawParticipantOptions(domain, "bench_echo"));
   if (!participant.ok()) _exit(1);
   auto writer = (*participant)->CreateWriter(curb::msgs::Endpoint::kCheckReply);
@@ -465,17 +479,13 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
     r.error = "in-process backend: " + oracle.status().ToString();
     return r;
   }
-  std::vector<curb::RoadModel> roads;
-  std::vector<std::vector<curb::Trajectory>> sliced;
-  for (const auto& c : cases) {
-    auto road = curb::RoadModel::Create(c.scene.road);
-    if (!road.ok()) {
-      r.error = road.status().ToString();
-      return r;
-    }
-    roads.push_back(std::move(road).value());
-    sliced.push_back(AtSlices(c.candidates));
+  auto prepared = Prepare(cases);
+  if (!prepared.ok()) {
+    r.error = prepared.status().ToString();
+    return r;
   }
+  const std::vector<curb::RoadModel>& roads = prepared->roads;
+  const std::vector<std::vector<curb::Trajectory>>& sliced = prepared->sliced;
   std::vector<std::string> extra = {"--backend", backend};
   if (backend != "rule_based") extra.insert(extra.end(), {"--model-dir", model_dir});
   auto server = curb::testing::CurbdProcess::Start(domain, "config/curbd.yaml", extra);
