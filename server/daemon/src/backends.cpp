@@ -11,13 +11,19 @@
 
 namespace curb::daemon {
 
+namespace {
+
+bool IsLearned(const CurbdConfig& config) { return config.backend == "learned" || config.backend == "learned_dense"; }
+
+}  // namespace
+
 Result<std::unique_ptr<ConstraintOracle>> MakeBackend(const CurbdConfig& config) {
   if (config.backend == "rule_based") {
     CURB_ASSIGN_OR_RETURN(RuleBasedConfig rb, LoadRuleBasedConfig(config.rule_based_config));
     CURB_ASSIGN_OR_RETURN(RuleBasedOracle oracle, RuleBasedOracle::Create(rb));
     return std::unique_ptr<ConstraintOracle>(std::make_unique<RuleBasedOracle>(std::move(oracle)));
   }
-  if (config.backend == "learned" || config.backend == "learned_dense") {
+  if (IsLearned(config)) {
     return model::LoadLearnedOracle(config.model_dir, config.backend);
   }
   return InvalidArgumentError("backend: unknown backend '" + config.backend + "'");
@@ -30,7 +36,7 @@ void ConfigureServingProcess() {
 }
 
 void PrepareBackendThread(const CurbdConfig& config) {
-  if (config.backend == "learned" || config.backend == "learned_dense") {
+  if (IsLearned(config)) {
     model::ConfigureTorchThreads(1);
     model::SetBlasThreads(1);  // see ConfigureBackendProcess; set again per thread, as measured
   }
@@ -94,7 +100,7 @@ Status WarmUpBackend(ConstraintOracle& oracle) {
 }
 
 std::string ConfigureBackendProcess(const CurbdConfig& config) {
-  if (config.backend != "learned" && config.backend != "learned_dense") return "no BLAS settings (rule_based)";
+  if (!IsLearned(config)) return "no BLAS settings (rule_based)";
   return model::SetBlasThreads(1) ? "OpenBLAS runs on the calling threads only (pool size 1)"
                                   : "the BLAS behind libtorch is not OpenBLAS: its threads are left as they are";
 }

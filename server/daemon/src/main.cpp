@@ -157,30 +157,27 @@ int main(int argc, char** argv) {
   // One backend instance per worker, one for the scene pipeline and one for inline answers, each
   // warmed up before curbd activates.
   const auto t_load = std::chrono::steady_clock::now();
-  std::string load_error;
-  const auto load_instance = [&config, &load_error]() -> std::unique_ptr<curb::ConstraintOracle> {
+  const auto load_instance = [&config]() -> curb::Result<std::unique_ptr<curb::ConstraintOracle>> {
     auto oracle = curb::daemon::MakeBackend(config);
-    if (!oracle.ok()) {
-      load_error = "cannot load backend " + config.backend + ": " + oracle.status().ToString();
-      return nullptr;
-    }
+    if (!oracle.ok()) return oracle.status().WithContext("cannot load backend " + config.backend);
     if (const curb::Status st = curb::daemon::WarmUpBackend(**oracle); !st.ok()) {
-      load_error = "backend " + config.backend + " failed its warm-up: " + st.ToString();
-      return nullptr;
+      return st.WithContext("backend " + config.backend + " failed its warm-up");
     }
-    return std::move(oracle).value();
+    return oracle;
   };
   std::vector<std::unique_ptr<curb::ConstraintOracle>> workers;
   for (int i = 0; i < config.worker_threads; ++i) {
-    workers.push_back(load_instance());
-    if (!workers.back()) return Fail(load_error);
+    auto oracle = load_instance();
+    if (!oracle.ok()) return Fail(oracle.status().ToString());
+    workers.push_back(std::move(oracle).value());
   }
-  std::unique_ptr<curb::ConstraintOracle> scene_oracle = load_instance();
-  if (!scene_oracle) return Fail(load_error);
+  auto scene_oracle = load_instance();
+  if (!scene_oracle.ok()) return Fail(scene_oracle.status().ToString());
   std::unique_ptr<curb::ConstraintOracle> inline_oracle;
   if (config.inline_max_compute_s > 0.0) {
-    inline_oracle = load_instance();
-    if (!inline_oracle) return Fail(load_error);
+    auto oracle = load_instance();
+    if (!oracle.ok()) return Fail(oracle.status().ToString());
+    inline_oracle = std::move(oracle).value();
   }
   const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
   LogInfo("curbd", "backend " + workers.front()->name() + " loaded and warmed up (" +
@@ -203,7 +200,7 @@ int main(int argc, char** argv) {
   options.oracle_thread_init = [config] { curb::daemon::PrepareBackendThread(config); };
   options.backend = config.backend;
   options.model = config.backend == "rule_based" ? "" : config.model_dir;
-  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle),
+  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value(),
                                              std::move(inline_oracle));
   if (!server.ok()) return Fail("cannot activate: " + server.status().ToString());
   LogInfo("curbd", "active on domain " + std::to_string(config.domain_id) + " (profile " +

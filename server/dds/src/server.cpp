@@ -169,6 +169,16 @@ struct DdsServer::Impl {
     }
   }
 
+  // The reply of either service, on that service's reply topic.
+  template <typename Response>
+  void Reply(Response& response, const rtps::SampleIdentity& request_id) {
+    if constexpr (std::is_same_v<Response, CheckResponse>) {
+      SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, response, request_id, "check_trajectories");
+    } else {
+      SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, response, request_id, "get_drivable_area");
+    }
+  }
+
   void Count(const Status& status) {
     if (status.ok()) {
       ++requests_ok;
@@ -232,7 +242,7 @@ struct DdsServer::Impl {
     if (!status.ok()) {
       LogInfo(kComponent, "check_trajectories " + req.request_id() + ": " + status.ToString());
     }
-    SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
+    Reply(resp, id);
   }
 
   // Answers a drivable-area request with `oracle` and `roads` (owned by the calling thread).
@@ -267,7 +277,7 @@ struct DdsServer::Impl {
                                status.ToString() + ", " + std::to_string(MillisSince(received)) + " ms on " + where);
     }
     if (!status.ok()) LogInfo(kComponent, "get_drivable_area " + req.request_id() + ": " + status.ToString());
-    SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
+    Reply(resp, id);
   }
 
   // Answers the request on this (the receiving) thread when its service is cheap (ComputeCost
@@ -298,7 +308,7 @@ struct DdsServer::Impl {
   // the last one waiting (TryAnswerInline); the ones with others behind them go to the workers,
   // so that a burst of requests is served in parallel.
   template <typename Request, typename Response>
-  void OnRequests(fdds::DataReader* reader, bool is_check) {
+  void OnRequests(fdds::DataReader* reader) {
     auto req = std::make_shared<Request>();
     fdds::SampleInfo info;
     if (reader->take_next_sample(req.get(), &info) != ReturnCode_t::RETCODE_OK) return;
@@ -306,7 +316,7 @@ struct DdsServer::Impl {
       auto next = std::make_shared<Request>();
       fdds::SampleInfo next_info;
       const bool more = reader->take_next_sample(next.get(), &next_info) == ReturnCode_t::RETCODE_OK;
-      Dispatch<Request, Response>(std::move(req), info, is_check, /*last=*/!more);
+      Dispatch<Request, Response>(std::move(req), info, /*last=*/!more);
       if (!more) return;
       req = std::move(next);
       info = next_info;
@@ -316,7 +326,7 @@ struct DdsServer::Impl {
   // Answers a handshake at once, a cheap last request inline, and queues the others (answering
   // RESOURCE_EXHAUSTED when the queue is full).
   template <typename Request, typename Response>
-  void Dispatch(std::shared_ptr<Request> req, const fdds::SampleInfo& info, bool is_check, bool last) {
+  void Dispatch(std::shared_ptr<Request> req, const fdds::SampleInfo& info, bool last) {
     if (!info.valid_data) return;
     const rtps::SampleIdentity id = info.sample_identity;
     if (req->deadline().sec() == 0 && req->deadline().nanosec() == 1) {
@@ -325,11 +335,7 @@ struct DdsServer::Impl {
       resp.request_id(req->request_id());
       msgs::ToWire(DeadlineExceededError("curbd: handshake"), &resp.status());
       if (LogEnabled(LogLevel::kDebug)) LogDebug(kComponent, "handshake from " + GuidText(id.writer_guid()));
-      if (is_check) {
-        SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
-      } else {
-        SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
-      }
+      Reply(resp, id);
       return;
     }
     const auto received = Clock::now();
@@ -352,13 +358,10 @@ struct DdsServer::Impl {
       const Status status = ResourceExhaustedError("curbd: the request queue is full (" +
                                                    std::to_string(pool->capacity()) + " waiting)");
       msgs::ToWire(status, &resp.status());
-      LogWarning(kComponent, std::string(is_check ? "check_trajectories " : "get_drivable_area ") +
+      LogWarning(kComponent, std::string(std::is_same_v<Request, CheckRequest> ? "check_trajectories "
+                                                                                : "get_drivable_area ") +
                                  req->request_id() + ": " + status.ToString());
-      if (is_check) {
-        SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, resp, id, "check_trajectories");
-      } else {
-        SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, resp, id, "get_drivable_area");
-      }
+      Reply(resp, id);
     }
   }
 
@@ -498,9 +501,9 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   Impl* impl = &s;
   s.scene_listener = std::make_unique<ReaderListener>([impl](fdds::DataReader* r) { impl->OnScenes(r); });
   s.check_listener = std::make_unique<ReaderListener>(
-      [impl](fdds::DataReader* r) { impl->OnRequests<CheckRequest, CheckResponse>(r, true); });
+      [impl](fdds::DataReader* r) { impl->OnRequests<CheckRequest, CheckResponse>(r); });
   s.area_listener = std::make_unique<ReaderListener>(
-      [impl](fdds::DataReader* r) { impl->OnRequests<AreaRequest, AreaResponse>(r, false); });
+      [impl](fdds::DataReader* r) { impl->OnRequests<AreaRequest, AreaResponse>(r); });
   s.scene_thread = std::thread([impl] {
     if (impl->options.oracle_thread_init) impl->options.oracle_thread_init();
     impl->SceneLoop();
