@@ -98,6 +98,9 @@ int RunEval(const std::vector<std::string>& argv) {
               learning::EvalMarkdown(*report).c_str());
   std::printf("\nvalid starts only (%d demonstrations start off the road, %d in a collision, in the log itself):\n\n%s",
               report->start_off_road, report->start_collision, learning::EvalValidStartMarkdown(*report).c_str());
+  std::printf("\nconsistent demonstrations only (valid starts whose logged future is clean as well: of the valid "
+              "starts, %d logged futures leave the road, %d collide, by the data's noise):\n\n%s",
+              report->future_off_road, report->future_collision, learning::EvalConsistentMarkdown(*report).c_str());
   std::ofstream f(*json);
   f << learning::EvalJson(*report);
   if (!f) {

@@ -10,7 +10,9 @@
 //     service overhead, what the service adds to its backend's computation:
 //       service_overhead_i = round_trip_i - compute_time_s_i  (the reply's backend time, measured
 //       by curbd around the oracle call alone: transport, conversions and dispatch remain);
-//     its ratio to the raw ping-pong (p50 / p50 and p99 / p99), the target's measure. As a
+//     its ratio (p50 / p50 and p99 / p99) to the raw ping-pong through an echo that runs the
+//     same backend on the same scene before replying (minus the echo's compute time), the
+//     target's measure; the curbd and echo requests alternate one by one in the same loop. As a
 //     cross-check, each request is paired with the same oracle computation in this process (same
 //     scene and candidates, the backend built by curb::daemon::MakeBackend as curbd builds it, one
 //     thread, road model prebuilt; all requests in-process first, then through curbd): the paired difference
@@ -291,68 +293,106 @@ pid_t StartEcho(const char* self, int domain, const std::string& backend = "", c
   return echo;
 }
 
-// n round trips (after 20 warm-up ones) through `echo`; each sample is the round trip minus the
-// reply's compute_time_s (0 from the instant echo): the transport's share. Stops the echo.
-RawResult RawPingPong(pid_t echo, int domain, const std::vector<CheckRequest>& requests, int n) {
-  RawResult result;
-  std::mutex mu;
-  std::condition_variable cv;
-  int received = 0;
-  double last_compute_ms = 0.0;
-  ListenerFn pong([&](fdds::DataReader* r) {
+// A ping-pong client of one echo process: its own participant, the request writer and the
+// reply reader, on the echo's domain.
+class RawPinger {
+ public:
+  // Connects and sends round trips until the first reply comes back (both directions
+  // discovered, at most 400 tries of 200 ms), then `warm_up` more.
+  static curb::Result<std::unique_ptr<RawPinger>> Connect(int domain, const std::vector<CheckRequest>& requests,
+                                                          int warm_up) {
+    std::unique_ptr<RawPinger> p(new RawPinger());
+    CURB_ASSIGN_OR_RETURN(p->participant_, curb::msgs::Participant::Create(RawParticipantOptions(domain, "bench_ping")));
+    auto writer = p->participant_->CreateWriter(curb::msgs::Endpoint::kCheckRequest);
+    auto reader = p->participant_->CreateReader(curb::msgs::Endpoint::kCheckReply, &p->pong_);
+    if (!writer.ok() || !reader.ok()) return curb::InternalError("raw ping-pong: cannot create the endpoints");
+    p->writer_ = *writer;
+    p->reader_ = *reader;
+    bool discovered = false;
+    for (int i = 0; i < 400 && !discovered; ++i) discovered = p->RoundTripMs(requests[0], 200ms).ok();
+    if (!discovered) return curb::UnavailableError("raw ping-pong: no reply from the echo on domain " +
+                                                   std::to_string(domain));
+    for (int i = 0; i < warm_up; ++i) {
+      CURB_RETURN_IF_ERROR(p->RoundTripMs(requests[static_cast<size_t>(i) % requests.size()]).status());
+    }
+    return p;
+  }
+
+  ~RawPinger() {
+    if (reader_) participant_->Delete(reader_);
+  }
+
+  // One round trip of `req`: its wall time minus the reply's compute_time_s (0 from the instant
+  // echo), the transport's share. DEADLINE_EXCEEDED when no reply comes within `timeout` (a
+  // late reply then does not count for the next round trip).
+  curb::Result<double> RoundTripMs(const CheckRequest& req, Clock::duration timeout = 2s) {
+    int target;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      target = received_ + 1;
+    }
+    const auto t0 = Clock::now();
+    rtps::WriteParams wp;
+    writer_->write(const_cast<CheckRequest*>(&req), wp);
+    std::unique_lock<std::mutex> lock(mu_);
+    if (!cv_.wait_for(lock, timeout, [&] { return received_ >= target; })) {
+      received_ = target;
+      return curb::DeadlineExceededError("raw ping-pong: no reply");
+    }
+    return Ms(Clock::now() - t0) - last_compute_ms_;
+  }
+
+ private:
+  RawPinger() = default;
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  int received_ = 0;
+  double last_compute_ms_ = 0.0;
+  ListenerFn pong_{[this](fdds::DataReader* r) {
     CheckResponse resp;
     fdds::SampleInfo info;
     while (r->take_next_sample(&resp, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      std::lock_guard<std::mutex> lock(mu);
-      ++received;
-      last_compute_ms = resp.compute_time_s() * 1e3;
-      cv.notify_all();
+      std::lock_guard<std::mutex> lock(mu_);
+      ++received_;
+      last_compute_ms_ = resp.compute_time_s() * 1e3;
+      cv_.notify_all();
     }
-  });
-  {
-    auto participant = curb::msgs::Participant::Create(RawParticipantOptions(domain, "bench_ping"));
-    if (!participant.ok()) {
-      result.error = participant.status().ToString();
-    } else {
-      auto writer = (*participant)->CreateWriter(curb::msgs::Endpoint::kCheckRequest);
-      auto reader = (*participant)->CreateReader(curb::msgs::Endpoint::kCheckReply, &pong);
-      if (!writer.ok() || !reader.ok()) {
-        result.error = "raw ping-pong: cannot create the endpoints";
-      } else {
-        // Until a reply comes back (both directions discovered), then 20 warm-up round trips.
-        std::vector<double> ms;
-        int answered = 0, lost = 0;
-        for (int i = 0; answered < n + 20 && i < n + 400; ++i) {
-          CheckRequest& req = const_cast<CheckRequest&>(requests[static_cast<size_t>(i) % requests.size()]);
-          int target;
-          {
-            std::lock_guard<std::mutex> lock(mu);
-            target = received + 1;
-          }
-          const auto t0 = Clock::now();
-          rtps::WriteParams wp;
-          (*writer)->write(&req, wp);
-          std::unique_lock<std::mutex> lock(mu);
-          if (!cv.wait_for(lock, answered == 0 ? 200ms : 2s, [&] { return received >= target; })) {
-            if (answered > 0) ++lost;
-            received = target;  // a late reply must not satisfy the next wait
-            continue;
-          }
-          if (answered++ >= 20) ms.push_back(Ms(Clock::now() - t0) - last_compute_ms);
-        }
-        if (lost > 0 || answered < n + 20) {
-          result.error = "raw ping-pong: " + std::to_string(lost) + " replies lost, " + std::to_string(answered) +
-                         " answered";
-        }
-        result.rtt = Summarise(ms);
-        (*participant)->Delete(*reader);
-      }
-    }
-  }
+  }};
+  std::unique_ptr<curb::msgs::Participant> participant_;
+  fdds::DataWriter* writer_ = nullptr;
+  fdds::DataReader* reader_ = nullptr;
+};
+
+// Stops an echo process.
+void StopEcho(pid_t echo) {
   kill(echo, SIGTERM);
   int status = 0;
   waitpid(echo, &status, 0);
+}
+
+// n round trips (after 20 warm-up ones) through `echo` (RawPinger::RoundTripMs). Stops the echo.
+RawResult RawPingPong(pid_t echo, int domain, const std::vector<CheckRequest>& requests, int n) {
+  RawResult result;
+  {
+    auto pinger = RawPinger::Connect(domain, requests, 20);
+    std::vector<double> ms;
+    if (!pinger.ok()) {
+      result.error = pinger.status().ToString();
+    } else {
+      for (int i = 0; i < n && result.error.empty(); ++i) {
+        auto rtt = (*pinger)->RoundTripMs(requests[static_cast<size_t>(i) % requests.size()]);
+        if (rtt.ok()) {
+          ms.push_back(*rtt);
+        } else {
+          result.error = rtt.status().ToString();
+        }
+      }
+    }
+    result.rtt = Summarise(ms);
+  }
+  StopEcho(echo);
   return result;
 }
 
@@ -470,8 +510,9 @@ curb::Result<std::unique_ptr<curb::ConstraintOracle>> InProcessBackend(const std
   return oracle;
 }
 
-BackendResult RunBackend(const std::string& backend, const std::string& model_dir, int domain,
-                         const std::vector<curb::testing::SceneCase>& cases, int requests) {
+BackendResult RunBackend(const char* self, const std::string& backend, const std::string& model_dir, int domain,
+                         int echo_domain, const std::vector<curb::testing::SceneCase>& cases,
+                         const std::vector<CheckRequest>& wire_requests, int requests) {
   BackendResult r;
   r.backend = backend;
   auto oracle = InProcessBackend(backend, model_dir);
@@ -509,10 +550,11 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
   }
 
   // 1. check round trip, paired with the in-process computation of the same request: all
-  // requests in-process first, then the same requests through curbd back to back, as the raw
-  // ping-pongs send theirs (blocks with in-process pauses between them would let curbd's cores
-  // fall asleep before each block's first request, which the raw ping-pongs never see).
-  // `requests` pairs after 3 warm-up requests.
+  // requests in-process first (in-process computations between the requests would let the
+  // cores fall asleep before each request, which the ping-pongs never see), then the same
+  // requests through curbd and through the backend echo, interleaved one by one (which of the
+  // two goes first alternates): both see the same host, so that drift of the host's speed
+  // during the run does not enter the ratio. `requests` pairs after 3 warm-up requests.
   const int total = requests + 3;
   std::vector<double> rtt, inproc, overhead, model, queue, service;
   std::vector<double> local_ms;
@@ -528,13 +570,30 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
     }
     local_verdicts.push_back(std::move(local).value());
   }
+  // The baseline: an echo process running this backend, up at the same time as curbd.
+  const pid_t echo = StartEcho(self, echo_domain, backend, model_dir);
+  auto pinger = RawPinger::Connect(echo_domain, wire_requests, 20);
+  if (!pinger.ok()) {
+    StopEcho(echo);
+    r.error = "backend echo: " + pinger.status().ToString();
+    return r;
+  }
+
+  std::vector<double> raw_ms;
   for (int i = 0; i < total; ++i) {
     const size_t k = static_cast<size_t>(i) % cases.size();
+    curb::Result<double> raw = 0.0;
+    if (i % 2 == 1) raw = (*pinger)->RoundTripMs(wire_requests[k]);
     const auto t1 = Clock::now();
     auto reply = (*client)->Check(cases[k].scene, sliced[k], 5s);
     const double ms = Ms(Clock::now() - t1);
+    if (i % 2 == 0) raw = (*pinger)->RoundTripMs(wire_requests[k]);
     if (!reply.ok()) {
       r.error = "check: " + reply.status().ToString();
+      break;
+    }
+    if (!raw.ok()) {
+      r.raw_matched.error = raw.status().ToString();
       break;
     }
     const auto& local = local_verdicts[static_cast<size_t>(i)];
@@ -546,6 +605,7 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
       }
     }
     if (i < 3) continue;  // warm-up
+    raw_ms.push_back(*raw);
     rtt.push_back(ms);
     inproc.push_back(local_ms[static_cast<size_t>(i)]);
     overhead.push_back(ms - inproc.back());
@@ -559,6 +619,9 @@ BackendResult RunBackend(const std::string& backend, const std::string& model_di
   r.check_model = Summarise(model);
   r.check_queue = Summarise(queue);
   r.service_overhead = Summarise(service);
+  r.raw_matched.rtt = Summarise(raw_ms);
+  pinger->reset();
+  StopEcho(echo);
   if (r.verdict_mismatches > 0 && r.error.empty()) {
     r.error = std::to_string(r.verdict_mismatches) + " requests with verdicts different from in-process";
   }
@@ -772,12 +835,8 @@ int main(int argc, char** argv) {
   }
   std::vector<BackendResult> results;
   for (size_t i = 0; i < backends.size(); ++i) {
-    results.push_back(RunBackend(backends[i], model_dir, domain + 1 + static_cast<int>(i), *cases, requests));
-    BackendResult& r = results.back();
-    if (r.check.n > 0) {
-      const int d = domain + 10 + static_cast<int>(i);
-      r.raw_matched = RawPingPong(StartEcho(argv[0], d, backends[i], model_dir), d, wire_requests, requests);
-    }
+    results.push_back(RunBackend(argv[0], backends[i], model_dir, domain + 1 + static_cast<int>(i),
+                                 domain + 10 + static_cast<int>(i), *cases, wire_requests, requests));
   }
   const std::string load_end = LoadAverage();
 

@@ -73,6 +73,7 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   EvalReport report;
   std::vector<MetricsAccumulator> acc(oracles.size() + 1);
   std::vector<MetricsAccumulator> acc_valid(oracles.size() + 1);
+  std::vector<MetricsAccumulator> acc_consistent(oracles.size() + 1);
   std::vector<double> seconds(oracles.size() + 1, 0.0);
   const auto start = Clock::now();
   int total = 0;
@@ -120,6 +121,11 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
       report.start_off_road += start_off_road ? 1 : 0;
       report.start_collision += start_collision ? 1 : 0;
       const bool valid_start = !start_off_road && !start_collision;
+      if (valid_start) {
+        report.future_off_road += human.off_road ? 1 : 0;
+        report.future_collision += human.collision ? 1 : 0;
+      }
+      const bool consistent = valid_start && !human.off_road && !human.collision;
       const auto write_row = [&](const std::string& method, const TrajectoryOutcome* o, const PlanResult* plan) {
         if (!details.is_open()) return;
         double latest_violation_s = -1.0;  // latest first violation among the candidates
@@ -140,6 +146,7 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
         if (!plan.has_solution) {
           acc[m].AddNoSolution();
           if (valid_start) acc_valid[m].AddNoSolution();
+          if (consistent) acc_consistent[m].AddNoSolution();
           write_row(oracles[m].first, nullptr, &plan);
           continue;
         }
@@ -148,11 +155,13 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
         auto errors = ComputeDisplacementErrors(tr, demo.expert);
         acc[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
         if (valid_start) acc_valid[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
+        if (consistent) acc_consistent[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
         write_row(oracles[m].first, &outcome, &plan);
       }
       auto errors = ComputeDisplacementErrors(demo.expert, demo.expert);
       acc.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
       if (valid_start) acc_valid.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
+      if (consistent) acc_consistent.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
       write_row("human", &human, nullptr);
       ++total;
       if (total % 200 == 0) {
@@ -166,9 +175,11 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   for (std::size_t m = 0; m < oracles.size(); ++m) {
     report.methods.push_back({oracles[m].first, acc[m].Summary(), seconds[m]});
     report.methods_valid_start.push_back({oracles[m].first, acc_valid[m].Summary(), seconds[m]});
+    report.methods_consistent.push_back({oracles[m].first, acc_consistent[m].Summary(), seconds[m]});
   }
   report.methods.push_back({"human", acc.back().Summary(), 0.0});
   report.methods_valid_start.push_back({"human", acc_valid.back().Summary(), 0.0});
+  report.methods_consistent.push_back({"human", acc_consistent.back().Summary(), 0.0});
   return report;
 }
 
@@ -244,11 +255,15 @@ std::string EvalMarkdown(const EvalReport& report) { return MethodsMarkdown(repo
 
 std::string EvalValidStartMarkdown(const EvalReport& report) { return MethodsMarkdown(report.methods_valid_start); }
 
+std::string EvalConsistentMarkdown(const EvalReport& report) { return MethodsMarkdown(report.methods_consistent); }
+
 std::string EvalJson(const EvalReport& report) {
   std::ostringstream os;
   os << "{\"methods\": " << MethodsJson(report.methods) << ", \"valid_start\": {\"start_off_road\": "
      << report.start_off_road << ", \"start_collision\": " << report.start_collision
-     << ", \"methods\": " << MethodsJson(report.methods_valid_start) << "}}\n";
+     << ", \"methods\": " << MethodsJson(report.methods_valid_start) << "}, \"consistent\": {\"future_off_road\": "
+     << report.future_off_road << ", \"future_collision\": " << report.future_collision
+     << ", \"methods\": " << MethodsJson(report.methods_consistent) << "}}\n";
   return os.str();
 }
 

@@ -61,7 +61,27 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
     EXPECT_LT(Find(report->methods_valid_start, name)->summary.collision_pct, unconstrained->summary.collision_pct)
         << name;
   }
+  // The consistent demonstrations: the valid starts minus those whose logged future collides
+  // or leaves the road; the human row is clean there by construction, the same n for all.
+  const auto* human_valid = Find(report->methods_valid_start, "human");
+  const auto* human_consistent = Find(report->methods_consistent, "human");
+  ASSERT_NE(human_consistent, nullptr);
+  EXPECT_EQ(human_valid->summary.num_off_road, report->future_off_road);
+  EXPECT_EQ(human_valid->summary.num_collisions, report->future_collision);
+  EXPECT_GT(report->future_off_road, 0);  // lane-1 vehicles of window 05 brush the left edge
+  EXPECT_GE(human_consistent->summary.n,
+            human_valid->summary.n - report->future_off_road - report->future_collision);
+  EXPECT_LE(human_consistent->summary.n, human_valid->summary.n - report->future_off_road);
+  EXPECT_EQ(human_consistent->summary.num_off_road + human_consistent->summary.num_collisions, 0);
+  for (const char* name : {"learned", "learned_dense", "rule_based", "unconstrained", "hindsight"}) {
+    const auto* consistent = Find(report->methods_consistent, name);
+    ASSERT_NE(consistent, nullptr) << name;
+    EXPECT_EQ(consistent->summary.n, human_consistent->summary.n) << name;
+  }
   const std::string json = learning::EvalJson(*report);
+  EXPECT_NE(json.find("\"consistent\": {\"future_off_road\": " + std::to_string(report->future_off_road)),
+            std::string::npos)
+      << json;
   EXPECT_NE(json.find("{\"methods\": {\"learned\": {\"collision_pct\": "), std::string::npos) << json;
   EXPECT_NE(json.find("\"valid_start\": {\"start_off_road\": " + std::to_string(report->start_off_road)),
             std::string::npos)

@@ -65,6 +65,15 @@ struct EvalReport {
   std::vector<MethodResult> methods_valid_start;
   int start_off_road = 0;             ///< Demonstrations whose logged start leaves the road.
   int start_collision = 0;            ///< ... whose logged start overlaps another vehicle.
+  /// The same methods over the consistent demonstrations: valid starts whose logged future
+  /// (the human's own trajectory, which did not crash and did not leave the road) is also
+  /// clean under the metrics. Where the log says the human collided or left the road after
+  /// t = 0, the boxes, positions or road edges of the data are wrong there (NGSIM noise, road
+  /// edges without shoulders or ramps), and the metrics judge the data, not the method. The
+  /// subset depends on the data alone, never on a method's outcome.
+  std::vector<MethodResult> methods_consistent;
+  int future_off_road = 0;            ///< Valid starts whose logged future leaves the road.
+  int future_collision = 0;           ///< Valid starts whose logged future overlaps another vehicle.
   std::vector<std::string> windows;
   int demonstrations = 0;
   int skipped = 0;                    ///< Demonstrations the planner could not set up (no lanes ...).
@@ -85,8 +94,11 @@ std::string EvalMarkdown(const EvalReport& report);
 
 /// The table of the valid-start demonstrations (see EvalReport::methods_valid_start).
 std::string EvalValidStartMarkdown(const EvalReport& report);
+/// The table of the consistent demonstrations (see EvalReport::methods_consistent).
+std::string EvalConsistentMarkdown(const EvalReport& report);
 /// {"methods": {"<name>": {"collision_pct":..,"offroad_pct":..,"no_solution_pct":..,"ade_m":..,"fde_m":..,"n":..}},
-///  "valid_start": {"start_off_road": .., "start_collision": .., "methods": {same per method}}}
+///  "valid_start": {"start_off_road": .., "start_collision": .., "methods": {same per method}},
+///  "consistent": {"future_off_road": .., "future_collision": .., "methods": {same per method}}}
 std::string EvalJson(const EvalReport& report);
 
 }  // namespace curb::learning
