@@ -59,9 +59,6 @@ constraint:
   label_tolerance: 0.2
   obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
   label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
-  # beyond the paper: only the expert pairs whose logged pose is on the road and overlaps no
-  # other are labelled free for g and the dense model (NGSIM boxes over the edge); docs/learning.md
-  clean_expert_labels: true
   expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
   # beyond the paper: in a scene the density model finds rare as a whole (the expert pair scores
   # above p_th), a planner pair is constrained only when its score is (1 + margin) x the

@@ -67,30 +67,6 @@ void SeedAll(int seed, int phase, int step, std::mt19937_64& rng) {
   rng.seed(s);
 }
 
-// The expert pairs whose logged pose at their slice neither overlaps another vehicle nor
-// leaves the road (EvaluateOutcome of that one logged point; a slice without a logged point,
-// or whose evaluation fails, counts as not clean).
-std::vector<LabelledPair> CleanExpertPairs(const DemoStore& store, const std::vector<LabelledPair>& experts,
-                                           double slice_dt_s, const MetricsConfig& metrics) {
-  std::vector<LabelledPair> kept;
-  for (const LabelledPair& p : experts) {
-    const auto d = static_cast<std::size_t>(p.demo);
-    const Demonstration& demo = store.demos[d];
-    const double t = p.slice * slice_dt_s;
-    bool clean = false;
-    for (const TrajectoryPoint& pt : demo.expert.points) {
-      if (std::abs(pt.t_s - t) > 1e-6) continue;
-      Trajectory single;
-      single.points.push_back(pt);
-      auto o = EvaluateOutcome(single, demo.scene, store.road(d), metrics);
-      clean = o.ok() && !o->collision && !o->off_road;
-      break;
-    }
-    if (clean) kept.push_back(p);
-  }
-  return kept;
-}
-
 // Phases of the pipeline, in order.
 enum Phase : int { kPhaseVae = 0, kPhaseConstraint = 1, kPhaseDense = 2, kPhaseDone = 3 };
 
@@ -192,9 +168,6 @@ class Pipeline {
   std::vector<std::string> train_windows_, val_windows_;
   std::vector<int> train_demos_, val_demos_;
   std::vector<LabelledPair> train_experts_, val_experts_;
-  // The training expert pairs g and the dense model learn as free (all of train_experts_, or
-  // the clean ones with constraint.clean_expert_labels).
-  std::vector<LabelledPair> free_experts_;
   std::vector<LabelledPair> constrained_;
   std::vector<LabelledPair> planner_free_;  // beyond the paper: ordinary-density planner pairs, free
   // Beyond the paper: rare-scene planner pairs constrained for the dense model only
@@ -605,10 +578,10 @@ Status Pipeline::RunAlgorithm1() {
     const int half = gc.batch_size / 2;
     const int half_planner_free =
         planner_free_.empty() ? 0 : static_cast<int>(std::lround(half * gc.planner_free_share));
-    std::uniform_int_distribution<std::size_t> pick_expert(0, free_experts_.size() - 1);
+    std::uniform_int_distribution<std::size_t> pick_expert(0, train_experts_.size() - 1);
     for (int s = 0; s < gc.steps_per_iteration; ++s) {
       std::vector<LabelledPair> eb, cb, fb;
-      for (int i = 0; i < half - half_planner_free; ++i) eb.push_back(free_experts_[pick_expert(rng)]);
+      for (int i = 0; i < half - half_planner_free; ++i) eb.push_back(train_experts_[pick_expert(rng)]);
       if (half_planner_free > 0) {
         std::uniform_int_distribution<std::size_t> pick(0, planner_free_.size() - 1);
         for (int i = 0; i < half_planner_free; ++i) fb.push_back(planner_free_[pick(rng)]);
@@ -640,7 +613,7 @@ Status Pipeline::RunAlgorithm1() {
             "%.2f m | labels +%d constrained (total %zu constrained, %zu expert free) | g: cls %.4f rec %.4f kl %.4f, "
             "expert free %.1f%%, constrained caught %.1f%% | %s, ETA (max iterations) %s",
             it + 1, gc.max_iterations, sum.n, plan_s, sum.no_solution_pct, sum.collision_pct, sum.offroad_pct,
-            sum.ade_m, added, constrained_.size(), free_experts_.size(), cls / steps, rec / steps, kl / steps,
+            sum.ade_m, added, constrained_.size(), train_experts_.size(), cls / steps, rec / steps, kl / steps,
             100 * free_rate / steps, 100 * caught / steps, Hms(Seconds(it_start)).c_str(), Hms(eta).c_str()));
     const std::vector<double> rates = {sum.no_solution_pct, sum.collision_pct, sum.offroad_pct};
     bool converged = false;
@@ -680,7 +653,7 @@ Status Pipeline::TrainDense() {
       return DataLossError(CheckpointDir() + "/optimizer.pt: " + e.what_without_backtrace());
     }
   }
-  std::vector<LabelledPair> samples = free_experts_;
+  std::vector<LabelledPair> samples = train_experts_;
   samples.insert(samples.end(), constrained_.begin(), constrained_.end());
   samples.insert(samples.end(), dense_only_constrained_.begin(), dense_only_constrained_.end());
   const int n = static_cast<int>(samples.size());
@@ -689,7 +662,7 @@ Status Pipeline::TrainDense() {
   for (const auto& p : dense->parameters()) parameters += p.numel();
   Log(Fmt("[dense] %d samples (%zu free, %zu constrained, %zu of them for the dense model only), %d epochs x %d "
           "steps; %d velocity bins (vs %zu from %g to %g m/s, vd %zu from %g to %g m/s), %ld parameters",
-          n, free_experts_.size(), constrained_.size() + dense_only_constrained_.size(),
+          n, train_experts_.size(), constrained_.size() + dense_only_constrained_.size(),
           dense_only_constrained_.size(), dc.epochs, steps, dc.arch.num_bins(),
           dc.arch.vs_bins_mps.size(), dc.arch.vs_bins_mps.front(), dc.arch.vs_bins_mps.back(),
           dc.arch.vd_bins_mps.size(), dc.arch.vd_bins_mps.front(), dc.arch.vd_bins_mps.back(), parameters));
@@ -917,14 +890,6 @@ Result<TrainSummary> Pipeline::Run() {
   }
   train_experts_ = ExpertPairs(store_, train_demos_);
   val_experts_ = ExpertPairs(store_, val_demos_);
-  free_experts_ = train_experts_;
-  if (cfg_.constraint.clean_expert_labels) {
-    free_experts_ = CleanExpertPairs(store_, train_experts_, cfg_.grid.slice_dt_s, cfg_.planner.metrics);
-    Log(Fmt("[data] beyond the paper: %zu of %zu training expert pairs are clean (no overlap, on the road) and "
-            "labelled free for g and the dense model; the density model learns from all",
-            free_experts_.size(), train_experts_.size()));
-    if (free_experts_.empty()) return InvalidArgumentError("constraint.clean_expert_labels: no clean expert pair");
-  }
   std::string tw, vw;
   for (const auto& w : train_windows_) tw += " " + w;
   for (const auto& w : val_windows_) vw += " " + w;

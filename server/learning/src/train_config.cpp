@@ -48,7 +48,6 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("label_tolerance", c.constraint.label_tolerance, 0.0, 1000.0);
     g.Get("obvious_per_demo", c.constraint.obvious_per_demo, 0, 100);
     g.Get("label_metric_violations", c.constraint.label_metric_violations);
-    g.Get("clean_expert_labels", c.constraint.clean_expert_labels);
     g.Get("planner_free_share", c.constraint.planner_free_share, 0.0, 0.9);
     g.Get("expert_relative_margin", c.constraint.expert_relative_margin, 0.0, 10.0);
     g.Get("dense_learns_rare_scene_pairs", c.constraint.dense_learns_rare_scene_pairs);

@@ -66,12 +66,6 @@ struct ConstraintTrainConfig {
   /// Beyond the paper: planner pairs that collide with a logged vehicle or leave the road
   /// (EvaluateOutcome at that slice) are labelled constrained whatever their density.
   bool label_metric_violations = true;
-  /// Beyond the paper: the expert pairs that g and the dense model learn as free are only
-  /// those whose logged pose at that slice neither overlaps another vehicle nor leaves the
-  /// road (EvaluateOutcome at that slice). NGSIM's noisy boxes put ~6 % of the logged futures
-  /// of lane-1 vehicles over the road edge; labelled free, they teach "a box over the edge is
-  /// free". The density model still learns from every expert pair. false = all (the paper).
-  bool clean_expert_labels = false;
   /// Beyond the paper: planner pairs of ordinary density (p >= p_th) from planned
   /// trajectories that neither collide nor leave the road are labelled free, and this share
   /// of every batch's free half is drawn from them (the rest from the experts). Without them
