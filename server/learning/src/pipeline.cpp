@@ -70,6 +70,10 @@ void SeedAll(int seed, int phase, int step, std::mt19937_64& rng) {
 // Phases of the pipeline, in order.
 enum Phase : int { kPhaseVae = 0, kPhaseConstraint = 1, kPhaseDense = 2, kPhaseDone = 3 };
 
+// OUT/checkpoint/ holds state.yaml and the numbered directory it names (`files`) with the
+// weights, the optimizer and the labels of the same checkpoint. A save writes a new numbered
+// directory, then replaces state.yaml (rename), then removes the other numbered directories:
+// a process killed at any moment leaves a state.yaml whose files are complete and its own.
 struct Checkpoint {
   int phase = kPhaseVae;
   int step = 0;  // next epoch (VAE, dense) or iteration (Algorithm 1) to run
@@ -78,9 +82,16 @@ struct Checkpoint {
   std::vector<double> last_rates;  // Algorithm 1: no-solution, collision, off-road % of the last iteration
   std::string config_hash;
   std::string data_fingerprint;
+  std::string files;  // the numbered directory of this checkpoint's files
 };
 
-void WriteLabels(const std::string& path, const std::vector<LabelledPair>& labels) {
+// A numbered checkpoint directory's name: 6 to 12 digits.
+bool IsFilesName(const std::string& name) {
+  return name.size() >= 6 && name.size() <= 12 &&
+         std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+Status WriteLabels(const std::string& path, const std::vector<LabelledPair>& labels) {
   std::ofstream f(path, std::ios::binary);
   const char magic[8] = {'C', 'U', 'R', 'B', 'L', 'B', 'L', '1'};
   f.write(magic, 8);
@@ -96,6 +107,9 @@ void WriteLabels(const std::string& path, const std::vector<LabelledPair>& label
                          p.ego.width_m};
     f.write(reinterpret_cast<const char*>(d), sizeof(d));
   }
+  f.close();
+  if (!f) return DataLossError(path + ": cannot write checkpoint labels");
+  return Status::Ok();
 }
 
 Result<std::vector<LabelledPair>> ReadLabels(const std::string& path, std::size_t num_demos) {
@@ -153,6 +167,7 @@ class Pipeline {
   std::string CheckpointDir() const { return (fs::path(opt_.out_dir) / "checkpoint").string(); }
   Status SaveCheckpoint(torch::optim::Optimizer* optimizer);
   Result<bool> LoadCheckpoint();
+  Status ResumeOptimizer(int phase);
   Result<torch::Tensor> Batch(std::span<const LabelledPair> pairs);
   Status TrainVae();
   Status CalibrateDensity();
@@ -176,6 +191,7 @@ class Pipeline {
   std::unique_ptr<grid::GridEncoder> encoder_;
   std::shared_ptr<model::LearnedModel> model_;
   Checkpoint ck_;
+  int checkpoints_written_ = 0;  // by this run (TrainOptions::stop_after_checkpoints)
   std::string log_lines_;
   std::vector<float> buffer_;
   std::unique_ptr<torch::optim::Adam> optimizer_;
@@ -195,67 +211,129 @@ Status Pipeline::SaveCheckpoint(torch::optim::Optimizer* optimizer) {
   const fs::path dir = CheckpointDir();
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) return DataLossError(dir.string() + ": cannot create checkpoint directory");
-  CURB_RETURN_IF_ERROR(model::SaveModule(*model_->density, (dir / "vae.pt").string()));
-  CURB_RETURN_IF_ERROR(model::SaveModule(*model_->constraint, (dir / "g.pt").string()));
-  CURB_RETURN_IF_ERROR(model::SaveModule(*model_->dense, (dir / "dense.pt").string()));
+  if (ec) return DataLossError(dir.string() + ": cannot create checkpoint directory: " + ec.message());
+  // A directory no state.yaml names: one past every numbered directory present.
+  long long next = 1;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (IsFilesName(name)) next = std::max(next, std::stoll(name) + 1);
+  }
+  if (ec) return DataLossError(dir.string() + ": cannot list checkpoint directory: " + ec.message());
+  const std::string files_name = Fmt("%06lld", next);
+  const fs::path files = dir / files_name;
+  fs::create_directories(files, ec);
+  if (ec) return DataLossError(files.string() + ": cannot create checkpoint directory: " + ec.message());
+  CURB_RETURN_IF_ERROR(model::SaveModule(*model_->density, (files / "vae.pt").string()));
+  CURB_RETURN_IF_ERROR(model::SaveModule(*model_->constraint, (files / "g.pt").string()));
+  CURB_RETURN_IF_ERROR(model::SaveModule(*model_->dense, (files / "dense.pt").string()));
   if (optimizer) {
     try {
-      torch::save(*optimizer, (dir / "optimizer.pt").string());
+      torch::save(*optimizer, (files / "optimizer.pt").string());
     } catch (const c10::Error& e) {
-      return DataLossError((dir / "optimizer.pt").string() + ": " + e.what_without_backtrace());
+      return DataLossError((files / "optimizer.pt").string() + ": " + e.what_without_backtrace());
     }
-  } else {
-    fs::remove(dir / "optimizer.pt", ec);
   }
   std::vector<LabelledPair> labels = constrained_;
   labels.insert(labels.end(), planner_free_.begin(), planner_free_.end());
   labels.insert(labels.end(), dense_only_constrained_.begin(), dense_only_constrained_.end());
-  WriteLabels((dir / "labels.bin").string(), labels);
+  CURB_RETURN_IF_ERROR(WriteLabels((files / "labels.bin").string(), labels));
+  ck_.files = files_name;
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap << YAML::Key << "phase" << YAML::Value << ck_.phase << YAML::Key << "step" << YAML::Value
-      << ck_.step << YAML::Key << "ood_threshold" << YAML::Value << ck_.ood_threshold << YAML::Key << "config_hash"
-      << YAML::Value << ck_.config_hash << YAML::Key << "data_fingerprint" << YAML::Value << ck_.data_fingerprint
-      << YAML::Key << "last_rates" << YAML::Value << YAML::Flow << ck_.last_rates << YAML::Key << "reports"
-      << YAML::Value << YAML::BeginMap;
+      << ck_.step << YAML::Key << "files" << YAML::Value << YAML::DoubleQuoted << ck_.files << YAML::Key
+      << "ood_threshold" << YAML::Value << ck_.ood_threshold << YAML::Key << "config_hash" << YAML::Value
+      << ck_.config_hash << YAML::Key << "data_fingerprint" << YAML::Value << ck_.data_fingerprint << YAML::Key
+      << "last_rates" << YAML::Value << YAML::Flow << ck_.last_rates << YAML::Key << "reports" << YAML::Value
+      << YAML::BeginMap;
   for (const auto& [k, v] : ck_.reports) out << YAML::Key << k << YAML::Value << v;
-  out << YAML::EndMap << YAML::Key << "log" << YAML::Value << YAML::Literal << log_lines_ << YAML::EndMap;
-  std::ofstream f(dir / "state.yaml.tmp");
-  f << out.c_str() << "\n";
-  f.close();
+  out << YAML::EndMap << YAML::Key << "log" << YAML::Value << YAML::Literal << log_lines_;
+  // Last: a state.yaml cut short (a truncated copy) lacks it.
+  out << YAML::Key << "complete" << YAML::Value << true << YAML::EndMap;
+  {
+    std::ofstream f(dir / "state.yaml.tmp");
+    f << out.c_str() << "\n";
+    f.close();
+    if (!f) return DataLossError((dir / "state.yaml.tmp").string() + ": cannot write checkpoint state");
+  }
   fs::rename(dir / "state.yaml.tmp", dir / "state.yaml", ec);
-  if (ec) return DataLossError((dir / "state.yaml").string() + ": cannot write checkpoint state");
+  if (ec) return DataLossError((dir / "state.yaml").string() + ": cannot write checkpoint state: " + ec.message());
+  // The previous checkpoint's files and those of a save killed halfway.
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (IsFilesName(name) && name != files_name) fs::remove_all(entry.path(), ec);
+  }
+  ++checkpoints_written_;
+  if (opt_.stop_after_checkpoints > 0 && checkpoints_written_ == opt_.stop_after_checkpoints) {
+    return Status(StatusCode::kCancelled,
+                  Fmt("%s: stopped after checkpoint %d of this run (phase %d, step %d) as "
+                      "TrainOptions::stop_after_checkpoints asked; rerun to resume",
+                      dir.string().c_str(), checkpoints_written_, ck_.phase, ck_.step));
+  }
   return Status::Ok();
 }
 
 Result<bool> Pipeline::LoadCheckpoint() {
   const fs::path dir = CheckpointDir();
-  if (!cfg_.checkpoints || !opt_.resume || !fs::exists(dir / "state.yaml")) return false;
+  const fs::path state = dir / "state.yaml";
+  if (!cfg_.checkpoints || !opt_.resume || !fs::exists(state)) return false;
+  const auto corrupt = [&](const std::string& why) {
+    return DataLossError(state.string() + ": corrupt checkpoint state: " + why + "; remove " + dir.string() +
+                         " or use --no-resume");
+  };
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(state.string());
+  } catch (const YAML::Exception& e) {
+    return corrupt(e.what());
+  }
+  const YAML::Node& n = root;
+  if (!n.IsMap()) return corrupt("not a YAML map");
+  if (!n["complete"] || !n["complete"].IsScalar() || n["complete"].Scalar() != "true") {
+    return corrupt("it does not end with `complete: true` (cut short, or written by an older curb train)");
+  }
   Checkpoint ck;
   std::string log;
+  std::string key;
   try {
-    const YAML::Node n = YAML::LoadFile((dir / "state.yaml").string());
-    ck.phase = n["phase"].as<int>();
-    ck.step = n["step"].as<int>();
-    ck.ood_threshold = n["ood_threshold"].as<double>();
-    ck.config_hash = n["config_hash"].as<std::string>();
-    ck.data_fingerprint = n["data_fingerprint"].as<std::string>();
-    ck.last_rates = n["last_rates"].as<std::vector<double>>();
-    for (const auto& kv : n["reports"]) ck.reports[kv.first.as<std::string>()] = kv.second.as<double>();
-    log = n["log"].as<std::string>();
+    const auto at = [&](const char* k) {
+      key = k;
+      if (!n[k]) throw YAML::Exception(YAML::Mark::null_mark(), "missing");
+      return n[k];
+    };
+    ck.phase = at("phase").as<int>();
+    ck.step = at("step").as<int>();
+    ck.files = at("files").as<std::string>();
+    ck.ood_threshold = at("ood_threshold").as<double>();
+    ck.config_hash = at("config_hash").as<std::string>();
+    ck.data_fingerprint = at("data_fingerprint").as<std::string>();
+    ck.last_rates = at("last_rates").as<std::vector<double>>();
+    const YAML::Node reports = at("reports");
+    if (!reports.IsMap()) throw YAML::Exception(YAML::Mark::null_mark(), "not a map");
+    for (const auto& kv : reports) ck.reports[kv.first.as<std::string>()] = kv.second.as<double>();
+    log = at("log").as<std::string>();
   } catch (const YAML::Exception& e) {
-    return DataLossError((dir / "state.yaml").string() + ": corrupt checkpoint state: " + e.what());
+    return corrupt("key " + key + ": " + e.what());
   }
   if (ck.config_hash != ck_.config_hash || ck.data_fingerprint != ck_.data_fingerprint) {
     return FailedPreconditionError(dir.string() +
                                    ": checkpoint was written with another config or other data; remove it or use "
                                    "another --out");
   }
-  CURB_RETURN_IF_ERROR(model::LoadModule(*model_->density, (dir / "vae.pt").string()));
-  CURB_RETURN_IF_ERROR(model::LoadModule(*model_->constraint, (dir / "g.pt").string()));
-  CURB_RETURN_IF_ERROR(model::LoadModule(*model_->dense, (dir / "dense.pt").string()));
-  CURB_ASSIGN_OR_RETURN(std::vector<LabelledPair> labels, ReadLabels((dir / "labels.bin").string(), store_.demos.size()));
+  const int last_step[] = {cfg_.vae.epochs, cfg_.constraint.max_iterations, cfg_.dense.epochs, 0};
+  if (ck.phase < kPhaseVae || ck.phase > kPhaseDone) return corrupt(Fmt("phase %d is not 0..3", ck.phase));
+  if (ck.step < 0 || ck.step > last_step[ck.phase]) {
+    return corrupt(Fmt("step %d of phase %d is not 0..%d", ck.step, ck.phase, last_step[ck.phase]));
+  }
+  if (!ck.last_rates.empty() && ck.last_rates.size() != 3) {
+    return corrupt(Fmt("last_rates has %zu values, not 3", ck.last_rates.size()));
+  }
+  if (!IsFilesName(ck.files)) return corrupt("files \"" + ck.files + "\" is not a numbered checkpoint directory");
+  const fs::path files = dir / ck.files;
+  CURB_RETURN_IF_ERROR(model::LoadModule(*model_->density, (files / "vae.pt").string()));
+  CURB_RETURN_IF_ERROR(model::LoadModule(*model_->constraint, (files / "g.pt").string()));
+  CURB_RETURN_IF_ERROR(model::LoadModule(*model_->dense, (files / "dense.pt").string()));
+  CURB_ASSIGN_OR_RETURN(std::vector<LabelledPair> labels, ReadLabels((files / "labels.bin").string(), store_.demos.size()));
   constrained_.clear();
   planner_free_.clear();
   dense_only_constrained_.clear();
@@ -273,6 +351,26 @@ Result<bool> Pipeline::LoadCheckpoint() {
   return true;
 }
 
+// A phase resumed inside it (the checkpoint is of this phase, step > 0) continues with the
+// optimizer state of the checkpoint (Adam's moments and step counts are part of the run).
+Status Pipeline::ResumeOptimizer(int phase) {
+  if (ck_.phase != phase || ck_.step == 0) return Status::Ok();
+  const fs::path path = fs::path(CheckpointDir()) / ck_.files / "optimizer.pt";
+  if (!fs::exists(path)) {
+    return DataLossError(path.string() + Fmt(": missing: the checkpoint inside phase %d (step %d) needs the optimizer "
+                                             "state; remove %s or use --no-resume",
+                                             phase, ck_.step, CheckpointDir().c_str()));
+  }
+  try {
+    torch::load(*optimizer_, path.string());
+  } catch (const c10::Error& e) {
+    std::string what = e.what_without_backtrace();
+    if (const auto nl = what.find('\n'); nl != std::string::npos) what = what.substr(0, nl);
+    return DataLossError(path.string() + ": corrupt optimizer state: " + what);
+  }
+  return Status::Ok();
+}
+
 Status Pipeline::TrainVae() {
   auto& vae = model_->density;
   const auto& vc = cfg_.vae;
@@ -283,13 +381,7 @@ Status Pipeline::TrainVae() {
   schedule.cycles = std::min(schedule.cycles, schedule.total_steps);
   CURB_RETURN_IF_ERROR(schedule.Validate());
   optimizer_ = std::make_unique<torch::optim::Adam>(vae->parameters(), torch::optim::AdamOptions(vc.learning_rate));
-  if (ck_.phase == kPhaseVae && ck_.step > 0 && fs::exists(fs::path(CheckpointDir()) / "optimizer.pt")) {
-    try {
-      torch::load(*optimizer_, (fs::path(CheckpointDir()) / "optimizer.pt").string());
-    } catch (const c10::Error& e) {
-      return DataLossError(CheckpointDir() + "/optimizer.pt: " + e.what_without_backtrace());
-    }
-  }
+  CURB_RETURN_IF_ERROR(ResumeOptimizer(kPhaseVae));
   Log(Fmt("[vae] %d train pairs, %d validation pairs, %d epochs x %d steps, batch %d, beta: %d cycles, R=%.2f",
           n, static_cast<int>(val_experts_.size()), vc.epochs, steps_per_epoch, vc.batch_size, schedule.cycles,
           schedule.ramp_proportion));
@@ -402,13 +494,7 @@ Status Pipeline::RunAlgorithm1() {
     }
   }
   optimizer_ = std::make_unique<torch::optim::Adam>(g->parameters(), torch::optim::AdamOptions(gc.learning_rate));
-  if (ck_.phase == kPhaseConstraint && ck_.step > 0 && fs::exists(fs::path(CheckpointDir()) / "optimizer.pt")) {
-    try {
-      torch::load(*optimizer_, (fs::path(CheckpointDir()) / "optimizer.pt").string());
-    } catch (const c10::Error& e) {
-      return DataLossError(CheckpointDir() + "/optimizer.pt: " + e.what_without_backtrace());
-    }
-  }
+  CURB_RETURN_IF_ERROR(ResumeOptimizer(kPhaseConstraint));
   CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(cfg_.planner));
   CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> learned,
                         model::MakeLearnedOracle(model_, "learned", cfg_.grid));
@@ -646,13 +732,7 @@ Status Pipeline::TrainDense() {
   const auto& dc = cfg_.dense;
   auto& dense = model_->dense;
   optimizer_ = std::make_unique<torch::optim::Adam>(dense->parameters(), torch::optim::AdamOptions(dc.learning_rate));
-  if (ck_.phase == kPhaseDense && ck_.step > 0 && fs::exists(fs::path(CheckpointDir()) / "optimizer.pt")) {
-    try {
-      torch::load(*optimizer_, (fs::path(CheckpointDir()) / "optimizer.pt").string());
-    } catch (const c10::Error& e) {
-      return DataLossError(CheckpointDir() + "/optimizer.pt: " + e.what_without_backtrace());
-    }
-  }
+  CURB_RETURN_IF_ERROR(ResumeOptimizer(kPhaseDense));
   std::vector<LabelledPair> samples = train_experts_;
   samples.insert(samples.end(), constrained_.begin(), constrained_.end());
   samples.insert(samples.end(), dense_only_constrained_.begin(), dense_only_constrained_.end());
