@@ -259,10 +259,12 @@ Status Pipeline::SaveCheckpoint(torch::optim::Optimizer* optimizer) {
   fs::rename(dir / "state.yaml.tmp", dir / "state.yaml", ec);
   if (ec) return DataLossError((dir / "state.yaml").string() + ": cannot write checkpoint state: " + ec.message());
   // The previous checkpoint's files and those of a save killed halfway.
+  std::vector<fs::path> stale;
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
-    if (IsFilesName(name) && name != files_name) fs::remove_all(entry.path(), ec);
+    if (IsFilesName(name) && name != files_name) stale.push_back(entry.path());
   }
+  for (const fs::path& p : stale) fs::remove_all(p, ec);
   ++checkpoints_written_;
   if (opt_.stop_after_checkpoints > 0 && checkpoints_written_ == opt_.stop_after_checkpoints) {
     return Status(StatusCode::kCancelled,
