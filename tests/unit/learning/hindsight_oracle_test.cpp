@@ -153,16 +153,20 @@ TEST(HindsightBoundTest, CleanByConstructionAndALowerBoundOfEveryMethodsFailures
   EXPECT_EQ(valid.num_off_road, 0);
   EXPECT_GT(valid.num_no_solution, 0) << "the bound is not trivial on these demonstrations";
   EXPECT_GT(valid.num_solved, valid.num_no_solution);
-  // In the JSON: methods.hindsight and valid_start.methods.hindsight.
+  // In the JSON: methods.hindsight, valid_start.methods.hindsight and consistent.methods.hindsight.
   const std::string json = learning::EvalJson(*report);
   const std::string key = "\"hindsight\": {\"collision_pct\": ";
   const std::size_t first = json.find(key);
   ASSERT_NE(first, std::string::npos) << json;
   const std::size_t second = json.find(key, first + 1);
   ASSERT_NE(second, std::string::npos) << json;
+  const std::size_t third = json.find(key, second + 1);
+  ASSERT_NE(third, std::string::npos) << json;
   EXPECT_LT(first, json.find("\"valid_start\""));
   EXPECT_GT(second, json.find("\"valid_start\"")) << json;
-  EXPECT_EQ(json.find(key, second + 1), std::string::npos) << json;
+  EXPECT_LT(second, json.find("\"consistent\"")) << json;
+  EXPECT_GT(third, json.find("\"consistent\"")) << json;
+  EXPECT_EQ(json.find(key, third + 1), std::string::npos) << json;
 
   // Per demonstration (window, ego, frame): where hindsight has no solution every method fails;
   // where it collides or leaves the road, the logged start already did, at t = 0.
