@@ -101,14 +101,14 @@ struct DdsServer::Impl {
   std::unique_ptr<msgs::Participant> participant;
   std::unique_ptr<WorkerPool> pool;
   Clock::time_point started = Clock::now();
-  // Road models of recent roads: one cache per worker (indexed like request_oracles) and one for
-  // the scene pipeline, each used by its thread only.
-  std::vector<RoadModelCache> worker_roads;
+  // Road models of recent roads: one cache for the requests, used by the receiving DDS threads
+  // (request_roads_mu), and one for the scene pipeline, used by its thread only.
+  RoadModelCache request_roads;
+  std::mutex request_roads_mu;
   RoadModelCache scene_roads;
   // Requests answered on the receiving DDS thread: one at a time (inline_mu), with their own
-  // oracle and road cache; the recent compute time of each service decides (ComputeCost).
+  // oracle; the recent compute time of each service decides (ComputeCost).
   std::unique_ptr<ConstraintOracle> inline_oracle;
-  RoadModelCache inline_roads;
   std::mutex inline_mu;
   ComputeCost check_cost, area_cost;
 
@@ -187,24 +187,72 @@ struct DdsServer::Impl {
     }
   }
 
-  // Converts and validates a scene and gets its road model from the calling thread's cache;
-  // errors name the field.
-  Status ReadScene(const msgs::wire::Scene& in, RoadModelCache& roads, Scene* scene,
+  // Converts and validates a scene and gets its road model from `roads` (locked with
+  // `roads_mu` when given); errors name the field.
+  Status ReadScene(const msgs::wire::Scene& in, RoadModelCache& roads, std::mutex* roads_mu, Scene* scene,
                    std::shared_ptr<const RoadModel>* road) {
     CURB_RETURN_IF_ERROR(msgs::FromWire(in, options.limits, "scene", scene));
     CURB_RETURN_IF_ERROR(ValidateScene(*scene).WithContext("scene"));
+    std::unique_lock<std::mutex> lock;
+    if (roads_mu != nullptr) lock = std::unique_lock<std::mutex>(*roads_mu);
     auto r = roads.Get(in.road(), scene->road);
     if (!r.ok()) return r.status().WithContext("scene.road");
     *road = std::move(r).value();
     return Status::Ok();
   }
 
-  // Answers a check with `oracle` and `roads` (owned by the calling thread for the call).
-  void HandleCheck(ConstraintOracle& oracle, RoadModelCache& roads, const CheckRequest& req,
+  // A request converted and validated on the thread that received it, in the cache of the
+  // core that deserialized it: what the backend then computes on, inline or on a worker.
+  struct CheckJob {
+    Scene scene;
+    std::shared_ptr<const RoadModel> road;
+    std::vector<Trajectory> candidates;
+    CheckOptions check_options;
+    double prepare_s = 0.0;  // conversion, validation and road model
+  };
+  struct AreaJob {
+    Scene scene;
+    std::shared_ptr<const RoadModel> road;
+    double prepare_s = 0.0;
+  };
+
+  Status Prepare(const CheckRequest& req, CheckJob* job) {
+    const auto t0 = Clock::now();
+    CURB_RETURN_IF_ERROR(ReadScene(req.scene(), request_roads, &request_roads_mu, &job->scene, &job->road));
+    CURB_RETURN_IF_ERROR(msgs::FromWire(req.candidates(), options.limits, "candidates", &job->candidates));
+    job->check_options.stop_at_first_violation = req.stop_at_first_violation();
+    job->prepare_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    return Status::Ok();
+  }
+
+  Status Prepare(const AreaRequest& req, AreaJob* job) {
+    const auto t0 = Clock::now();
+    CURB_RETURN_IF_ERROR(ReadScene(req.scene(), request_roads, &request_roads_mu, &job->scene, &job->road));
+    job->prepare_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    return Status::Ok();
+  }
+
+  // Replies `status` (not OK) to a request that was not processed, and logs it (a warning with
+  // `warn`, else info).
+  template <typename Response>
+  void ReplyFailure(const std::string& request_id, const Status& status, const rtps::SampleIdentity& id,
+                    bool warn = false) {
+    constexpr const char* kService =
+        std::is_same_v<Response, CheckResponse> ? "check_trajectories " : "get_drivable_area ";
+    Response resp;
+    resp.request_id(request_id);
+    msgs::ToWire(status, &resp.status());
+    Count(status);
+    (warn ? LogWarning : LogInfo)(kComponent, kService + request_id + ": " + status.ToString());
+    Reply(resp, id);
+  }
+
+  // Answers a prepared check with `oracle` (owned by the calling thread for the call).
+  void HandleCheck(ConstraintOracle& oracle, const CheckJob& job, const std::string& request_id,
                    const rtps::SampleIdentity& id, Clock::time_point received, Clock::time_point deadline,
                    const char* where) {
     CheckResponse resp;
-    resp.request_id(req.request_id());
+    resp.request_id(request_id);
     Status status;
     const double queued_ms = MillisSince(received);
     resp.queue_time_s(queued_ms * 1e-3);
@@ -212,79 +260,65 @@ struct DdsServer::Impl {
       status = DeadlineExceededError("curbd: the deadline passed before the request was processed (queued " +
                                      std::to_string(queued_ms) + " ms)");
     } else {
-      const auto t0 = Clock::now();
-      Scene scene;
-      std::shared_ptr<const RoadModel> road;
-      std::vector<Trajectory> candidates;
-      status = ReadScene(req.scene(), roads, &scene, &road);
-      if (status.ok()) status = msgs::FromWire(req.candidates(), options.limits, "candidates", &candidates);
-      if (status.ok()) {
-        CheckOptions check_options;
-        check_options.stop_at_first_violation = req.stop_at_first_violation();
-        const auto t_model = Clock::now();
-        auto verdicts = oracle.Check(scene, *road, candidates, check_options);
-        if (verdicts.ok()) {
-          resp.compute_time_s(std::chrono::duration<double>(Clock::now() - t_model).count());
-          msgs::ToWire(*verdicts, &resp.verdicts());
-          check_cost.Add(std::chrono::duration<double>(Clock::now() - t0).count());
-        } else {
-          status = verdicts.status();
-        }
+      const auto t_model = Clock::now();
+      auto verdicts = oracle.Check(job.scene, *job.road, job.candidates, job.check_options);
+      if (verdicts.ok()) {
+        const double compute_s = std::chrono::duration<double>(Clock::now() - t_model).count();
+        resp.compute_time_s(compute_s);
+        msgs::ToWire(*verdicts, &resp.verdicts());
+        check_cost.Add(job.prepare_s + compute_s);
+      } else {
+        status = verdicts.status();
       }
     }
     msgs::ToWire(status, &resp.status());
     Count(status);
     if (LogEnabled(LogLevel::kDebug)) {
-      LogDebug(kComponent, "check_trajectories " + req.request_id() + " from " + GuidText(id.writer_guid()) + ": " +
-                               status.ToString() + ", " + std::to_string(req.candidates().size()) + " candidates, " +
+      LogDebug(kComponent, "check_trajectories " + request_id + " from " + GuidText(id.writer_guid()) + ": " +
+                               status.ToString() + ", " + std::to_string(job.candidates.size()) + " candidates, " +
                                std::to_string(MillisSince(received)) + " ms on " + where);
     }
     if (!status.ok()) {
-      LogInfo(kComponent, "check_trajectories " + req.request_id() + ": " + status.ToString());
+      LogInfo(kComponent, "check_trajectories " + request_id + ": " + status.ToString());
     }
     Reply(resp, id);
   }
 
-  // Answers a drivable-area request with `oracle` and `roads` (owned by the calling thread).
-  void HandleArea(ConstraintOracle& oracle, RoadModelCache& roads, const AreaRequest& req,
+  // Answers a prepared drivable-area request with `oracle` (owned by the calling thread).
+  void HandleArea(ConstraintOracle& oracle, const AreaJob& job, const std::string& request_id,
                   const rtps::SampleIdentity& id, Clock::time_point received, Clock::time_point deadline,
                   const char* where) {
     AreaResponse resp;
-    resp.request_id(req.request_id());
+    resp.request_id(request_id);
     Status status;
     if (Clock::now() > deadline) {
       status = DeadlineExceededError("curbd: the deadline passed before the request was processed (queued " +
                                      std::to_string(MillisSince(received)) + " ms)");
     } else {
       const auto t0 = Clock::now();
-      Scene scene;
-      std::shared_ptr<const RoadModel> road;
-      status = ReadScene(req.scene(), roads, &scene, &road);
-      if (status.ok()) {
-        auto mask = oracle.DrivableArea(scene, *road);
-        if (mask.ok()) {
-          msgs::ToWire(*mask, &resp.area());
-          area_cost.Add(std::chrono::duration<double>(Clock::now() - t0).count());
-        } else {
-          status = mask.status();
-        }
+      auto mask = oracle.DrivableArea(job.scene, *job.road);
+      if (mask.ok()) {
+        msgs::ToWire(*mask, &resp.area());
+        area_cost.Add(job.prepare_s + std::chrono::duration<double>(Clock::now() - t0).count());
+      } else {
+        status = mask.status();
       }
     }
     msgs::ToWire(status, &resp.status());
     Count(status);
     if (LogEnabled(LogLevel::kDebug)) {
-      LogDebug(kComponent, "get_drivable_area " + req.request_id() + " from " + GuidText(id.writer_guid()) + ": " +
+      LogDebug(kComponent, "get_drivable_area " + request_id + " from " + GuidText(id.writer_guid()) + ": " +
                                status.ToString() + ", " + std::to_string(MillisSince(received)) + " ms on " + where);
     }
-    if (!status.ok()) LogInfo(kComponent, "get_drivable_area " + req.request_id() + ": " + status.ToString());
+    if (!status.ok()) LogInfo(kComponent, "get_drivable_area " + request_id + ": " + status.ToString());
     Reply(resp, id);
   }
 
   // Answers the request on this (the receiving) thread when its service is cheap (ComputeCost
   // at most options.inline_max_compute_s), no request waits for a worker, and the inline oracle
   // is free; false otherwise.
-  template <typename Request>
-  bool TryAnswerInline(const Request& req, const rtps::SampleIdentity& id, Clock::time_point received,
+  template <typename Request, typename Job>
+  bool TryAnswerInline(const Request& req, const Job& job, const rtps::SampleIdentity& id, Clock::time_point received,
                        Clock::time_point deadline) {
     constexpr bool kIsCheck = std::is_same_v<Request, CheckRequest>;
     if (!inline_oracle || !(kIsCheck ? check_cost : area_cost).AtMost(options.inline_max_compute_s)) return false;
@@ -297,9 +331,9 @@ struct DdsServer::Impl {
     prepared = true;
     ++requests_inline;
     if constexpr (kIsCheck) {
-      HandleCheck(*inline_oracle, inline_roads, req, id, received, deadline, "the receiving thread");
+      HandleCheck(*inline_oracle, job, req.request_id(), id, received, deadline, "the receiving thread");
     } else {
-      HandleArea(*inline_oracle, inline_roads, req, id, received, deadline, "the receiving thread");
+      HandleArea(*inline_oracle, job, req.request_id(), id, received, deadline, "the receiving thread");
     }
     return true;
   }
@@ -340,28 +374,27 @@ struct DdsServer::Impl {
     }
     const auto received = Clock::now();
     const auto deadline = DeadlineOf(req->deadline(), received);
-    if (last && TryAnswerInline(*req, id, received, deadline)) return;
-    const bool queued = pool->TryPush([this, req, id, received, deadline](int worker) {
+    using Job = std::conditional_t<std::is_same_v<Request, CheckRequest>, CheckJob, AreaJob>;
+    auto job = std::make_shared<Job>();
+    if (Status status = Prepare(*req, job.get()); !status.ok()) {
+      ReplyFailure<Response>(req->request_id(), status, id);
+      return;
+    }
+    if (last && TryAnswerInline(*req, *job, id, received, deadline)) return;
+    const bool queued = pool->TryPush([this, job, request_id = req->request_id(), id, received, deadline](int worker) {
       ConstraintOracle& oracle = *request_oracles[static_cast<size_t>(worker)];
-      RoadModelCache& roads = worker_roads[static_cast<size_t>(worker)];
       if constexpr (std::is_same_v<Request, CheckRequest>) {
-        HandleCheck(oracle, roads, *req, id, received, deadline, "a worker");
+        HandleCheck(oracle, *job, request_id, id, received, deadline, "a worker");
       } else {
-        HandleArea(oracle, roads, *req, id, received, deadline, "a worker");
+        HandleArea(oracle, *job, request_id, id, received, deadline, "a worker");
       }
     });
     if (!queued) {
       ++requests_rejected;
-      ++requests_failed;
-      Response resp;
-      resp.request_id(req->request_id());
-      const Status status = ResourceExhaustedError("curbd: the request queue is full (" +
-                                                   std::to_string(pool->capacity()) + " waiting)");
-      msgs::ToWire(status, &resp.status());
-      LogWarning(kComponent, std::string(std::is_same_v<Request, CheckRequest> ? "check_trajectories "
-                                                                                : "get_drivable_area ") +
-                                 req->request_id() + ": " + status.ToString());
-      Reply(resp, id);
+      ReplyFailure<Response>(req->request_id(),
+                             ResourceExhaustedError("curbd: the request queue is full (" +
+                                                    std::to_string(pool->capacity()) + " waiting)"),
+                             id, /*warn=*/true);
     }
   }
 
@@ -395,7 +428,7 @@ struct DdsServer::Impl {
       const auto t0 = Clock::now();
       Scene scene;
       std::shared_ptr<const RoadModel> road;
-      Status status = ReadScene(*wire_scene, scene_roads, &scene, &road);
+      Status status = ReadScene(*wire_scene, scene_roads, nullptr, &scene, &road);
       if (!status.ok()) {
         LogWarning(kComponent, "rt/curb/scene: dropped an invalid scene: " + status.ToString());
         continue;
@@ -488,7 +521,6 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   s.request_oracles = std::move(request_oracles);
   s.scene_oracle = std::move(scene_oracle);
   if (options.inline_max_compute_s > 0.0) s.inline_oracle = std::move(inline_oracle);
-  s.worker_roads.resize(static_cast<size_t>(options.worker_threads));
   CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(options.participant));
   s.pool = std::make_unique<WorkerPool>(options.worker_threads, static_cast<std::size_t>(options.queue_capacity),
                                         options.oracle_thread_init);
