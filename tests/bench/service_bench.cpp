@@ -27,7 +27,7 @@
 // only on errors (curbd failing, a request failing, verdicts differing from in-process), never
 // on a missed target.
 //
-//   curb_bench_service [--model models/default] [--requests 300] [--json out.json] [--domain 140]
+//   curb_bench_service [--model models/default] [--requests 1000] [--json out.json] [--domain 140]
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -770,7 +770,9 @@ struct Verdict {
 int main(int argc, char** argv) {
   std::string model_dir = std::string(CURB_SOURCE_DIR) + "/models/default";
   std::string json;
-  int requests = 300;
+  // 1000: the p99 is then the 11th largest of the samples, not the 4th (the VM's sporadic
+  // multi-millisecond stalls decided the p99s of 300)
+  int requests = 1000;
   int domain = 140;
   std::string only;  // comma-separated backends; "" = all available
   for (int i = 1; i < argc; ++i) {

@@ -402,7 +402,9 @@ Status Client::WaitForServer(std::chrono::nanoseconds timeout) {
 
 std::future<Result<CheckReply>> Client::CheckAsync(const Scene& scene, const std::vector<Trajectory>& candidates,
                                                    std::chrono::nanoseconds timeout, const CheckOptions& options) {
-  CheckRequest req;
+  // Written (serialized) before Send returns: one per thread, reused, its vectors keep their
+  // capacity from one request to the next.
+  thread_local CheckRequest req;
   req.request_id(impl_->NextId());
   msgs::ToWire(scene, &req.scene());
   msgs::ToWire(candidates, &req.candidates());
@@ -422,7 +424,7 @@ Result<CheckReply> Client::Check(const Scene& scene, const std::vector<Trajector
 }
 
 std::future<Result<DrivableMask>> Client::GetDrivableAreaAsync(const Scene& scene, std::chrono::nanoseconds timeout) {
-  AreaRequest req;
+  thread_local AreaRequest req;  // as in CheckAsync
   req.request_id(impl_->NextId());
   msgs::ToWire(scene, &req.scene());
   const double deadline_s =

@@ -254,7 +254,7 @@ struct DdsServer::Impl {
     CheckResponse resp;
     resp.request_id(request_id);
     Status status;
-    const double queued_ms = MillisSince(received);
+    const double queued_ms = MillisSince(received) - job.prepare_s * 1e3;  // after the conversion
     resp.queue_time_s(queued_ms * 1e-3);
     if (Clock::now() > deadline) {
       status = DeadlineExceededError("curbd: the deadline passed before the request was processed (queued " +
@@ -340,19 +340,22 @@ struct DdsServer::Impl {
 
   // Takes every request the reader holds. A request is answered on this thread only when it is
   // the last one waiting (TryAnswerInline); the ones with others behind them go to the workers,
-  // so that a burst of requests is served in parallel.
+  // so that a burst of requests is served in parallel. A wire request is converted (Prepare)
+  // before the one after the next is taken, so two per receiving thread suffice; they are
+  // reused, and their vectors keep their capacity from one request to the next.
   template <typename Request, typename Response>
   void OnRequests(fdds::DataReader* reader) {
-    auto req = std::make_shared<Request>();
+    thread_local Request buffers[2];
+    Request* req = &buffers[0];
+    Request* next = &buffers[1];
     fdds::SampleInfo info;
-    if (reader->take_next_sample(req.get(), &info) != ReturnCode_t::RETCODE_OK) return;
+    if (reader->take_next_sample(req, &info) != ReturnCode_t::RETCODE_OK) return;
     for (;;) {
-      auto next = std::make_shared<Request>();
       fdds::SampleInfo next_info;
-      const bool more = reader->take_next_sample(next.get(), &next_info) == ReturnCode_t::RETCODE_OK;
-      Dispatch<Request, Response>(std::move(req), info, /*last=*/!more);
+      const bool more = reader->take_next_sample(next, &next_info) == ReturnCode_t::RETCODE_OK;
+      Dispatch<Request, Response>(*req, info, /*last=*/!more);
       if (!more) return;
-      req = std::move(next);
+      std::swap(req, next);
       info = next_info;
     }
   }
@@ -360,28 +363,28 @@ struct DdsServer::Impl {
   // Answers a handshake at once, a cheap last request inline, and queues the others (answering
   // RESOURCE_EXHAUSTED when the queue is full).
   template <typename Request, typename Response>
-  void Dispatch(std::shared_ptr<Request> req, const fdds::SampleInfo& info, bool last) {
+  void Dispatch(const Request& req, const fdds::SampleInfo& info, bool last) {
     if (!info.valid_data) return;
     const rtps::SampleIdentity id = info.sample_identity;
-    if (req->deadline().sec() == 0 && req->deadline().nanosec() == 1) {
+    if (req.deadline().sec() == 0 && req.deadline().nanosec() == 1) {
       // A handshake (see the .srv files): answered at once, neither queued nor counted.
       Response resp;
-      resp.request_id(req->request_id());
+      resp.request_id(req.request_id());
       msgs::ToWire(DeadlineExceededError("curbd: handshake"), &resp.status());
       if (LogEnabled(LogLevel::kDebug)) LogDebug(kComponent, "handshake from " + GuidText(id.writer_guid()));
       Reply(resp, id);
       return;
     }
     const auto received = Clock::now();
-    const auto deadline = DeadlineOf(req->deadline(), received);
+    const auto deadline = DeadlineOf(req.deadline(), received);
     using Job = std::conditional_t<std::is_same_v<Request, CheckRequest>, CheckJob, AreaJob>;
     auto job = std::make_shared<Job>();
-    if (Status status = Prepare(*req, job.get()); !status.ok()) {
-      ReplyFailure<Response>(req->request_id(), status, id);
+    if (Status status = Prepare(req, job.get()); !status.ok()) {
+      ReplyFailure<Response>(req.request_id(), status, id);
       return;
     }
-    if (last && TryAnswerInline(*req, *job, id, received, deadline)) return;
-    const bool queued = pool->TryPush([this, job, request_id = req->request_id(), id, received, deadline](int worker) {
+    if (last && TryAnswerInline(req, *job, id, received, deadline)) return;
+    const bool queued = pool->TryPush([this, job, request_id = req.request_id(), id, received, deadline](int worker) {
       ConstraintOracle& oracle = *request_oracles[static_cast<size_t>(worker)];
       if constexpr (std::is_same_v<Request, CheckRequest>) {
         HandleCheck(oracle, *job, request_id, id, received, deadline, "a worker");
@@ -391,7 +394,7 @@ struct DdsServer::Impl {
     });
     if (!queued) {
       ++requests_rejected;
-      ReplyFailure<Response>(req->request_id(),
+      ReplyFailure<Response>(req.request_id(),
                              ResourceExhaustedError("curbd: the request queue is full (" +
                                                     std::to_string(pool->capacity()) + " waiting)"),
                              id, /*warn=*/true);
