@@ -195,7 +195,9 @@ TEST_F(LearningRealDataTest, OracleVerdictsHaveTheRightShapeOnARealScene) {
           const double t = v.first_violation_time_s;
           EXPECT_DOUBLE_EQ(t, trajectories[i].points[static_cast<std::size_t>(v.first_violation_index)].t_s);
           EXPECT_NEAR(t / 0.5, std::round(t / 0.5), 1e-6) << "violations are found at slice times";
-          if (v.reason == ViolationReason::kLearnedConstraint) EXPECT_LT(v.margin, 0.0);
+          if (v.reason == ViolationReason::kLearnedConstraint) {
+            EXPECT_LT(v.margin, 0.0);
+          }
         }
       }
       EXPECT_EQ((*verdicts)[92].reason, ViolationReason::kInvalidInput);
