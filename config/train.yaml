@@ -58,7 +58,6 @@ constraint:
   rate_tolerance_pct: 0.5
   label_tolerance: 0.2
   obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
-  obvious_near_edge_share: 0.5   # beyond the paper: half the off-road ones only 0.05-0.65 m beyond the edge
   label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
   expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
   # beyond the paper: in a scene the density model finds rare as a whole (the expert pair scores

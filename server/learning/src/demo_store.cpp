@@ -104,7 +104,7 @@ Status EncodeDenseSamples(const DemoStore& store, const grid::GridEncoder& encod
 }
 
 std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::span<const int> demos, int per_demo,
-                                                  std::mt19937_64& rng, double near_edge_share) {
+                                                  std::mt19937_64& rng) {
   std::vector<LabelledPair> out;
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int d : demos) {
@@ -135,12 +135,8 @@ std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::s
         }
       }
       if (!placed) {
-        // A corner of the footprint 0.3-3.3 m beyond the edge (the centre may still be inside),
-        // or 0.05-0.65 m for the near-edge share (drawn only when the share is set, so that
-        // a share of 0 keeps the random sequence of before).
-        const bool near = near_edge_share > 0.0 && unit(rng) < near_edge_share;
-        const double corner_beyond_m = near ? 0.05 + 0.6 * unit(rng) : 0.3 + 3.0 * unit(rng);
-        const double beyond = corner_beyond_m - 0.5 * ex.width_m;
+        // A corner of the footprint 0.3-3.3 m beyond the edge (the centre may still be inside).
+        const double beyond = 0.3 + 3.0 * unit(rng) - 0.5 * ex.width_m;
         p.ego.d_m = unit(rng) < 0.5 ? road.LeftEdgeD(ex.s_m) + beyond : road.RightEdgeD(ex.s_m) - beyond;
       }
       out.push_back(p);

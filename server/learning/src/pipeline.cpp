@@ -490,7 +490,7 @@ Status Pipeline::RunAlgorithm1() {
     g->InitialiseFrom(model_->density);
     if (gc.obvious_per_demo > 0 && constrained_.empty()) {
       std::mt19937_64 rng(SeedFor(cfg_.seed, kPhaseConstraint, 999));
-      constrained_ = ObviousConstrainedPairs(store_, train_demos_, gc.obvious_per_demo, rng, gc.obvious_near_edge_share);
+      constrained_ = ObviousConstrainedPairs(store_, train_demos_, gc.obvious_per_demo, rng);
       Log(Fmt("[alg1] beyond the paper: %zu obvious constrained pairs (ego on another vehicle / off the road)",
               constrained_.size()));
     }

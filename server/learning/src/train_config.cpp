@@ -47,7 +47,6 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("rate_tolerance_pct", c.constraint.rate_tolerance_pct, 0.0, 100.0);
     g.Get("label_tolerance", c.constraint.label_tolerance, 0.0, 1000.0);
     g.Get("obvious_per_demo", c.constraint.obvious_per_demo, 0, 100);
-    g.Get("obvious_near_edge_share", c.constraint.obvious_near_edge_share, 0.0, 1.0);
     g.Get("label_metric_violations", c.constraint.label_metric_violations);
     g.Get("planner_free_share", c.constraint.planner_free_share, 0.0, 0.9);
     g.Get("expert_relative_margin", c.constraint.expert_relative_margin, 0.0, 10.0);

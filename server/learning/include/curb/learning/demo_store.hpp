@@ -82,10 +82,9 @@ Status EncodeDenseSamples(const DemoStore& store, const grid::GridEncoder& encod
 /// Beyond the paper: `per_demo` physically obvious constrained pairs per demonstration, at
 /// random slices 1..n-1: alternately the ego centred (with some jitter) on another vehicle
 /// within the grid, and the ego with a footprint corner 0.3-3.3 m beyond the left or right road
-/// edge; with probability `near_edge_share` a road-edge pair's corner is only 0.05-0.65 m beyond
-/// the edge (about one grid cell). Seeded.
+/// edge. Seeded.
 std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::span<const int> demos, int per_demo,
-                                                  std::mt19937_64& rng, double near_edge_share = 0.0);
+                                                  std::mt19937_64& rng);
 
 /// Figure 2's "too close" variant of an expert pair: the nearest other at that slice moved
 /// directly in front of the ego (same d) with `gap_m` between the ego's front and its rear.

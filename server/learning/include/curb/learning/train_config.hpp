@@ -63,10 +63,6 @@ struct ConstraintTrainConfig {
   /// Beyond the paper: add physically obvious constrained pairs (the ego placed onto another
   /// vehicle or beyond a road edge), this many per training demonstration (0 = off).
   int obvious_per_demo = 2;
-  /// Beyond the paper: the share of the road-edge obvious pairs placed only 0.05-0.65 m (a
-  /// footprint corner) beyond the edge instead of 0.3-3.3 m: g learns where the edge is to
-  /// about a grid cell. 0 = all far (as before).
-  double obvious_near_edge_share = 0.0;
   /// Beyond the paper: planner pairs that collide with a logged vehicle or leave the road
   /// (EvaluateOutcome at that slice) are labelled constrained whatever their density.
   bool label_metric_violations = true;
