@@ -9,25 +9,20 @@
 #include "curb/learning/trainers.hpp"
 #include "curb/model/learned_oracle.hpp"
 #include "curb/planner/frenet_planner.hpp"
+#include "../support/small_model_metadata.hpp"
 
 namespace curb::learning {
 namespace {
 
 std::string DataPath(const std::string& name) { return std::string(CURB_SOURCE_DIR) + "/data/ngsim/" + name; }
 
+// Networks a little larger than the defaults of SmallModelMetadata: a few steps must learn.
 model::ModelMetadata SmallMetadata() {
-  model::ModelMetadata md;
-  const model::ExpectedInputs e = model::ExpectedInputsFor(grid::GridConfig{});
-  md.grid = e.grid;
-  md.channels = e.channels;
-  md.normalisation = e.normalisation;
-  md.vae.channels = {16, 32};
-  md.vae.latent_dim = 8;
-  md.classifier.hidden = {16};
-  md.dense.channels = {8, 16};
-  md.dense.context_layers = 1;
-  md.ood_threshold = 0.05;
-  return md;
+  curb::testing::SmallModelSizes sizes;
+  sizes.vae_channels = {16, 32};
+  sizes.classifier_hidden = {16};
+  sizes.dense_channels = {8, 16};
+  return curb::testing::SmallModelMetadata(sizes);
 }
 
 class LearningRealDataTest : public ::testing::Test {

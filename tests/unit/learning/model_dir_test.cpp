@@ -6,30 +6,13 @@
 
 #include "curb/model/learned_oracle.hpp"
 #include "curb/model/networks.hpp"
+#include "../support/small_model_metadata.hpp"
 
 namespace curb::model {
 namespace {
 
 namespace fs = std::filesystem;
 
-ModelMetadata SmallMetadata() {
-  ModelMetadata md;
-  const ExpectedInputs e = ExpectedInputsFor(grid::GridConfig{});
-  md.grid = e.grid;
-  md.channels = e.channels;
-  md.normalisation = e.normalisation;
-  md.vae.channels = {8, 16};
-  md.vae.latent_dim = 8;
-  md.classifier.hidden = {8};
-  md.dense.channels = {8, 8};
-  md.dense.context_layers = 1;
-  md.ood_threshold = 0.05;
-  md.ood_quantile = 0.95;
-  md.data_fingerprint = "0123456789abcdef";
-  md.source_revision = "test";
-  md.training_config = "seed: 1\n";
-  return md;
-}
 
 class ModelDirTest : public ::testing::Test {
  protected:
@@ -39,7 +22,7 @@ class ModelDirTest : public ::testing::Test {
                .string();
     fs::remove_all(dir_);
     torch::manual_seed(3);
-    auto m = CreateModel(SmallMetadata());
+    auto m = CreateModel(curb::testing::SmallModelMetadata());
     ASSERT_TRUE(m.ok()) << m.status().ToString();
     model_ = *m;
     ASSERT_TRUE(SaveModelDirectory(dir_, *model_).ok());

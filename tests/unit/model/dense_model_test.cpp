@@ -10,6 +10,7 @@
 #include "curb/core/config_reader.hpp"
 #include "curb/model/learned_oracle.hpp"
 #include "curb/model/networks.hpp"
+#include "../support/small_model_metadata.hpp"
 
 namespace curb::model {
 namespace {
@@ -185,21 +186,10 @@ TEST(DenseNetTest, LossReachesOnlyTheNeighbouringBins) {
   }
 }
 
+// The small test networks, with the dense model of SmallDense.
 ModelMetadata SmallMetadata() {
-  ModelMetadata md;
-  const ExpectedInputs e = ExpectedInputsFor(grid::GridConfig{});
-  md.grid = e.grid;
-  md.channels = e.channels;
-  md.normalisation = e.normalisation;
-  md.vae.channels = {8, 16};
-  md.vae.latent_dim = 8;
-  md.classifier.hidden = {8};
+  ModelMetadata md = curb::testing::SmallModelMetadata();
   md.dense = SmallDense();
-  md.ood_threshold = 0.05;
-  md.ood_quantile = 0.95;
-  md.data_fingerprint = "0123456789abcdef";
-  md.source_revision = "test";
-  md.training_config = "seed: 1\n";
   return md;
 }
 
