@@ -251,6 +251,13 @@ std::string MethodsJson(const std::vector<MethodResult>& methods) {
 
 }  // namespace
 
+const MethodResult* FindMethod(const std::vector<MethodResult>& methods, const std::string& name) {
+  for (const MethodResult& m : methods) {
+    if (m.name == name) return &m;
+  }
+  return nullptr;
+}
+
 std::string EvalMarkdown(const EvalReport& report) { return MethodsMarkdown(report.methods); }
 
 std::string EvalValidStartMarkdown(const EvalReport& report) { return MethodsMarkdown(report.methods_valid_start); }

@@ -23,13 +23,6 @@
 namespace curb {
 namespace {
 
-const learning::MethodResult* Find(const std::vector<learning::MethodResult>& methods, const std::string& name) {
-  for (const auto& m : methods) {
-    if (m.name == name) return &m;
-  }
-  return nullptr;
-}
-
 TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
   learning::EvalOptions options;
   options.model_dir = std::string(CURB_SOURCE_DIR) + "/models/default";
@@ -42,29 +35,29 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
   ASSERT_TRUE(report.ok()) << report.status().ToString();
   EXPECT_EQ(report->demonstrations, 40);
   for (const char* name : {"learned", "learned_dense", "rule_based", "unconstrained", "hindsight", "human"}) {
-    const auto* all = Find(report->methods, name);
-    const auto* valid = Find(report->methods_valid_start, name);
+    const auto* all = learning::FindMethod(report->methods, name);
+    const auto* valid = learning::FindMethod(report->methods_valid_start, name);
     ASSERT_NE(all, nullptr) << name;
     ASSERT_NE(valid, nullptr) << name;
     EXPECT_EQ(all->summary.n, 40) << name;
     EXPECT_EQ(valid->summary.n, 40 - report->start_off_road - report->start_collision) << name;
   }
-  const auto* human = Find(report->methods, "human");
+  const auto* human = learning::FindMethod(report->methods, "human");
   EXPECT_DOUBLE_EQ(human->summary.ade_m, 0.0);
   EXPECT_EQ(human->summary.num_no_solution, 0);
   // Window 05 has lane-1 vehicles whose logged box is over the left edge at their start: the
   // human "leaves the road" in at least those demonstrations.
   EXPECT_GE(human->summary.num_off_road, report->start_off_road);
   // Without constraints the planner drives into the traffic far more often than with any.
-  const auto* unconstrained = Find(report->methods_valid_start, "unconstrained");
+  const auto* unconstrained = learning::FindMethod(report->methods_valid_start, "unconstrained");
   for (const char* name : {"learned", "rule_based"}) {
-    EXPECT_LT(Find(report->methods_valid_start, name)->summary.collision_pct, unconstrained->summary.collision_pct)
+    EXPECT_LT(learning::FindMethod(report->methods_valid_start, name)->summary.collision_pct, unconstrained->summary.collision_pct)
         << name;
   }
   // The consistent demonstrations: the valid starts minus those whose logged future collides
   // or leaves the road; the human row is clean there by construction, the same n for all.
-  const auto* human_valid = Find(report->methods_valid_start, "human");
-  const auto* human_consistent = Find(report->methods_consistent, "human");
+  const auto* human_valid = learning::FindMethod(report->methods_valid_start, "human");
+  const auto* human_consistent = learning::FindMethod(report->methods_consistent, "human");
   ASSERT_NE(human_consistent, nullptr);
   EXPECT_EQ(human_valid->summary.num_off_road, report->future_off_road);
   EXPECT_EQ(human_valid->summary.num_collisions, report->future_collision);
@@ -74,7 +67,7 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
   EXPECT_LE(human_consistent->summary.n, human_valid->summary.n - report->future_off_road);
   EXPECT_EQ(human_consistent->summary.num_off_road + human_consistent->summary.num_collisions, 0);
   for (const char* name : {"learned", "learned_dense", "rule_based", "unconstrained", "hindsight"}) {
-    const auto* consistent = Find(report->methods_consistent, name);
+    const auto* consistent = learning::FindMethod(report->methods_consistent, name);
     ASSERT_NE(consistent, nullptr) << name;
     EXPECT_EQ(consistent->summary.n, human_consistent->summary.n) << name;
   }

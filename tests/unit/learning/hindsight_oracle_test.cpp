@@ -118,13 +118,6 @@ TEST(HindsightOracleTest, MalformedTrajectoryAndDrivableArea) {
   EXPECT_EQ(mask.status().code(), StatusCode::kUnimplemented);
 }
 
-const learning::MethodResult* Find(const std::vector<learning::MethodResult>& methods, const std::string& name) {
-  for (const auto& m : methods) {
-    if (m.name == name) return &m;
-  }
-  return nullptr;
-}
-
 // The first 45 demonstrations of held-out window 05 at frame stride 5 hold starts over the
 // left edge and lane-1 scenes where none of the 91 candidates is clean.
 TEST(HindsightBoundTest, CleanByConstructionAndALowerBoundOfEveryMethodsFailures) {
@@ -140,7 +133,7 @@ TEST(HindsightBoundTest, CleanByConstructionAndALowerBoundOfEveryMethodsFailures
   ASSERT_EQ(report->demonstrations, 45);
   EXPECT_GT(report->start_off_road + report->start_collision, 0);
   for (const auto* table : {&report->methods, &report->methods_valid_start}) {
-    const auto* hindsight = Find(*table, "hindsight");
+    const auto* hindsight = learning::FindMethod(*table, "hindsight");
     ASSERT_NE(hindsight, nullptr);
     for (const auto& m : *table) {
       if (m.name == "human") continue;
@@ -148,7 +141,7 @@ TEST(HindsightBoundTest, CleanByConstructionAndALowerBoundOfEveryMethodsFailures
       EXPECT_GE(s.num_collisions + s.num_off_road + s.num_no_solution, hindsight->summary.num_no_solution) << m.name;
     }
   }
-  const EvalSummary& valid = Find(report->methods_valid_start, "hindsight")->summary;
+  const EvalSummary& valid = learning::FindMethod(report->methods_valid_start, "hindsight")->summary;
   EXPECT_EQ(valid.num_collisions, 0);
   EXPECT_EQ(valid.num_off_road, 0);
   EXPECT_GT(valid.num_no_solution, 0) << "the bound is not trivial on these demonstrations";
@@ -205,7 +198,7 @@ TEST(HindsightBoundTest, CleanByConstructionAndALowerBoundOfEveryMethodsFailures
       EXPECT_EQ(std::stod(h[9]), 0.0);
     }
   }
-  EXPECT_EQ(unavoidable, Find(report->methods, "hindsight")->summary.num_no_solution);
+  EXPECT_EQ(unavoidable, learning::FindMethod(report->methods, "hindsight")->summary.num_no_solution);
 }
 
 }  // namespace

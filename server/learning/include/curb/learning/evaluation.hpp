@@ -80,6 +80,9 @@ struct EvalReport {
   std::string first_skip_reason;
 };
 
+/// The row of method `name` in `methods` (one of EvalReport's tables), nullptr when absent.
+const MethodResult* FindMethod(const std::vector<MethodResult>& methods, const std::string& name);
+
 /// Runs it. The planner config is the one the model was trained with (from model.yaml's
 /// training_config); the demonstration cut (horizon, step, neighbour radius) too.
 Result<EvalReport> RunEvaluation(const EvalOptions& options);
