@@ -235,6 +235,74 @@ TEST(GridEncoderTest, MarkingEndingInsideTheWindow) {
   for (int c = 85; c < kCols; ++c) EXPECT_EQ(row12[c], 0.0f) << "col " << c;
 }
 
+// Anti-aliased markings keep the sub-cell position: at every lateral offset of the ego (1/16
+// cell steps over two cells), each column of the left edge holds weights summing to the edge
+// value whose centroid is the edge's exact pixel row, and the dividers likewise at 0.5.
+TEST(GridEncoderTest, AntialiasedMarkingsKeepTheSubCellPosition) {
+  GridConfig config;
+  config.antialiased_markings = true;
+  const auto encoder = GridEncoder::Create(config);
+  ASSERT_TRUE(encoder.ok()) << encoder.status().ToString();
+  const RoadModel road = ThreeLaneRoad();
+  std::vector<float> grid(encoder->floats_per_grid());
+  for (int step = 0; step <= 32; ++step) {
+    const double ego_d = -0.5 + step * (1.0 / 32.0);
+    const FrenetAgentState ego = Agent(1, 200.0, ego_d, 0.0, 20.0, 0.0, 4.4, 1.8);
+    ASSERT_TRUE(encoder->EncodeState(ego, {}, road, grid.data()).ok());
+    const float* markings = grid.data() + kLaneMarkings * kPlane;
+    const struct {
+      double d_m;
+      double value;
+    } lines[] = {{5.55, 1.0}, {1.85, 0.5}, {-1.85, 0.5}, {-5.55, 1.0}};
+    for (const auto& line : lines) {
+      const double y = PixelY(line.d_m - ego_d);
+      for (int c = 0; c < kCols; ++c) {
+        double sum = 0.0, moment = 0.0;
+        for (int r = static_cast<int>(std::floor(y)) - 1; r <= static_cast<int>(std::floor(y)) + 2; ++r) {
+          const double v = markings[r * kCols + c];
+          sum += v;
+          moment += v * r;
+        }
+        ASSERT_NEAR(sum, line.value, 1e-5) << "d " << line.d_m << " ego_d " << ego_d << " col " << c;
+        ASSERT_NEAR(moment / sum, y, 1e-5) << "d " << line.d_m << " ego_d " << ego_d << " col " << c;
+      }
+    }
+    double total = 0.0;
+    for (std::size_t i = 0; i < kPlane; ++i) total += markings[i];
+    ASSERT_NEAR(total, kCols * (1.0 + 0.5 + 0.5 + 1.0), 1e-3);
+  }
+}
+
+// A marking steeper than 45 degrees is drawn row by row: every row it crosses holds its full
+// value split between two columns, centred on the line.
+TEST(GridEncoderTest, AntialiasedSteepMarkingHasNoGaps) {
+  RoadGeometry g;
+  g.reference_line_m = {Vec2(0, 0), Vec2(300, 0)};
+  // 7 m of lateral change over 2 m along the road, within the window of an ego at s = 100.
+  g.markings.push_back({{Vec2(0, -3.5), Vec2(99, -3.5), Vec2(101, 3.5), Vec2(300, 3.5)}, MarkingType::kSolid});
+  const auto road = RoadModel::Create(g);
+  ASSERT_TRUE(road.ok()) << road.status().ToString();
+  GridConfig config;
+  config.antialiased_markings = true;
+  const auto encoder = GridEncoder::Create(config);
+  ASSERT_TRUE(encoder.ok());
+  const FrenetAgentState ego = Agent(1, 100.0, 0.0, 0.0, 20.0, 0.0, 4.4, 1.8);
+  std::vector<float> grid(encoder->floats_per_grid());
+  ASSERT_TRUE(encoder->EncodeState(ego, {}, *road, grid.data()).ok());
+  const float* markings = grid.data() + kLaneMarkings * kPlane;
+  const double y_top = PixelY(3.5), y_bottom = PixelY(-3.5);
+  for (int r = static_cast<int>(std::ceil(y_top)) + 1; r < static_cast<int>(std::ceil(y_bottom)) - 1; ++r) {
+    // The steep segment's x at this row, from the Frenet polyline the road resampled.
+    double sum = 0.0, moment = 0.0;
+    for (int c = 55; c < 72; ++c) {
+      sum += markings[r * kCols + c];
+      moment += markings[r * kCols + c] * c;
+    }
+    EXPECT_NEAR(sum, 0.5, 1e-5) << "row " << r;
+    EXPECT_NEAR(moment / sum, 63.5, 2.5) << "row " << r;
+  }
+}
+
 // More markings than the encoder's batch buffer holds (70 zig-zag lines, nothing to merge):
 // the channel equals OpenCV's drawing of every line, segment by segment.
 TEST(GridEncoderTest, ManyMarkingsMatchADirectDrawing) {
