@@ -9,7 +9,6 @@
 #include <limits>
 #include <optional>
 #include <string>
-#include <utility>
 
 namespace curb::grid {
 namespace {
@@ -132,58 +131,6 @@ void FillAgent(const FrenetAgentState& a, double ego_s_m, double ego_d_m, const 
           spec.cols, planes, values, num_planes);
 }
 
-// Writes `value * weight` into cell (r, c) unless the cell already holds a larger magnitude
-// (so an edge keeps its value where a divider's fainter share falls into the same cell).
-inline void PlotMarking(float* channel, const GridSpec& spec, int r, int c, double value, double weight) {
-  if (r < 0 || r >= spec.rows || c < 0 || c >= spec.cols || weight <= 0.0) return;
-  float& cell = channel[static_cast<std::size_t>(r) * spec.cols + c];
-  const float v = static_cast<float>(value * weight);
-  if (std::abs(v) > std::abs(cell)) cell = v;
-}
-
-// One marking anti-aliased (Wu's scheme): a segment at most 45 deg from the s axis is sampled
-// at every column centre it crosses (half-open in x, so consecutive segments share none) and
-// its value split between the two rows whose centres bracket it, weights 1 - f and f; a
-// steeper one likewise per row centre between two columns. Points are in pixel coordinates
-// (cell centres at integers).
-void DrawAntialiasedLine(std::span<const std::pair<double, double>> points, double value, const GridSpec& spec,
-                         float* channel) {
-  for (std::size_t i = 0; i + 1 < points.size(); ++i) {
-    const auto [x0, y0] = points[i];
-    const auto [x1, y1] = points[i + 1];
-    const double dx = x1 - x0;
-    const double dy = y1 - y0;
-    if (std::abs(dy) <= std::abs(dx)) {
-      if (!(dx > 0.0)) continue;
-      const int c_begin = std::max(0, static_cast<int>(std::ceil(x0)));
-      const int c_end = std::min(spec.cols, static_cast<int>(std::ceil(x1)));
-      const double slope = dy / dx;
-      for (int c = c_begin; c < c_end; ++c) {
-        const double y = y0 + (c - x0) * slope;
-        if (y < -1.0 || y > spec.rows) continue;
-        const double r0 = std::floor(y);
-        const double f = y - r0;
-        PlotMarking(channel, spec, static_cast<int>(r0), c, value, 1.0 - f);
-        PlotMarking(channel, spec, static_cast<int>(r0) + 1, c, value, f);
-      }
-    } else {
-      const double y_lo = std::min(y0, y1);
-      const double y_hi = std::max(y0, y1);
-      const int r_begin = std::max(0, static_cast<int>(std::ceil(y_lo)));
-      const int r_end = std::min(spec.rows, static_cast<int>(std::ceil(y_hi)));
-      const double inv_slope = dx / dy;
-      for (int r = r_begin; r < r_end; ++r) {
-        const double x = x0 + (r - y0) * inv_slope;
-        if (x < -1.0 || x > spec.cols) continue;
-        const double c0 = std::floor(x);
-        const double f = x - c0;
-        PlotMarking(channel, spec, r, static_cast<int>(c0), value, 1.0 - f);
-        PlotMarking(channel, spec, r, static_cast<int>(c0) + 1, value, f);
-      }
-    }
-  }
-}
-
 }  // namespace
 
 Status GridConfig::Validate() const {
@@ -215,7 +162,6 @@ void ReadGridConfig(ConfigReader& reader, GridConfig& config) {
   reader.Get("vd_scale_mps", config.vd_scale_mps, 1e-3, 1e4);
   reader.Get("road_edge_value", config.road_edge_value, -1e6, 1e6);
   reader.Get("divider_value", config.divider_value, -1e6, 1e6);
-  reader.Get("antialiased_markings", config.antialiased_markings);
   reader.Get("num_slices", config.num_slices, 1, 1000);
   reader.Get("slice_dt_s", config.slice_dt_s, 1e-3, 100.0);
   reader.Get("max_extrapolation_s", config.max_extrapolation_s, 0.0, 100.0);
@@ -248,33 +194,6 @@ void GridEncoder::DrawMarkings(double ego_s_m, double ego_d_m, const RoadModel& 
   const double half_s = 0.5 * spec.cols * spec.resolution_m + spec.resolution_m;
   const double s_lo = ego_s_m - half_s;
   const double s_hi = ego_s_m + half_s;
-  if (config_.antialiased_markings) {
-    // The part of each polyline within the window (plus one point beyond each end), in
-    // pixels; dividers first, then edges (PlotMarking keeps the larger magnitude). The
-    // channel is already zero (EncodeState).
-    constexpr std::size_t kMaxPoints = 512;
-    std::pair<double, double> points[kMaxPoints];
-    const auto draw = [&](const FrenetPolyline& line, double value) {
-      const auto by_s = [](const FrenetPoint& p, double s) { return p.s_m < s; };
-      auto first = std::lower_bound(line.begin(), line.end(), s_lo, by_s);
-      auto last = std::lower_bound(first, line.end(), s_hi, by_s);
-      if (first != line.begin()) --first;
-      if (last != line.end()) ++last;
-      while (last - first >= 2) {
-        const std::size_t n = std::min<std::size_t>(kMaxPoints, static_cast<std::size_t>(last - first));
-        for (std::size_t i = 0; i < n; ++i) {
-          const double y = frame.Y(first[i].d_m - ego_d_m);
-          points[i] = {frame.X(first[i].s_m - ego_s_m), std::clamp(y, -kMaxPixelCoordinate, kMaxPixelCoordinate)};
-        }
-        DrawAntialiasedLine(std::span(points, n), value, spec, channel);
-        first += static_cast<std::ptrdiff_t>(n - 1);  // the next piece starts at the last point
-      }
-    };
-    for (const FrenetPolyline& divider : road.markings_frenet()) draw(divider, config_.divider_value);
-    draw(road.left_edge_frenet(), config_.road_edge_value);
-    draw(road.right_edge_frenet(), config_.road_edge_value);
-    return;
-  }
   cv::Mat image(spec.rows, spec.cols, CV_32F, channel);
 
   // Polylines of one value are collected in a stack buffer and drawn by one cv::polylines

@@ -328,8 +328,6 @@ ExpectedInputs ExpectedInputsFor(const grid::GridConfig& grid) {
                      {"road_edge_value", grid.road_edge_value},
                      {"divider_value", grid.divider_value},
                      {"max_extrapolation_s", grid.max_extrapolation_s}};
-  // Recorded only when on, so models from before the option still load with it off.
-  if (grid.antialiased_markings) e.normalisation.emplace("antialiased_markings", 1.0);
   e.horizon_s = (grid.num_slices - 1) * grid.slice_dt_s;
   e.slice_dt_s = grid.slice_dt_s;
   return e;

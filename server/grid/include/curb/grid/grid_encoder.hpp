@@ -70,11 +70,6 @@ struct GridConfig {
   double vd_scale_mps = 5.0;      ///< Lateral velocity that maps to 1.0 (channels 2, 6).
   double road_edge_value = 1.0;   ///< Value of road-edge cells in channel 3.
   double divider_value = 0.5;     ///< Value of lane-divider cells in channel 3 (solid or dashed).
-  /// Markings drawn anti-aliased: each column (row, for steep segments) of a line splits its
-  /// value between the two cells whose centres bracket the line, in proportion to their
-  /// nearness, so the channel keeps the sub-cell position of edges and dividers. false: one
-  /// cell per column, 8-connected (OpenCV's LINE_8).
-  bool antialiased_markings = false;
   int num_slices = 11;            ///< Grids per state-action sequence (t_0 .. t_{n-1}).
   double slice_dt_s = 0.5;        ///< Time between slices.
   /// Others whose logged/predicted future ends this long before a slice time are still
@@ -86,7 +81,7 @@ struct GridConfig {
 };
 
 /// Reads a GridConfig from the current mapping of `reader` (keys: rows, cols, resolution_m,
-/// vs_scale_mps, vd_scale_mps, road_edge_value, divider_value, antialiased_markings, num_slices, slice_dt_s,
+/// vs_scale_mps, vd_scale_mps, road_edge_value, divider_value, num_slices, slice_dt_s,
 /// max_extrapolation_s; all optional, defaults as above). Range errors are recorded in
 /// `reader` (reported by its Finish()); cross-field checks are left to Validate().
 void ReadGridConfig(ConfigReader& reader, GridConfig& config);
