@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <random>
 #include <sstream>
+#include <utility>
 
 #include "curb/learning/demo_store.hpp"
 #include "curb/learning/hindsight_oracle.hpp"
@@ -75,6 +79,23 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   std::vector<MetricsAccumulator> acc_valid(oracles.size() + 1);
   std::vector<MetricsAccumulator> acc_consistent(oracles.size() + 1);
   std::vector<double> seconds(oracles.size() + 1, 0.0);
+  // Per table, method (the last: human) and vehicle: the counts of the vehicle bootstrap.
+  std::map<std::pair<std::string, std::int64_t>, std::size_t> vehicle_index;
+  using VehicleTable = std::vector<std::vector<VehicleCounts>>;
+  VehicleTable by_vehicle(oracles.size() + 1), by_vehicle_valid(oracles.size() + 1),
+      by_vehicle_consistent(oracles.size() + 1);
+  const auto count = [](VehicleTable& table, std::size_t method, std::size_t vehicle, const TrajectoryOutcome* o) {
+    std::vector<VehicleCounts>& row = table[method];
+    if (row.size() <= vehicle) row.resize(vehicle + 1);
+    VehicleCounts& c = row[vehicle];
+    ++c.n;
+    if (!o) {
+      ++c.no_solution;
+      return;
+    }
+    c.collisions += o->collision ? 1 : 0;
+    c.off_road += o->off_road ? 1 : 0;
+  };
   const auto start = Clock::now();
   int total = 0;
   std::ofstream details;
@@ -126,6 +147,13 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
         report.future_collision += human.collision ? 1 : 0;
       }
       const bool consistent = valid_start && !human.off_road && !human.collision;
+      const std::size_t vehicle =
+          vehicle_index.emplace(std::make_pair(rec.window_name, demo.ego_id), vehicle_index.size()).first->second;
+      const auto count_all = [&](std::size_t method, const TrajectoryOutcome* o) {
+        count(by_vehicle, method, vehicle, o);
+        if (valid_start) count(by_vehicle_valid, method, vehicle, o);
+        if (consistent) count(by_vehicle_consistent, method, vehicle, o);
+      };
       const auto write_row = [&](const std::string& method, const TrajectoryOutcome* o, const PlanResult* plan) {
         if (!details.is_open()) return;
         double latest_violation_s = -1.0;  // latest first violation among the candidates
@@ -148,6 +176,7 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
           if (valid_start) acc_valid[m].AddNoSolution();
           if (consistent) acc_consistent[m].AddNoSolution();
           write_row(oracles[m].first, nullptr, &plan);
+          count_all(m, nullptr);
           continue;
         }
         const Trajectory& tr = plan.chosen().trajectory;
@@ -157,12 +186,14 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
         if (valid_start) acc_valid[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
         if (consistent) acc_consistent[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
         write_row(oracles[m].first, &outcome, &plan);
+        count_all(m, &outcome);
       }
       auto errors = ComputeDisplacementErrors(demo.expert, demo.expert);
       acc.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
       if (valid_start) acc_valid.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
       if (consistent) acc_consistent.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
       write_row("human", &human, nullptr);
+      count_all(oracles.size(), &human);
       ++total;
       if (total % 200 == 0) {
         const double el = std::chrono::duration<double>(Clock::now() - start).count();
@@ -173,13 +204,26 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   }
   report.demonstrations = total;
   for (std::size_t m = 0; m < oracles.size(); ++m) {
-    report.methods.push_back({oracles[m].first, acc[m].Summary(), seconds[m]});
-    report.methods_valid_start.push_back({oracles[m].first, acc_valid[m].Summary(), seconds[m]});
-    report.methods_consistent.push_back({oracles[m].first, acc_consistent[m].Summary(), seconds[m]});
+    report.methods.push_back({oracles[m].first, acc[m].Summary(), seconds[m], 0, {}});
+    report.methods_valid_start.push_back({oracles[m].first, acc_valid[m].Summary(), seconds[m], 0, {}});
+    report.methods_consistent.push_back({oracles[m].first, acc_consistent[m].Summary(), seconds[m], 0, {}});
   }
-  report.methods.push_back({"human", acc.back().Summary(), 0.0});
-  report.methods_valid_start.push_back({"human", acc_valid.back().Summary(), 0.0});
-  report.methods_consistent.push_back({"human", acc_consistent.back().Summary(), 0.0});
+  report.methods.push_back({"human", acc.back().Summary(), 0.0, 0, {}});
+  report.methods_valid_start.push_back({"human", acc_valid.back().Summary(), 0.0, 0, {}});
+  report.methods_consistent.push_back({"human", acc_consistent.back().Summary(), 0.0, 0, {}});
+  const auto add_intervals = [](std::vector<MethodResult>& rows, const VehicleTable& table) {
+    for (std::size_t m = 0; m < rows.size(); ++m) {
+      std::vector<VehicleCounts> present;
+      for (const VehicleCounts& c : table[m]) {
+        if (c.n > 0) present.push_back(c);
+      }
+      rows[m].vehicles = static_cast<int>(present.size());
+      rows[m].ci95 = VehicleBootstrapIntervals(present, kEvalBootstrapResamples, kEvalBootstrapSeed);
+    }
+  };
+  add_intervals(report.methods, by_vehicle);
+  add_intervals(report.methods_valid_start, by_vehicle_valid);
+  add_intervals(report.methods_consistent, by_vehicle_consistent);
   return report;
 }
 
@@ -223,15 +267,22 @@ namespace {
 
 std::string MethodsMarkdown(const std::vector<MethodResult>& methods) {
   std::ostringstream os;
-  os << "| method | collision % | off-road % | no solution % | ADE m | FDE m | n | planning s |\n";
-  os << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  os << "| method | collision % [95 % CI] | off-road % [95 % CI] | no solution % [95 % CI] | ADE m | FDE m | n | "
+        "vehicles | planning s |\n";
+  os << "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& m : methods) {
-    char buf[256];
-    std::snprintf(buf, sizeof(buf), "| %s | %.2f | %.2f | %.2f | %.2f | %.2f | %d | %.1f |\n", m.name.c_str(),
-                  m.summary.collision_pct, m.summary.offroad_pct, m.summary.no_solution_pct, m.summary.ade_m,
-                  m.summary.fde_m, m.summary.n, m.seconds);
+    char buf[384];
+    std::snprintf(buf, sizeof(buf),
+                  "| %s | %.2f [%.2f, %.2f] | %.2f [%.2f, %.2f] | %.2f [%.2f, %.2f] | %.2f | %.2f | %d | %d | %.1f |\n",
+                  m.name.c_str(), m.summary.collision_pct, m.ci95.collision.lo_pct, m.ci95.collision.hi_pct,
+                  m.summary.offroad_pct, m.ci95.off_road.lo_pct, m.ci95.off_road.hi_pct, m.summary.no_solution_pct,
+                  m.ci95.no_solution.lo_pct, m.ci95.no_solution.hi_pct, m.summary.ade_m, m.summary.fde_m,
+                  m.summary.n, m.vehicles, m.seconds);
     os << buf;
   }
+  os << "\n95 % CI: percentile bootstrap over vehicles (" << kEvalBootstrapResamples
+     << " resamples, seed " << kEvalBootstrapSeed
+     << "); a vehicle's demonstrations are consecutive frames of one drive and fail together.\n";
   return os.str();
 }
 
@@ -243,13 +294,55 @@ std::string MethodsJson(const std::vector<MethodResult>& methods) {
     os << (i ? ", " : "") << "\"" << m.name << "\": {\"collision_pct\": " << Num(m.summary.collision_pct)
        << ", \"offroad_pct\": " << Num(m.summary.offroad_pct) << ", \"no_solution_pct\": "
        << Num(m.summary.no_solution_pct) << ", \"ade_m\": " << Num(m.summary.ade_m) << ", \"fde_m\": "
-       << Num(m.summary.fde_m) << ", \"n\": " << m.summary.n << "}";
+       << Num(m.summary.fde_m) << ", \"n\": " << m.summary.n << ", \"vehicles\": " << m.vehicles
+       << ", \"ci95\": {\"collision_pct\": [" << Num(m.ci95.collision.lo_pct) << ", " << Num(m.ci95.collision.hi_pct)
+       << "], \"offroad_pct\": [" << Num(m.ci95.off_road.lo_pct) << ", " << Num(m.ci95.off_road.hi_pct)
+       << "], \"no_solution_pct\": [" << Num(m.ci95.no_solution.lo_pct) << ", " << Num(m.ci95.no_solution.hi_pct)
+       << "]}}";
   }
   os << "}";
   return os.str();
 }
 
 }  // namespace
+
+RateIntervals VehicleBootstrapIntervals(std::span<const VehicleCounts> vehicles, int resamples, std::uint64_t seed,
+                                        double level) {
+  RateIntervals out;
+  if (vehicles.empty() || resamples < 1) return out;
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<std::size_t> pick(0, vehicles.size() - 1);
+  std::vector<double> collision, off_road, no_solution;
+  collision.reserve(static_cast<std::size_t>(resamples));
+  off_road.reserve(static_cast<std::size_t>(resamples));
+  no_solution.reserve(static_cast<std::size_t>(resamples));
+  for (int b = 0; b < resamples; ++b) {
+    VehicleCounts sum;
+    for (std::size_t i = 0; i < vehicles.size(); ++i) {
+      const VehicleCounts& c = vehicles[pick(rng)];
+      sum.n += c.n;
+      sum.collisions += c.collisions;
+      sum.off_road += c.off_road;
+      sum.no_solution += c.no_solution;
+    }
+    const double scale = sum.n > 0 ? 100.0 / sum.n : 0.0;
+    collision.push_back(sum.collisions * scale);
+    off_road.push_back(sum.off_road * scale);
+    no_solution.push_back(sum.no_solution * scale);
+  }
+  const double tail = 0.5 * (1.0 - std::clamp(level, 0.0, 1.0));
+  const auto interval = [&](std::vector<double>& v) {
+    std::sort(v.begin(), v.end());
+    const auto at = [&](double q) {
+      return v[static_cast<std::size_t>(std::lround(q * static_cast<double>(v.size() - 1)))];
+    };
+    return RateInterval{at(tail), at(1.0 - tail)};
+  };
+  out.collision = interval(collision);
+  out.off_road = interval(off_road);
+  out.no_solution = interval(no_solution);
+  return out;
+}
 
 const MethodResult* FindMethod(const std::vector<MethodResult>& methods, const std::string& name) {
   for (const MethodResult& m : methods) {

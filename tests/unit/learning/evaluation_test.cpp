@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <sstream>
 
 #include "curb/data/demonstrations.hpp"
@@ -79,14 +80,78 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
   EXPECT_NE(json.find("\"valid_start\": {\"start_off_road\": " + std::to_string(report->start_off_road)),
             std::string::npos)
       << json;
+  EXPECT_NE(json.find("\"vehicles\": "), std::string::npos) << json;
+  EXPECT_NE(json.find("\"ci95\": {\"collision_pct\": ["), std::string::npos) << json;
   std::ifstream details(options.details_csv_path);
   std::string line;
   int rows = 0;
+  std::set<std::string> vehicles;
   std::getline(details, line);
   EXPECT_EQ(line.rfind("window,ego_id,frame,method,solved,", 0), 0u) << line;
-  while (std::getline(details, line)) ++rows;
+  while (std::getline(details, line)) {
+    ++rows;
+    const std::size_t second_comma = line.find(',', line.find(',') + 1);
+    vehicles.insert(line.substr(0, second_comma));
+  }
   EXPECT_EQ(rows, 40 * 6);
   std::remove(options.details_csv_path.c_str());
+  // Every row counts the distinct vehicles of its demonstrations and brackets its rates with
+  // the bootstrap interval over them.
+  ASSERT_GT(vehicles.size(), 1u);
+  for (const auto* table : {&report->methods, &report->methods_valid_start, &report->methods_consistent}) {
+    for (const learning::MethodResult& m : *table) {
+      if (table == &report->methods) {
+        EXPECT_EQ(m.vehicles, static_cast<int>(vehicles.size())) << m.name;
+      }
+      EXPECT_GT(m.vehicles, 0) << m.name;
+      EXPECT_LE(m.vehicles, static_cast<int>(vehicles.size())) << m.name;
+      const struct {
+        double pct;
+        learning::RateInterval ci;
+      } rates[] = {{m.summary.collision_pct, m.ci95.collision},
+                   {m.summary.offroad_pct, m.ci95.off_road},
+                   {m.summary.no_solution_pct, m.ci95.no_solution}};
+      for (const auto& r : rates) {
+        EXPECT_LE(r.ci.lo_pct, r.ci.hi_pct) << m.name;
+        EXPECT_GE(r.ci.lo_pct, 0.0) << m.name;
+        EXPECT_LE(r.ci.hi_pct, 100.0) << m.name;
+        // The pooled rate of the sample itself lies within its central 95 % (40 demonstrations
+        // of a few vehicles: not a theorem, but far from the edges here).
+        if (r.pct > 0.0) {
+          EXPECT_LT(r.ci.lo_pct, r.pct + 1e-9) << m.name;
+        }
+        EXPECT_GT(r.ci.hi_pct, r.pct - 1e-9) << m.name;
+      }
+    }
+  }
+  EXPECT_EQ(human->ci95.no_solution.hi_pct, 0.0);
+  EXPECT_NE(learning::EvalConsistentMarkdown(*report).find("vehicles"), std::string::npos);
+}
+
+// The bootstrap over vehicles on hand-made counts: identical vehicles give a zero-width
+// interval; failures concentrated in one vehicle of twenty give a wide one reaching 0 (a
+// resample misses that vehicle with probability (19/20)^20 = 36 %); the seed fixes the result.
+TEST(EvaluationTest, VehicleBootstrapIntervals) {
+  const std::vector<learning::VehicleCounts> same(12, learning::VehicleCounts{10, 1, 2, 0});
+  const learning::RateIntervals flat = learning::VehicleBootstrapIntervals(same, 500, 7);
+  EXPECT_DOUBLE_EQ(flat.collision.lo_pct, 10.0);
+  EXPECT_DOUBLE_EQ(flat.collision.hi_pct, 10.0);
+  EXPECT_DOUBLE_EQ(flat.off_road.lo_pct, 20.0);
+  EXPECT_DOUBLE_EQ(flat.off_road.hi_pct, 20.0);
+  EXPECT_DOUBLE_EQ(flat.no_solution.hi_pct, 0.0);
+
+  std::vector<learning::VehicleCounts> one_bad(20, learning::VehicleCounts{30, 0, 0, 0});
+  one_bad[3] = {30, 0, 0, 15};  // 15 of 600 demonstrations: 2.5 %
+  const learning::RateIntervals wide = learning::VehicleBootstrapIntervals(one_bad, 2000, 7);
+  EXPECT_DOUBLE_EQ(wide.no_solution.lo_pct, 0.0);
+  EXPECT_GT(wide.no_solution.hi_pct, 5.0);
+  EXPECT_LT(wide.no_solution.hi_pct, 10.0);
+  EXPECT_DOUBLE_EQ(wide.collision.hi_pct, 0.0);
+
+  const learning::RateIntervals again = learning::VehicleBootstrapIntervals(one_bad, 2000, 7);
+  EXPECT_EQ(again.no_solution.hi_pct, wide.no_solution.hi_pct);
+  const learning::RateIntervals empty = learning::VehicleBootstrapIntervals({}, 2000, 7);
+  EXPECT_EQ(empty.collision.hi_pct, 0.0);
 }
 
 // The sweep must give, at every threshold, exactly what the planner gets from a model whose

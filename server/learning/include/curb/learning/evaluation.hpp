@@ -15,6 +15,7 @@
 // road departures are the logged start states that already collide or leave the road.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <span>
@@ -47,12 +48,50 @@ struct EvalOptions {
   std::string details_csv_path;
 };
 
+/// A two-sided interval of a rate, in percent.
+struct RateInterval {
+  double lo_pct = 0.0;
+  double hi_pct = 0.0;
+};
+
+/// The outcomes of one method over the demonstrations of one vehicle (a cluster: the
+/// demonstrations of a vehicle are consecutive frames of one drive, so they fail together).
+struct VehicleCounts {
+  int n = 0;
+  int collisions = 0;
+  int off_road = 0;
+  int no_solution = 0;
+};
+
+/// Percentile intervals of the collision, off-road and no-solution rates under a bootstrap
+/// over vehicles: `resamples` times, as many vehicles as given are drawn with replacement
+/// (std::mt19937_64 seeded with `seed`, so the result is reproducible) and each rate is
+/// pooled over the drawn vehicles' demonstrations; the interval holds the central `level`
+/// share of those rates. All zero when `vehicles` is empty.
+struct RateIntervals {
+  RateInterval collision;
+  RateInterval off_road;
+  RateInterval no_solution;
+};
+RateIntervals VehicleBootstrapIntervals(std::span<const VehicleCounts> vehicles, int resamples, std::uint64_t seed,
+                                        double level = 0.95);
+
 /// One row of the table.
 struct MethodResult {
   std::string name;
   EvalSummary summary;
   double seconds = 0.0;  ///< Planning time of this method over all demonstrations.
+  /// Distinct vehicles (window, ego id) among the row's demonstrations.
+  int vehicles = 0;
+  /// 95 % intervals of the rates, bootstrap over those vehicles (VehicleBootstrapIntervals
+  /// with kEvalBootstrapResamples and kEvalBootstrapSeed): how far the rates could move with
+  /// another draw of vehicles from the same traffic.
+  RateIntervals ci95;
 };
+
+/// The bootstrap of every curb eval table: resamples and seed.
+inline constexpr int kEvalBootstrapResamples = 2000;
+inline constexpr std::uint64_t kEvalBootstrapSeed = 7;
 
 /// The whole evaluation.
 struct EvalReport {
@@ -99,6 +138,9 @@ std::string EvalMarkdown(const EvalReport& report);
 std::string EvalValidStartMarkdown(const EvalReport& report);
 /// The table of the consistent demonstrations (see EvalReport::methods_consistent).
 std::string EvalConsistentMarkdown(const EvalReport& report);
+/// The tables print each rate with its 95 % interval over vehicles ("0.59 [0.12, 1.30]") and
+/// the number of vehicles; the JSON adds "vehicles" and "ci95": {"collision_pct": [lo, hi],
+/// "offroad_pct": [..], "no_solution_pct": [..]} to every method:
 /// {"methods": {"<name>": {"collision_pct":..,"offroad_pct":..,"no_solution_pct":..,"ade_m":..,"fde_m":..,"n":..}},
 ///  "valid_start": {"start_off_road": .., "start_collision": .., "methods": {same per method}},
 ///  "consistent": {"future_off_road": .., "future_collision": .., "methods": {same per method}}}
