@@ -9,6 +9,33 @@
 
 namespace curb::cli {
 
+namespace {
+
+std::string WindowList(const learning::EvalReport& report) {
+  std::string windows;
+  for (const auto& w : report.windows) windows += " " + w;
+  return windows;
+}
+
+// The three tables of `curb eval` / `curb pool` on stdout and the JSON to `json_path`.
+int PrintTablesAndWriteJson(const learning::EvalReport& report, const std::string& json_path, const char* who) {
+  std::printf("\n%s", learning::EvalMarkdown(report).c_str());
+  std::printf("\nvalid starts only (%d demonstrations start off the road, %d in a collision, in the log itself):\n\n%s",
+              report.start_off_road, report.start_collision, learning::EvalValidStartMarkdown(report).c_str());
+  std::printf("\nconsistent demonstrations only (valid starts whose logged future is clean as well: of the valid "
+              "starts, %d logged futures leave the road, %d collide, by the data's noise):\n\n%s",
+              report.future_off_road, report.future_collision, learning::EvalConsistentMarkdown(report).c_str());
+  std::ofstream f(json_path);
+  f << learning::EvalJson(report);
+  if (!f) {
+    std::fprintf(stderr, "%s: %s: cannot write\n", who, json_path.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
 int RunEval(const std::vector<std::string>& argv) {
   const std::vector<std::string> flags = WithDdsFlags(
       {"model", "data", "json", "frame-stride", "max-demos", "rule-config", "curbd-deadline-ms", "details"});
@@ -90,24 +117,38 @@ int RunEval(const std::vector<std::string>& argv) {
     std::fprintf(stderr, "curb eval: %s\n", report.status().ToString().c_str());
     return 1;
   }
-  std::string windows;
-  for (const auto& w : report->windows) windows += " " + w;
-  std::printf("\nwindows:%s; %d demonstrations (frame stride %d), %d skipped%s%s\n\n%s", windows.c_str(),
-              report->demonstrations, options.frame_stride, report->skipped,
-              report->skipped ? ", first: " : "", report->first_skip_reason.c_str(),
-              learning::EvalMarkdown(*report).c_str());
-  std::printf("\nvalid starts only (%d demonstrations start off the road, %d in a collision, in the log itself):\n\n%s",
-              report->start_off_road, report->start_collision, learning::EvalValidStartMarkdown(*report).c_str());
-  std::printf("\nconsistent demonstrations only (valid starts whose logged future is clean as well: of the valid "
-              "starts, %d logged futures leave the road, %d collide, by the data's noise):\n\n%s",
-              report->future_off_road, report->future_collision, learning::EvalConsistentMarkdown(*report).c_str());
-  std::ofstream f(*json);
-  f << learning::EvalJson(*report);
-  if (!f) {
-    std::fprintf(stderr, "curb eval: %s: cannot write\n", json->c_str());
+  std::printf("\nwindows:%s; %d demonstrations (frame stride %d), %d skipped%s%s\n", WindowList(*report).c_str(),
+              report->demonstrations, options.frame_stride, report->skipped, report->skipped ? ", first: " : "",
+              report->first_skip_reason.c_str());
+  return PrintTablesAndWriteJson(*report, *json, "curb eval");
+}
+
+}  // namespace curb::cli
+
+namespace curb::cli {
+
+int RunPool(const std::vector<std::string>& argv) {
+  auto args = Args::Parse(argv, {"details", "json"});
+  if (!args.ok()) {
+    std::fprintf(stderr, "curb pool: %s\n", args.status().ToString().c_str());
+    return 2;
+  }
+  auto json = args->Required("json");
+  const std::vector<std::string> details = args->List("details");
+  if (!json.ok() || details.empty()) {
+    std::fprintf(stderr, "curb pool: usage: curb pool --details CSV... --json OUT\n"
+                         "  pools the --details CSVs of several curb eval runs (each demonstration once) into one\n"
+                         "  report: the same three tables and JSON as curb eval, planning times left out\n");
+    return 2;
+  }
+  auto report = learning::PoolEvalDetails(details);
+  if (!report.ok()) {
+    std::fprintf(stderr, "curb pool: %s\n", report.status().ToString().c_str());
     return 1;
   }
-  return 0;
+  std::printf("\npooled %zu evaluations; windows:%s; %d demonstrations\n", details.size(), WindowList(*report).c_str(),
+              report->demonstrations);
+  return PrintTablesAndWriteJson(*report, *json, "curb pool");
 }
 
 }  // namespace curb::cli

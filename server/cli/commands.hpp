@@ -22,6 +22,7 @@ int RunStats(const std::vector<std::string>& args);
 int RunRender(const std::vector<std::string>& args);
 int RunTrain(const std::vector<std::string>& args);
 int RunEval(const std::vector<std::string>& args);
+int RunPool(const std::vector<std::string>& args);
 int RunFigures(const std::vector<std::string>& args);
 int RunReplay(const std::vector<std::string>& args);
 int RunQuery(const std::vector<std::string>& args);

@@ -18,6 +18,8 @@ const std::vector<Command>& Commands() {
       {"eval", "plan held-out demonstrations with every oracle; print the paper's table",
        "curb eval --model DIR --data FILE... --json OUT [--frame-stride N] [--max-demos N] [--rule-config FILE]",
        RunEval},
+      {"pool", "pool the --details CSVs of several curb eval runs (e.g. cross-validation folds) into one table",
+       "curb pool --details CSV... --json OUT", RunPool},
       {"figures", "PNGs of Figure 2 (VAE reconstructions) and Figure 3 (drivable region)",
        "curb figures --model DIR --data FILE --out DIR [--vehicle ID [--frame N]] [--scale K]", RunFigures},
       {"replay", "publish a vehicle's scenes on rt/curb/scene (curbd answers with drivable areas)",

@@ -4,8 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
+#include <set>
+#include <tuple>
 #include <random>
 #include <sstream>
 #include <utility>
@@ -46,6 +49,241 @@ Result<EvalSetup> LoadEvalSetup(const std::string& model_dir) {
 
 }  // namespace
 
+namespace {
+
+constexpr const char* kDetailsHeader =
+    "window,ego_id,frame,method,solved,collision,collision_time_s,collision_object_id,off_road,off_road_time_s,"
+    "min_edge_clearance_m,start_off_road,start_collision,latest_violation_time_s,ade_m,fde_m";
+constexpr int kDetailsColumns = 16;
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> fields;
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', begin);
+    fields.push_back(line.substr(begin, comma == std::string::npos ? std::string::npos : comma - begin));
+    if (comma == std::string::npos) return fields;
+    begin = comma + 1;
+  }
+}
+
+// Per table, method and vehicle: the counts of the vehicle bootstrap.
+using VehicleTable = std::vector<std::vector<VehicleCounts>>;
+
+void CountVehicle(VehicleTable& table, std::size_t method, std::size_t vehicle, const EvalRow& row) {
+  if (table.size() <= method) table.resize(method + 1);
+  std::vector<VehicleCounts>& counts = table[method];
+  if (counts.size() <= vehicle) counts.resize(vehicle + 1);
+  VehicleCounts& c = counts[vehicle];
+  ++c.n;
+  if (!row.solved) {
+    ++c.no_solution;
+    return;
+  }
+  c.collisions += row.collision ? 1 : 0;
+  c.off_road += row.off_road ? 1 : 0;
+}
+
+void AddIntervals(std::vector<MethodResult>& results, const VehicleTable& table) {
+  for (std::size_t m = 0; m < results.size(); ++m) {
+    std::vector<VehicleCounts> present;
+    if (m < table.size()) {
+      for (const VehicleCounts& c : table[m]) {
+        if (c.n > 0) present.push_back(c);
+      }
+    }
+    results[m].vehicles = static_cast<int>(present.size());
+    results[m].ci95 = VehicleBootstrapIntervals(present, kEvalBootstrapResamples, kEvalBootstrapSeed);
+  }
+}
+
+}  // namespace
+
+void WriteEvalDetails(std::span<const EvalRow> rows, std::ostream& out) {
+  out << kDetailsHeader << '\n';
+  for (const EvalRow& r : rows) {
+    out << r.window << ',' << r.ego_id << ',' << r.frame << ',' << r.method << ',' << (r.solved ? 1 : 0) << ','
+        << (r.collision ? 1 : 0) << ',' << r.collision_time_s << ',' << r.collision_object_id << ','
+        << (r.off_road ? 1 : 0) << ',' << r.off_road_time_s << ',' << r.min_edge_clearance_m << ','
+        << (r.start_off_road ? 1 : 0) << ',' << (r.start_collision ? 1 : 0) << ',' << r.latest_violation_time_s
+        << ',';
+    if (r.errors) out << r.errors->ade_m << ',' << r.errors->fde_m;
+    else out << ',';
+    out << '\n';
+  }
+}
+
+Result<std::vector<EvalRow>> ReadEvalDetails(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return NotFoundError(path + ": cannot open the details CSV");
+  std::string line;
+  if (!std::getline(in, line) || line != kDetailsHeader) {
+    return InvalidArgumentError(path + ":1: not a details CSV of this curb eval (expected the header \"" +
+                                std::string(kDetailsHeader) + "\")");
+  }
+  std::vector<EvalRow> rows;
+  int line_number = 1;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty()) continue;
+    const std::string where = path + ":" + std::to_string(line_number);
+    const std::vector<std::string> f = SplitCsvLine(line);
+    if (static_cast<int>(f.size()) != kDetailsColumns) {
+      return InvalidArgumentError(where + ": " + std::to_string(f.size()) + " fields, expected " +
+                                  std::to_string(kDetailsColumns));
+    }
+    const auto number = [&](int column, double& out) -> Status {
+      char* end = nullptr;
+      out = std::strtod(f[column].c_str(), &end);
+      if (f[column].empty() || end != f[column].c_str() + f[column].size() || !std::isfinite(out)) {
+        return InvalidArgumentError(where + ": column " + std::to_string(column + 1) + " '" + f[column] +
+                                    "' is not a finite number");
+      }
+      return Status::Ok();
+    };
+    const auto flag = [&](int column, bool& out) -> Status {
+      if (f[column] != "0" && f[column] != "1") {
+        return InvalidArgumentError(where + ": column " + std::to_string(column + 1) + " '" + f[column] +
+                                    "' is not 0 or 1");
+      }
+      out = f[column] == "1";
+      return Status::Ok();
+    };
+    EvalRow r;
+    r.window = f[0];
+    r.method = f[3];
+    if (r.window.empty() || r.method.empty()) return InvalidArgumentError(where + ": empty window or method");
+    double ego = 0.0, frame = 0.0, object = 0.0;
+    CURB_RETURN_IF_ERROR(number(1, ego));
+    CURB_RETURN_IF_ERROR(number(2, frame));
+    CURB_RETURN_IF_ERROR(flag(4, r.solved));
+    CURB_RETURN_IF_ERROR(flag(5, r.collision));
+    CURB_RETURN_IF_ERROR(number(6, r.collision_time_s));
+    CURB_RETURN_IF_ERROR(number(7, object));
+    CURB_RETURN_IF_ERROR(flag(8, r.off_road));
+    CURB_RETURN_IF_ERROR(number(9, r.off_road_time_s));
+    CURB_RETURN_IF_ERROR(number(10, r.min_edge_clearance_m));
+    CURB_RETURN_IF_ERROR(flag(11, r.start_off_road));
+    CURB_RETURN_IF_ERROR(flag(12, r.start_collision));
+    CURB_RETURN_IF_ERROR(number(13, r.latest_violation_time_s));
+    r.ego_id = static_cast<std::int64_t>(ego);
+    r.frame = static_cast<int>(frame);
+    r.collision_object_id = static_cast<std::int64_t>(object);
+    if (!f[14].empty() || !f[15].empty()) {
+      DisplacementErrors e;
+      CURB_RETURN_IF_ERROR(number(14, e.ade_m));
+      CURB_RETURN_IF_ERROR(number(15, e.fde_m));
+      r.errors = e;
+    }
+    if (!r.solved && (r.collision || r.off_road)) {
+      return InvalidArgumentError(where + ": a row without a solution cannot collide or leave the road");
+    }
+    rows.push_back(std::move(r));
+  }
+  if (in.bad()) return DataLossError(path + ": read error");
+  return rows;
+}
+
+Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<std::string, double>& seconds) {
+  EvalReport report;
+  std::vector<std::string> methods;  // in order of first appearance, "human" last
+  std::map<std::string, std::size_t> method_index;
+  for (const EvalRow& r : rows) {
+    if (r.method != "human" && method_index.emplace(r.method, methods.size()).second) methods.push_back(r.method);
+  }
+  method_index["human"] = methods.size();
+  methods.push_back("human");
+  std::vector<MetricsAccumulator> acc(methods.size()), acc_valid(methods.size()), acc_consistent(methods.size());
+  VehicleTable by_vehicle, by_vehicle_valid, by_vehicle_consistent;
+  std::map<std::pair<std::string, std::int64_t>, std::size_t> vehicle_index;
+  std::set<std::tuple<std::string, std::int64_t, int>> seen;
+  // A demonstration's rows are consecutive (every method, then human).
+  for (std::size_t begin = 0; begin < rows.size();) {
+    const EvalRow& first = rows[begin];
+    std::size_t end = begin;
+    const EvalRow* human = nullptr;
+    std::set<std::string> methods_here;
+    while (end < rows.size() && rows[end].window == first.window && rows[end].ego_id == first.ego_id &&
+           rows[end].frame == first.frame) {
+      if (!methods_here.insert(rows[end].method).second) {
+        return InvalidArgumentError(first.window + " vehicle " + std::to_string(first.ego_id) + " frame " +
+                                    std::to_string(first.frame) + ": method " + rows[end].method + " twice");
+      }
+      if (rows[end].method == "human") human = &rows[end];
+      ++end;
+    }
+    const std::string demo_name =
+        first.window + " vehicle " + std::to_string(first.ego_id) + " frame " + std::to_string(first.frame);
+    if (!seen.emplace(first.window, first.ego_id, first.frame).second) {
+      return InvalidArgumentError(demo_name + ": appears twice (the same window in two evaluations?)");
+    }
+    if (!human) return InvalidArgumentError(demo_name + ": no human row");
+    const bool valid_start = !human->start_off_road && !human->start_collision;
+    report.start_off_road += human->start_off_road ? 1 : 0;
+    report.start_collision += human->start_collision ? 1 : 0;
+    if (valid_start) {
+      report.future_off_road += human->off_road ? 1 : 0;
+      report.future_collision += human->collision ? 1 : 0;
+    }
+    const bool consistent = valid_start && human->solved && !human->off_road && !human->collision;
+    const std::size_t vehicle =
+        vehicle_index.emplace(std::make_pair(first.window, first.ego_id), vehicle_index.size()).first->second;
+    for (std::size_t i = begin; i < end; ++i) {
+      const EvalRow& r = rows[i];
+      const std::size_t m = method_index.at(r.method);
+      const auto add = [&](MetricsAccumulator& a) {
+        if (!r.solved) {
+          a.AddNoSolution();
+          return;
+        }
+        TrajectoryOutcome o;
+        o.collision = r.collision;
+        o.off_road = r.off_road;
+        a.AddSolved(o, r.errors);
+      };
+      add(acc[m]);
+      CountVehicle(by_vehicle, m, vehicle, r);
+      if (valid_start) {
+        add(acc_valid[m]);
+        CountVehicle(by_vehicle_valid, m, vehicle, r);
+      }
+      if (consistent) {
+        add(acc_consistent[m]);
+        CountVehicle(by_vehicle_consistent, m, vehicle, r);
+      }
+    }
+    if (report.windows.empty() || report.windows.back() != first.window) {
+      if (std::find(report.windows.begin(), report.windows.end(), first.window) == report.windows.end()) {
+        report.windows.push_back(first.window);
+      }
+    }
+    ++report.demonstrations;
+    begin = end;
+  }
+  for (std::size_t m = 0; m < methods.size(); ++m) {
+    const auto it = seconds.find(methods[m]);
+    const double s = it == seconds.end() ? 0.0 : it->second;
+    report.methods.push_back({methods[m], acc[m].Summary(), s, 0, {}});
+    report.methods_valid_start.push_back({methods[m], acc_valid[m].Summary(), s, 0, {}});
+    report.methods_consistent.push_back({methods[m], acc_consistent[m].Summary(), s, 0, {}});
+  }
+  AddIntervals(report.methods, by_vehicle);
+  AddIntervals(report.methods_valid_start, by_vehicle_valid);
+  AddIntervals(report.methods_consistent, by_vehicle_consistent);
+  return report;
+}
+
+Result<EvalReport> PoolEvalDetails(std::span<const std::string> paths) {
+  if (paths.empty()) return InvalidArgumentError("no details CSV to pool");
+  std::vector<EvalRow> rows;
+  for (const std::string& path : paths) {
+    CURB_ASSIGN_OR_RETURN(std::vector<EvalRow> file_rows, ReadEvalDetails(path));
+    if (file_rows.empty()) return InvalidArgumentError(path + ": no rows");
+    rows.insert(rows.end(), std::make_move_iterator(file_rows.begin()), std::make_move_iterator(file_rows.end()));
+  }
+  return ReportFromRows(rows, {});
+}
+
 Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   auto log = [&](const std::string& s) {
     if (options.log) {
@@ -74,40 +312,22 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
 
   DemonstrationConfig dc = MakeDemonstrationConfig(train);
   dc.frame_stride = options.frame_stride;
-  EvalReport report;
-  std::vector<MetricsAccumulator> acc(oracles.size() + 1);
-  std::vector<MetricsAccumulator> acc_valid(oracles.size() + 1);
-  std::vector<MetricsAccumulator> acc_consistent(oracles.size() + 1);
-  std::vector<double> seconds(oracles.size() + 1, 0.0);
-  // Per table, method (the last: human) and vehicle: the counts of the vehicle bootstrap.
-  std::map<std::pair<std::string, std::int64_t>, std::size_t> vehicle_index;
-  using VehicleTable = std::vector<std::vector<VehicleCounts>>;
-  VehicleTable by_vehicle(oracles.size() + 1), by_vehicle_valid(oracles.size() + 1),
-      by_vehicle_consistent(oracles.size() + 1);
-  const auto count = [](VehicleTable& table, std::size_t method, std::size_t vehicle, const TrajectoryOutcome* o) {
-    std::vector<VehicleCounts>& row = table[method];
-    if (row.size() <= vehicle) row.resize(vehicle + 1);
-    VehicleCounts& c = row[vehicle];
-    ++c.n;
-    if (!o) {
-      ++c.no_solution;
-      return;
-    }
-    c.collisions += o->collision ? 1 : 0;
-    c.off_road += o->off_road ? 1 : 0;
-  };
-  const auto start = Clock::now();
-  int total = 0;
+  // Opened first, so that an unwritable path fails before the run, not after it.
   std::ofstream details;
   if (!options.details_csv_path.empty()) {
     details.open(options.details_csv_path);
     if (!details) return InvalidArgumentError(options.details_csv_path + ": cannot write the details CSV");
-    details << "window,ego_id,frame,method,solved,collision,collision_time_s,collision_object_id,off_road,"
-               "off_road_time_s,min_edge_clearance_m,start_off_road,start_collision,latest_violation_time_s\n";
   }
+  std::vector<EvalRow> rows;
+  std::map<std::string, double> seconds;
+  std::vector<std::string> windows;
+  int skipped = 0;
+  std::string first_skip_reason;
+  const auto start = Clock::now();
+  int total = 0;
   for (const auto& path : options.data_paths) {
     CURB_ASSIGN_OR_RETURN(Recording rec, LoadRecording(path));
-    report.windows.push_back(rec.window_name);
+    windows.push_back(rec.window_name);
     const std::vector<Demonstration> demos = BuildDemonstrations(rec, dc);
     for (const Demonstration& demo : demos) {
       if (options.max_demos > 0 && total >= options.max_demos) break;
@@ -118,7 +338,7 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
       for (std::size_t m = 0; m < oracles.size(); ++m) {
         const auto t0 = Clock::now();
         plans.push_back(planner.Plan(demo.scene, rec.road, *oracles[m].second));
-        seconds[m] += std::chrono::duration<double>(Clock::now() - t0).count();
+        seconds[oracles[m].first] += std::chrono::duration<double>(Clock::now() - t0).count();
         if (!plans.back().ok()) {
           if (plans.back().status().code() != StatusCode::kFailedPrecondition &&
               plans.back().status().code() != StatusCode::kInvalidArgument) {
@@ -126,74 +346,58 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
                                                      " frame " + std::to_string(demo.frame) + ": " +
                                                      oracles[m].first);
           }
-          if (report.skipped == 0) report.first_skip_reason = plans.back().status().ToString();
+          if (skipped == 0) first_skip_reason = plans.back().status().ToString();
           skip = true;
           break;
         }
       }
       if (skip) {
-        ++report.skipped;
+        ++skipped;
         continue;
       }
       CURB_ASSIGN_OR_RETURN(TrajectoryOutcome human,
                             EvaluateOutcome(demo.expert, demo.scene, rec.road, train.planner.metrics));
       const bool start_off_road = human.off_road && human.off_road_index == 0;
       const bool start_collision = human.collision && human.collision_index == 0;
-      report.start_off_road += start_off_road ? 1 : 0;
-      report.start_collision += start_collision ? 1 : 0;
-      const bool valid_start = !start_off_road && !start_collision;
-      if (valid_start) {
-        report.future_off_road += human.off_road ? 1 : 0;
-        report.future_collision += human.collision ? 1 : 0;
-      }
-      const bool consistent = valid_start && !human.off_road && !human.collision;
-      const std::size_t vehicle =
-          vehicle_index.emplace(std::make_pair(rec.window_name, demo.ego_id), vehicle_index.size()).first->second;
-      const auto count_all = [&](std::size_t method, const TrajectoryOutcome* o) {
-        count(by_vehicle, method, vehicle, o);
-        if (valid_start) count(by_vehicle_valid, method, vehicle, o);
-        if (consistent) count(by_vehicle_consistent, method, vehicle, o);
-      };
-      const auto write_row = [&](const std::string& method, const TrajectoryOutcome* o, const PlanResult* plan) {
-        if (!details.is_open()) return;
-        double latest_violation_s = -1.0;  // latest first violation among the candidates
+      const auto add_row = [&](const std::string& method, const TrajectoryOutcome* o, const PlanResult* plan,
+                               std::optional<DisplacementErrors> errors) {
+        EvalRow row;
+        row.window = rec.window_name;
+        row.ego_id = demo.ego_id;
+        row.frame = demo.frame;
+        row.method = method;
+        row.solved = o != nullptr;
+        if (o) {
+          row.collision = o->collision;
+          row.collision_time_s = o->collision ? o->collision_time_s : 0.0;
+          row.collision_object_id = o->collision ? o->collision_object_id : 0;
+          row.off_road = o->off_road;
+          row.off_road_time_s = o->off_road ? o->off_road_time_s : 0.0;
+          row.min_edge_clearance_m = o->min_edge_clearance_m;
+        }
+        row.start_off_road = start_off_road;
+        row.start_collision = start_collision;
         if (plan) {
           for (const TrajectoryVerdict& v : plan->verdicts) {
-            if (!v.is_valid) latest_violation_s = std::max(latest_violation_s, v.first_violation_time_s);
+            if (!v.is_valid) row.latest_violation_time_s = std::max(row.latest_violation_time_s, v.first_violation_time_s);
           }
         }
-        details << rec.window_name << ',' << demo.ego_id << ',' << demo.frame << ',' << method << ',' << (o ? 1 : 0)
-                << ',' << (o && o->collision ? 1 : 0) << ',' << (o && o->collision ? o->collision_time_s : 0.0)
-                << ',' << (o && o->collision ? o->collision_object_id : 0) << ',' << (o && o->off_road ? 1 : 0)
-                << ',' << (o && o->off_road ? o->off_road_time_s : 0.0) << ',' << (o ? o->min_edge_clearance_m : 0.0)
-                << ',' << (start_off_road ? 1 : 0) << ',' << (start_collision ? 1 : 0) << ',' << latest_violation_s
-                << '\n';
+        row.errors = errors;
+        rows.push_back(std::move(row));
       };
       for (std::size_t m = 0; m < oracles.size(); ++m) {
         const PlanResult& plan = *plans[m];
         if (!plan.has_solution) {
-          acc[m].AddNoSolution();
-          if (valid_start) acc_valid[m].AddNoSolution();
-          if (consistent) acc_consistent[m].AddNoSolution();
-          write_row(oracles[m].first, nullptr, &plan);
-          count_all(m, nullptr);
+          add_row(oracles[m].first, nullptr, &plan, std::nullopt);
           continue;
         }
         const Trajectory& tr = plan.chosen().trajectory;
         CURB_ASSIGN_OR_RETURN(TrajectoryOutcome outcome, EvaluateOutcome(tr, demo.scene, rec.road, train.planner.metrics));
         auto errors = ComputeDisplacementErrors(tr, demo.expert);
-        acc[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
-        if (valid_start) acc_valid[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
-        if (consistent) acc_consistent[m].AddSolved(outcome, errors.ok() ? std::optional(*errors) : std::nullopt);
-        write_row(oracles[m].first, &outcome, &plan);
-        count_all(m, &outcome);
+        add_row(oracles[m].first, &outcome, &plan, errors.ok() ? std::optional(*errors) : std::nullopt);
       }
       auto errors = ComputeDisplacementErrors(demo.expert, demo.expert);
-      acc.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
-      if (valid_start) acc_valid.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
-      if (consistent) acc_consistent.back().AddSolved(human, errors.ok() ? std::optional(*errors) : std::nullopt);
-      write_row("human", &human, nullptr);
-      count_all(oracles.size(), &human);
+      add_row("human", &human, nullptr, errors.ok() ? std::optional(*errors) : std::nullopt);
       ++total;
       if (total % 200 == 0) {
         const double el = std::chrono::duration<double>(Clock::now() - start).count();
@@ -202,28 +406,15 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
       }
     }
   }
-  report.demonstrations = total;
-  for (std::size_t m = 0; m < oracles.size(); ++m) {
-    report.methods.push_back({oracles[m].first, acc[m].Summary(), seconds[m], 0, {}});
-    report.methods_valid_start.push_back({oracles[m].first, acc_valid[m].Summary(), seconds[m], 0, {}});
-    report.methods_consistent.push_back({oracles[m].first, acc_consistent[m].Summary(), seconds[m], 0, {}});
+  if (details.is_open()) {
+    WriteEvalDetails(rows, details);
+    details.flush();
+    if (!details) return DataLossError(options.details_csv_path + ": writing the details CSV failed");
   }
-  report.methods.push_back({"human", acc.back().Summary(), 0.0, 0, {}});
-  report.methods_valid_start.push_back({"human", acc_valid.back().Summary(), 0.0, 0, {}});
-  report.methods_consistent.push_back({"human", acc_consistent.back().Summary(), 0.0, 0, {}});
-  const auto add_intervals = [](std::vector<MethodResult>& rows, const VehicleTable& table) {
-    for (std::size_t m = 0; m < rows.size(); ++m) {
-      std::vector<VehicleCounts> present;
-      for (const VehicleCounts& c : table[m]) {
-        if (c.n > 0) present.push_back(c);
-      }
-      rows[m].vehicles = static_cast<int>(present.size());
-      rows[m].ci95 = VehicleBootstrapIntervals(present, kEvalBootstrapResamples, kEvalBootstrapSeed);
-    }
-  };
-  add_intervals(report.methods, by_vehicle);
-  add_intervals(report.methods_valid_start, by_vehicle_valid);
-  add_intervals(report.methods_consistent, by_vehicle_consistent);
+  CURB_ASSIGN_OR_RETURN(EvalReport report, ReportFromRows(rows, seconds));
+  report.windows = windows;
+  report.skipped = skipped;
+  report.first_skip_reason = first_skip_reason;
   return report;
 }
 

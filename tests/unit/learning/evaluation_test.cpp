@@ -128,6 +128,89 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
   EXPECT_NE(learning::EvalConsistentMarkdown(*report).find("vehicles"), std::string::npos);
 }
 
+// `curb pool`: the details CSVs of two evaluations (windows 05 and 27, 20 demonstrations each)
+// read back give the same tables as the runs themselves, pooled their counts add up, and bad
+// input (the same file twice, a malformed field, another header) is an error naming where.
+TEST(EvaluationTest, PoolingDetailsCsvsAddsUpTheRuns) {
+  const auto tmp = std::filesystem::temp_directory_path();
+  std::vector<std::string> paths;
+  std::vector<learning::EvalReport> reports;
+  for (const char* window : {"05", "27"}) {
+    learning::EvalOptions options;
+    options.model_dir = std::string(CURB_SOURCE_DIR) + "/models/default";
+    options.data_paths = {std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_" + window + ".csv"};
+    options.frame_stride = 7;
+    options.max_demos = 20;
+    options.details_csv_path = (tmp / ("curb_pool_test_" + std::string(window) + ".csv")).string();
+    options.log = [](const std::string&) {};
+    auto report = learning::RunEvaluation(options);
+    ASSERT_TRUE(report.ok()) << report.status().ToString();
+    paths.push_back(options.details_csv_path);
+    reports.push_back(*report);
+    // One file read back: the run's own tables.
+    auto alone = learning::PoolEvalDetails(std::vector<std::string>{options.details_csv_path});
+    ASSERT_TRUE(alone.ok()) << alone.status().ToString();
+    ASSERT_EQ(alone->methods_consistent.size(), report->methods_consistent.size());
+    for (std::size_t m = 0; m < report->methods_consistent.size(); ++m) {
+      const auto& a = alone->methods_consistent[m];
+      const auto& b = report->methods_consistent[m];
+      EXPECT_EQ(a.name, b.name);
+      EXPECT_EQ(a.summary.n, b.summary.n) << a.name;
+      EXPECT_EQ(a.summary.num_collisions, b.summary.num_collisions) << a.name;
+      EXPECT_EQ(a.summary.num_off_road, b.summary.num_off_road) << a.name;
+      EXPECT_EQ(a.summary.num_no_solution, b.summary.num_no_solution) << a.name;
+      EXPECT_NEAR(a.summary.ade_m, b.summary.ade_m, 1e-3) << a.name;
+      EXPECT_EQ(a.vehicles, b.vehicles) << a.name;
+      EXPECT_DOUBLE_EQ(a.ci95.off_road.hi_pct, b.ci95.off_road.hi_pct) << a.name;
+    }
+    EXPECT_EQ(alone->start_off_road, report->start_off_road);
+    EXPECT_EQ(alone->future_collision, report->future_collision);
+  }
+  auto pooled = learning::PoolEvalDetails(paths);
+  ASSERT_TRUE(pooled.ok()) << pooled.status().ToString();
+  EXPECT_EQ(pooled->demonstrations, 40);
+  EXPECT_EQ(pooled->windows, (std::vector<std::string>{"us101_crwin_05", "us101_crwin_27"}));
+  for (const char* name : {"learned", "rule_based", "hindsight", "human"}) {
+    const auto* p = learning::FindMethod(pooled->methods_valid_start, name);
+    const auto* a = learning::FindMethod(reports[0].methods_valid_start, name);
+    const auto* b = learning::FindMethod(reports[1].methods_valid_start, name);
+    ASSERT_TRUE(p && a && b) << name;
+    EXPECT_EQ(p->summary.n, a->summary.n + b->summary.n) << name;
+    EXPECT_EQ(p->summary.num_no_solution, a->summary.num_no_solution + b->summary.num_no_solution) << name;
+    EXPECT_EQ(p->vehicles, a->vehicles + b->vehicles) << name;
+  }
+
+  auto twice = learning::PoolEvalDetails(std::vector<std::string>{paths[0], paths[0]});
+  ASSERT_FALSE(twice.ok());
+  EXPECT_NE(twice.status().message().find("appears twice"), std::string::npos) << twice.status().ToString();
+
+  const std::string bad = (tmp / "curb_pool_test_bad.csv").string();
+  {
+    std::ifstream in(paths[0]);
+    std::ofstream out(bad);
+    std::string line;
+    for (int i = 0; std::getline(in, line); ++i) {
+      if (i == 3) line.replace(line.find(",1,") == std::string::npos ? line.find(",0,") : line.find(",1,"), 3, ",x,");
+      out << line << '\n';
+    }
+  }
+  auto malformed = learning::ReadEvalDetails(bad);
+  ASSERT_FALSE(malformed.ok());
+  EXPECT_EQ(malformed.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(malformed.status().message().find(bad + ":4: column"), std::string::npos) << malformed.status().ToString();
+  {
+    std::ofstream out(bad);
+    out << "window,ego_id,frame\nus101_crwin_05,1,0\n";
+  }
+  auto header = learning::ReadEvalDetails(bad);
+  ASSERT_FALSE(header.ok());
+  EXPECT_NE(header.status().message().find(":1: not a details CSV"), std::string::npos) << header.status().ToString();
+  EXPECT_EQ(learning::ReadEvalDetails((tmp / "curb_pool_test_missing.csv").string()).status().code(),
+            StatusCode::kNotFound);
+  std::remove(bad.c_str());
+  for (const auto& p : paths) std::remove(p.c_str());
+}
+
 // The bootstrap over vehicles on hand-made counts: identical vehicles give a zero-width
 // interval; failures concentrated in one vehicle of twenty give a wide one reaching 0 (a
 // resample misses that vehicle with probability (19/20)^20 = 36 %); the seed fixes the result.

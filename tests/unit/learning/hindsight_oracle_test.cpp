@@ -163,39 +163,32 @@ TEST(HindsightBoundTest, CleanByConstructionAndALowerBoundOfEveryMethodsFailures
 
   // Per demonstration (window, ego, frame): where hindsight has no solution every method fails;
   // where it collides or leaves the road, the logged start already did, at t = 0.
-  std::ifstream details(options.details_csv_path);
-  std::string line;
-  std::getline(details, line);
-  std::map<std::tuple<std::string, std::string, std::string>, std::map<std::string, std::vector<std::string>>> rows;
-  while (std::getline(details, line)) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-    ASSERT_EQ(f.size(), 14u) << line;
-    rows[{f[0], f[1], f[2]}][f[3]] = f;
-  }
+  auto details = learning::ReadEvalDetails(options.details_csv_path);
+  ASSERT_TRUE(details.ok()) << details.status().ToString();
   std::remove(options.details_csv_path.c_str());
+  std::map<std::tuple<std::string, std::int64_t, int>, std::map<std::string, learning::EvalRow>> rows;
+  for (const learning::EvalRow& r : *details) rows[{r.window, r.ego_id, r.frame}][r.method] = r;
   ASSERT_EQ(rows.size(), 45u);
   int unavoidable = 0;
   for (const auto& [demo, methods] : rows) {
     ASSERT_TRUE(methods.count("hindsight"));
-    const std::vector<std::string>& h = methods.at("hindsight");
-    const bool start_invalid = h[11] == "1" || h[12] == "1";
-    if (h[4] == "0") {
+    const learning::EvalRow& h = methods.at("hindsight");
+    const bool start_invalid = h.start_off_road || h.start_collision;
+    if (!h.solved) {
       ++unavoidable;
-      for (const auto& [name, f] : methods) {
+      for (const auto& [name, r] : methods) {
         if (name == "human") continue;
-        EXPECT_TRUE(f[4] == "0" || f[5] == "1" || f[8] == "1") << name << " at " << std::get<1>(demo) << "/"
-                                                                << std::get<2>(demo);
+        EXPECT_TRUE(!r.solved || r.collision || r.off_road) << name << " at " << std::get<1>(demo) << "/"
+                                                            << std::get<2>(demo);
       }
     }
-    if (h[5] == "1") {
+    if (h.collision) {
       EXPECT_TRUE(start_invalid);
-      EXPECT_EQ(std::stod(h[6]), 0.0);
+      EXPECT_EQ(h.collision_time_s, 0.0);
     }
-    if (h[8] == "1") {
+    if (h.off_road) {
       EXPECT_TRUE(start_invalid);
-      EXPECT_EQ(std::stod(h[9]), 0.0);
+      EXPECT_EQ(h.off_road_time_s, 0.0);
     }
   }
   EXPECT_EQ(unavoidable, learning::FindMethod(report->methods, "hindsight")->summary.num_no_solution);

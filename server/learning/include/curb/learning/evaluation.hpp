@@ -17,6 +17,9 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
+#include <optional>
+#include <ostream>
 #include <memory>
 #include <span>
 #include <string>
@@ -44,7 +47,8 @@ struct EvalOptions {
   /// frame, method, solved, collision (and its time and object), off_road (and its time), the
   /// smallest edge clearance, and whether the logged start state itself already leaves the
   /// road or overlaps another vehicle (start_off_road, start_collision: data artefacts no
-  /// planner can undo).
+  /// planner can undo), the latest first violation among the candidates, and ADE / FDE to the
+  /// human future (EvalRow, WriteEvalDetails). Checked for writing before the run.
   std::string details_csv_path;
 };
 
@@ -118,6 +122,47 @@ struct EvalReport {
   int skipped = 0;                    ///< Demonstrations the planner could not set up (no lanes ...).
   std::string first_skip_reason;
 };
+
+/// One demonstration and method of an evaluation: a row of `--details` CSV.
+struct EvalRow {
+  std::string window;
+  std::int64_t ego_id = 0;
+  int frame = 0;
+  std::string method;               ///< An oracle's name, or "human" (the logged trajectory).
+  bool solved = false;              ///< false: no solution (the rest of the outcome is zero).
+  bool collision = false;
+  double collision_time_s = 0.0;
+  std::int64_t collision_object_id = 0;
+  bool off_road = false;
+  double off_road_time_s = 0.0;
+  double min_edge_clearance_m = 0.0;
+  bool start_off_road = false;      ///< The logged start already leaves the road (same in every row of a demonstration).
+  bool start_collision = false;     ///< The logged start already overlaps another vehicle.
+  double latest_violation_time_s = -1.0;  ///< Latest first violation among the candidates (-1: none).
+  std::optional<DisplacementErrors> errors;  ///< ADE / FDE to the human future, when solved.
+};
+
+/// Writes `rows` as the details CSV (header line, then one line per row; ade_m and fde_m empty
+/// without errors).
+void WriteEvalDetails(std::span<const EvalRow> rows, std::ostream& out);
+
+/// Reads a details CSV written by WriteEvalDetails. kNotFound when it cannot be opened;
+/// kInvalidArgument naming file, line and column for another header, a wrong field count, a
+/// field that is not a finite number or not 0/1, or an unsolved row with a collision.
+Result<std::vector<EvalRow>> ReadEvalDetails(const std::string& path);
+
+/// The three tables (with vehicle counts and bootstrap intervals) from rows in the order
+/// RunEvaluation writes them: each demonstration's rows consecutive, one per method and one
+/// "human" row, which decides the valid-start and consistent subsets. Methods keep their
+/// first order, "human" last; `seconds` gives planning times by method (0 when absent).
+/// kInvalidArgument naming the demonstration when it lacks a human row, has a method twice,
+/// or appears twice.
+Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<std::string, double>& seconds);
+
+/// `curb pool`: the rows of several details CSVs (for example the folds of a cross-validation,
+/// each evaluated by its own model on windows it never saw) as one report. A demonstration
+/// in two files is an error.
+Result<EvalReport> PoolEvalDetails(std::span<const std::string> paths);
 
 /// The row of method `name` in `methods` (one of EvalReport's tables), nullptr when absent.
 const MethodResult* FindMethod(const std::vector<MethodResult>& methods, const std::string& name);
