@@ -6,7 +6,7 @@
 # evaluated with models/default itself. Finally `curb pool` pools the five evaluations'
 # per-demonstration rows into one table with vehicle-bootstrap intervals.
 #
-#   deploy/crossval.sh [OUT_DIR]        (default out/crossval; about 35 min on 2 cores)
+#   deploy/crossval.sh [OUT_DIR]        (default out/crossval; about 40 min on 2 cores)
 #
 # Environment: CURB_BUILD_DIR (default build), CURB_CV_FRAME_STRIDE (eval frame stride,
 # default 2: a vehicle's consecutive frames fail together, so every 2nd frame loses little).
