@@ -1,11 +1,13 @@
 #include "curb/learning/evaluation.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <tuple>
@@ -141,6 +143,15 @@ Result<std::vector<EvalRow>> ReadEvalDetails(const std::string& path) {
       }
       return Status::Ok();
     };
+    const auto integer = [&](int column, std::int64_t& out) -> Status {
+      const std::string& text = f[column];
+      const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
+      if (text.empty() || ec != std::errc() || ptr != text.data() + text.size()) {
+        return InvalidArgumentError(where + ": column " + std::to_string(column + 1) + " '" + text +
+                                    "' is not an integer");
+      }
+      return Status::Ok();
+    };
     const auto flag = [&](int column, bool& out) -> Status {
       if (f[column] != "0" && f[column] != "1") {
         return InvalidArgumentError(where + ": column " + std::to_string(column + 1) + " '" + f[column] +
@@ -153,22 +164,23 @@ Result<std::vector<EvalRow>> ReadEvalDetails(const std::string& path) {
     r.window = f[0];
     r.method = f[3];
     if (r.window.empty() || r.method.empty()) return InvalidArgumentError(where + ": empty window or method");
-    double ego = 0.0, frame = 0.0, object = 0.0;
-    CURB_RETURN_IF_ERROR(number(1, ego));
-    CURB_RETURN_IF_ERROR(number(2, frame));
+    std::int64_t frame = 0;
+    CURB_RETURN_IF_ERROR(integer(1, r.ego_id));
+    CURB_RETURN_IF_ERROR(integer(2, frame));
+    if (frame < 0 || frame > std::numeric_limits<int>::max()) {
+      return InvalidArgumentError(where + ": column 3 frame " + f[2] + " is out of range");
+    }
+    r.frame = static_cast<int>(frame);
     CURB_RETURN_IF_ERROR(flag(4, r.solved));
     CURB_RETURN_IF_ERROR(flag(5, r.collision));
     CURB_RETURN_IF_ERROR(number(6, r.collision_time_s));
-    CURB_RETURN_IF_ERROR(number(7, object));
+    CURB_RETURN_IF_ERROR(integer(7, r.collision_object_id));
     CURB_RETURN_IF_ERROR(flag(8, r.off_road));
     CURB_RETURN_IF_ERROR(number(9, r.off_road_time_s));
     CURB_RETURN_IF_ERROR(number(10, r.min_edge_clearance_m));
     CURB_RETURN_IF_ERROR(flag(11, r.start_off_road));
     CURB_RETURN_IF_ERROR(flag(12, r.start_collision));
     CURB_RETURN_IF_ERROR(number(13, r.latest_violation_time_s));
-    r.ego_id = static_cast<std::int64_t>(ego);
-    r.frame = static_cast<int>(frame);
-    r.collision_object_id = static_cast<std::int64_t>(object);
     if (!f[14].empty() || !f[15].empty()) {
       DisplacementErrors e;
       CURB_RETURN_IF_ERROR(number(14, e.ade_m));
@@ -195,7 +207,12 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
   methods.push_back("human");
   std::vector<MetricsAccumulator> acc(methods.size()), acc_valid(methods.size()), acc_consistent(methods.size());
   VehicleTable by_vehicle, by_vehicle_valid, by_vehicle_consistent;
+  // Vehicles numbered in (window, ego id) order, so that the bootstrap does not depend on the
+  // order of the rows (of the files pooled).
   std::map<std::pair<std::string, std::int64_t>, std::size_t> vehicle_index;
+  for (const EvalRow& r : rows) vehicle_index.emplace(std::make_pair(r.window, r.ego_id), 0);
+  std::size_t next_vehicle = 0;
+  for (auto& [key, index] : vehicle_index) index = next_vehicle++;
   std::set<std::tuple<std::string, std::int64_t, int>> seen;
   // A demonstration's rows are consecutive (every method, then human).
   for (std::size_t begin = 0; begin < rows.size();) {
@@ -226,8 +243,7 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
       report.future_collision += human->collision ? 1 : 0;
     }
     const bool consistent = valid_start && human->solved && !human->off_road && !human->collision;
-    const std::size_t vehicle =
-        vehicle_index.emplace(std::make_pair(first.window, first.ego_id), vehicle_index.size()).first->second;
+    const std::size_t vehicle = vehicle_index.at(std::make_pair(first.window, first.ego_id));
     for (std::size_t i = begin; i < end; ++i) {
       const EvalRow& r = rows[i];
       const std::size_t m = method_index.at(r.method);
@@ -252,10 +268,8 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
         CountVehicle(by_vehicle_consistent, m, vehicle, r);
       }
     }
-    if (report.windows.empty() || report.windows.back() != first.window) {
-      if (std::find(report.windows.begin(), report.windows.end(), first.window) == report.windows.end()) {
-        report.windows.push_back(first.window);
-      }
+    if (std::find(report.windows.begin(), report.windows.end(), first.window) == report.windows.end()) {
+      report.windows.push_back(first.window);
     }
     ++report.demonstrations;
     begin = end;

@@ -180,6 +180,16 @@ TEST(EvaluationTest, PoolingDetailsCsvsAddsUpTheRuns) {
     EXPECT_EQ(p->vehicles, a->vehicles + b->vehicles) << name;
   }
 
+  // The intervals do not depend on the order of the files (vehicles are drawn in (window, id)
+  // order).
+  auto reversed = learning::PoolEvalDetails(std::vector<std::string>{paths[1], paths[0]});
+  ASSERT_TRUE(reversed.ok()) << reversed.status().ToString();
+  for (std::size_t m = 0; m < pooled->methods_valid_start.size(); ++m) {
+    EXPECT_EQ(reversed->methods_valid_start[m].ci95.off_road.hi_pct, pooled->methods_valid_start[m].ci95.off_road.hi_pct);
+    EXPECT_EQ(reversed->methods_valid_start[m].ci95.no_solution.lo_pct,
+              pooled->methods_valid_start[m].ci95.no_solution.lo_pct);
+  }
+
   auto twice = learning::PoolEvalDetails(std::vector<std::string>{paths[0], paths[0]});
   ASSERT_FALSE(twice.ok());
   EXPECT_NE(twice.status().message().find("appears twice"), std::string::npos) << twice.status().ToString();

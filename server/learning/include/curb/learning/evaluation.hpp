@@ -161,7 +161,8 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
 
 /// `curb pool`: the rows of several details CSVs (for example the folds of a cross-validation,
 /// each evaluated by its own model on windows it never saw) as one report. A demonstration
-/// in two files is an error.
+/// in two files is an error. Vehicles enter the bootstrap in (window, ego id) order, so the
+/// intervals do not depend on the order of the files.
 Result<EvalReport> PoolEvalDetails(std::span<const std::string> paths);
 
 /// The row of method `name` in `methods` (one of EvalReport's tables), nullptr when absent.
