@@ -123,10 +123,6 @@ int RunEval(const std::vector<std::string>& argv) {
   return PrintTablesAndWriteJson(*report, *json, "curb eval");
 }
 
-}  // namespace curb::cli
-
-namespace curb::cli {
-
 int RunPool(const std::vector<std::string>& argv) {
   auto args = Args::Parse(argv, {"details", "json"});
   if (!args.ok()) {
