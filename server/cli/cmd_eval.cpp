@@ -39,9 +39,14 @@ int PrintTablesAndWriteJson(const learning::EvalReport& report, const std::strin
 int RunEval(const std::vector<std::string>& argv) {
   const std::vector<std::string> flags = WithDdsFlags(
       {"model", "data", "json", "frame-stride", "max-demos", "rule-config", "curbd-deadline-ms", "details"});
-  auto args = Args::Parse(argv, flags, {"curbd", "threshold-sweep"});
+  auto args = Args::Parse(argv, flags, {"curbd", "threshold-sweep", "consistent-only"});
   if (!args.ok()) {
     std::fprintf(stderr, "curb eval: %s\n", args.status().ToString().c_str());
+    return 2;
+  }
+  if (args->Has("consistent-only") && !args->Has("threshold-sweep")) {
+    std::fprintf(stderr, "curb eval: --consistent-only applies to --threshold-sweep only (the tables always include "
+                         "the consistent demonstrations)\n");
     return 2;
   }
   auto model = args->Required("model");
@@ -53,7 +58,8 @@ int RunEval(const std::vector<std::string>& argv) {
     std::fprintf(stderr,
                  "curb eval: usage: curb eval --model DIR --data FILE... --json OUT [--frame-stride N] "
                  "[--max-demos N] [--rule-config FILE] [--details CSV]\n"
-                 "                 [--threshold-sweep: only the planner's rates per free-logit threshold]\n"
+                 "                 [--threshold-sweep [--consistent-only]: only the planner's rates per free-logit\n"
+                 "                  threshold, -8 to 4 every 0.25 (over the consistent demonstrations only)]\n"
                  "                 [--curbd [--curbd-deadline-ms MS] [DDS flags]]\n"
                  "  --curbd  also plan through a running curbd (curb::client::RemoteOracle): method \"curbd\"\n");
     if (!stride.ok()) std::fprintf(stderr, "curb eval: %s\n", stride.status().ToString().c_str());
@@ -88,8 +94,8 @@ int RunEval(const std::vector<std::string>& argv) {
   }
   if (args->Has("threshold-sweep")) {
     std::vector<double> thresholds;
-    for (double t = -8.0; t <= 4.0 + 1e-9; t += 0.5) thresholds.push_back(t);
-    auto sweep = learning::RunThresholdSweep(options, thresholds);
+    for (double t = -8.0; t <= 4.0 + 1e-9; t += 0.25) thresholds.push_back(t);
+    auto sweep = learning::RunThresholdSweep(options, thresholds, args->Has("consistent-only"));
     if (!sweep.ok()) {
       std::fprintf(stderr, "curb eval: threshold sweep: %s\n", sweep.status().ToString().c_str());
       return 1;
@@ -145,6 +151,47 @@ int RunPool(const std::vector<std::string>& argv) {
   std::printf("\npooled %zu evaluations; windows:%s; %d demonstrations\n", details.size(), WindowList(*report).c_str(),
               report->demonstrations);
   return PrintTablesAndWriteJson(*report, *json, "curb pool");
+}
+
+int RunCalibrate(const std::vector<std::string>& argv) {
+  auto args = Args::Parse(argv, {"model", "data", "max-demos", "subset"});
+  if (!args.ok()) {
+    std::fprintf(stderr, "curb calibrate: %s\n", args.status().ToString().c_str());
+    return 2;
+  }
+  auto model = args->Required("model");
+  const std::vector<std::string> data = args->List("data");
+  auto max_demos = args->Integer("max-demos", 0, 1, 100000000);
+  if (!model.ok() || data.empty() || !max_demos.ok()) {
+    if (!max_demos.ok()) std::fprintf(stderr, "curb calibrate: %s\n", max_demos.status().ToString().c_str());
+    std::fprintf(stderr,
+                 "curb calibrate: usage: curb calibrate --model DIR --data FILE... [--max-demos N] "
+                 "[--subset consistent|all]\n"
+                 "  sets the model's g and dense free-logit thresholds anew by the planner calibration of training\n"
+                 "  on the windows given (frame stride, seed, cap and sweep of its training config) and rewrites\n"
+                 "  DIR/model.yaml; --max-demos and --subset override the training config's\n"
+                 "  planner_calibration_demos and planner_calibration_consistent_only\n");
+    return 2;
+  }
+  learning::RecalibrationOptions options;
+  options.model_dir = *model;
+  options.data_paths = data;
+  if (args->Has("max-demos")) options.max_demos = static_cast<int>(*max_demos);
+  if (args->Has("subset")) {
+    auto subset = args->Required("subset");
+    if (!subset.ok() || (*subset != "consistent" && *subset != "all")) {
+      std::fprintf(stderr, "curb calibrate: --subset must be `consistent` or `all`\n");
+      return 2;
+    }
+    options.consistent_only = *subset == "consistent";
+  }
+  auto result = learning::RecalibrateModel(options);
+  if (!result.ok()) {
+    std::fprintf(stderr, "curb calibrate: %s\n", result.status().ToString().c_str());
+    return 1;
+  }
+  std::printf("wrote %s/model.yaml\n", options.model_dir.c_str());
+  return 0;
 }
 
 }  // namespace curb::cli

@@ -17,6 +17,7 @@
 
 #include "curb/learning/demo_store.hpp"
 #include "curb/learning/hindsight_oracle.hpp"
+#include "curb/learning/pipeline.hpp"
 #include "curb/learning/threshold_sweep.hpp"
 #include "curb/learning/train_config.hpp"
 #include "curb/model/learned_oracle.hpp"
@@ -371,8 +372,9 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
       }
       CURB_ASSIGN_OR_RETURN(TrajectoryOutcome human,
                             EvaluateOutcome(demo.expert, demo.scene, rec.road, train.planner.metrics));
-      const bool start_off_road = human.off_road && human.off_road_index == 0;
-      const bool start_collision = human.collision && human.collision_index == 0;
+      const DemonstrationDataCheck data_check = CheckFromHumanOutcome(human);
+      const bool start_off_road = data_check.start_off_road;
+      const bool start_collision = data_check.start_collision;
       const auto add_row = [&](const std::string& method, const TrajectoryOutcome* o, const PlanResult* plan,
                                std::optional<DisplacementErrors> errors) {
         EvalRow row;
@@ -432,7 +434,8 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   return report;
 }
 
-Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<const double> thresholds) {
+Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<const double> thresholds,
+                                      bool consistent_only) {
   CURB_ASSIGN_OR_RETURN(EvalSetup setup, LoadEvalSetup(options.model_dir));
   const model::ModelMetadata& md = setup.metadata;
   const TrainConfig& train = setup.train;
@@ -445,10 +448,16 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
     recordings.push_back(std::move(rec));
   }
   std::vector<SweepInstance> instances;
+  int offered = 0;
   for (const Recording& rec : recordings) demos.push_back(BuildDemonstrations(rec, dc));
   for (std::size_t r = 0; r < recordings.size(); ++r) {
     for (const Demonstration& d : demos[r]) {
-      if (options.max_demos > 0 && static_cast<int>(instances.size()) >= options.max_demos) break;
+      if (options.max_demos > 0 && offered >= options.max_demos) break;
+      ++offered;
+      if (consistent_only) {
+        auto check = CheckDemonstrationData(d.expert, d.scene, recordings[r].road, train.planner.metrics);
+        if (!check.ok() || !check->consistent()) continue;
+      }
       instances.push_back({&d.scene, &recordings[r].road});
     }
   }
@@ -460,9 +469,11 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
     CURB_ASSIGN_OR_RETURN(std::vector<ThresholdRates> rates,
                           SweepFreeLogitThreshold(setup.planner, *oracle, own, instances, thresholds, train.planner.metrics));
     char line[300];
-    std::snprintf(line, sizeof(line), "\n%s: model threshold %.3f, best of the sweep (planner_calibration_max_collision_pct of its training config) %.3f (%zu demonstrations)\n\n",
+    std::snprintf(line, sizeof(line),
+                  "\n%s: model threshold %.3f, best of the sweep (planner_calibration_max_collision_pct of its "
+                  "training config) %.3f (%zu %sdemonstrations of %d)\n\n",
                   variant, own, BestThreshold(rates, train.constraint.planner_calibration_max_collision_pct),
-                  instances.size());
+                  instances.size(), consistent_only ? "consistent " : "", offered);
     out += line + ThresholdSweepMarkdown(variant, rates);
   }
   return out;
@@ -570,6 +581,85 @@ std::string EvalJson(const EvalReport& report) {
      << report.future_off_road << ", \"future_collision\": " << report.future_collision
      << ", \"methods\": " << MethodsJson(report.methods_consistent) << "}}\n";
   return os.str();
+}
+
+Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOptions& options) {
+  auto log = [&](const std::string& line) {
+    if (options.log) {
+      options.log(line);
+    } else {
+      std::printf("%s\n", line.c_str());
+      std::fflush(stdout);
+    }
+  };
+  if (options.data_paths.empty()) return InvalidArgumentError("calibration: no data files given");
+  CURB_ASSIGN_OR_RETURN(EvalSetup setup, LoadEvalSetup(options.model_dir));
+  const TrainConfig& train = setup.train;
+  CalibrationConfig cc = CalibrationConfigOf(train.constraint);
+  if (options.max_demos) cc.max_demos = *options.max_demos;
+  if (options.consistent_only) cc.consistent_only = *options.consistent_only;
+  if (cc.max_demos <= 0) {
+    return InvalidArgumentError(options.model_dir + ": its training config has constraint.planner_calibration_demos " +
+                                std::to_string(cc.max_demos) + " (calibration off): give the number of demonstrations");
+  }
+  std::vector<Recording> recordings;
+  for (const auto& path : options.data_paths) {
+    CURB_ASSIGN_OR_RETURN(Recording rec, LoadRecording(path));
+    recordings.push_back(std::move(rec));
+  }
+  const DemonstrationConfig dc = MakeDemonstrationConfig(train);
+  std::vector<std::vector<Demonstration>> demos;
+  std::vector<CalibrationDemo> offered;
+  for (const Recording& rec : recordings) demos.push_back(BuildDemonstrations(rec, dc));
+  for (std::size_t r = 0; r < recordings.size(); ++r) {
+    for (const Demonstration& d : demos[r]) offered.push_back({&d.scene, &recordings[r].road, &d.expert});
+  }
+  model::ModelMetadata md = setup.metadata;
+  std::vector<VariantCalibration> out;
+  for (const bool dense : {false, true}) {
+    const char* variant = dense ? "learned_dense" : "learned";
+    CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
+                          model::LoadLearnedOracle(options.model_dir, variant, train.grid));
+    double& threshold = dense ? md.dense_free_logit_threshold : md.free_logit_threshold;
+    VariantCalibration vc;
+    vc.variant = variant;
+    vc.threshold_before = threshold;
+    CURB_ASSIGN_OR_RETURN(vc.result,
+                          CalibrateFreeLogitThreshold(setup.planner, *oracle, threshold, offered, cc,
+                                                      PlannerCalibrationSeed(train.seed, dense), train.planner.metrics));
+    const std::string name = dense ? "dense" : "g";
+    log(ThresholdSweepMarkdown(name, vc.result.rates));
+    const ThresholdRates* chosen = vc.result.chosen();
+    char line[400];
+    std::snprintf(line, sizeof(line),
+                  "%s: free-logit threshold %.3f -> %.3f (%d of %d demonstrations%s; collision / off-road / no "
+                  "solution %.2f / %.2f / %.2f %%%s)\n",
+                  variant, vc.threshold_before, vc.result.threshold, vc.result.used, vc.result.offered,
+                  cc.consistent_only ? (", " + std::to_string(vc.result.consistent) + " consistent").c_str() : "",
+                  chosen ? chosen->summary.collision_pct : 0.0, chosen ? chosen->summary.offroad_pct : 0.0,
+                  chosen ? chosen->summary.no_solution_pct : 0.0,
+                  vc.result.met_cap ? "" : "; no threshold met the collision cap: the fewest of the sweep");
+    log(line);
+    threshold = vc.result.threshold;
+    md.reports[name + "_free_logit_threshold"] = threshold;
+    md.reports[name + "_calibration_demos"] = vc.result.used;
+    if (chosen) {
+      md.reports[name + "_calibration_collision_pct"] = chosen->summary.collision_pct;
+      md.reports[name + "_calibration_offroad_pct"] = chosen->summary.offroad_pct;
+      md.reports[name + "_calibration_no_solution_pct"] = chosen->summary.no_solution_pct;
+    }
+    out.push_back(std::move(vc));
+  }
+  CURB_ASSIGN_OR_RETURN(auto fingerprints, model::FingerprintFiles(options.data_paths));
+  model::RecalibrationRecord record;
+  record.data_fingerprint = fingerprints.first;
+  record.data_files = fingerprints.second;
+  record.consistent_only = cc.consistent_only;
+  record.demos = out.front().result.used;
+  record.source_revision = SourceRevision();
+  md.recalibration = record;
+  CURB_RETURN_IF_ERROR(model::WriteModelMetadata(options.model_dir, md));
+  return out;
 }
 
 }  // namespace curb::learning

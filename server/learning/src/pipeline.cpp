@@ -822,7 +822,7 @@ Status Pipeline::CalibrateThresholds(bool dense) {
 }
 
 // The free-logit threshold from the planner's rates on validation demonstrations
-// (constraint.planner_calibration_demos; SweepFreeLogitThreshold).
+// (constraint.planner_calibration_*; CalibrateFreeLogitThreshold, shared with curb calibrate).
 Status Pipeline::CalibrateOnPlanner(bool dense) {
   const auto& gc = cfg_.constraint;
   if (gc.planner_calibration_demos <= 0) return Status::Ok();
@@ -831,42 +831,37 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
   const char* variant = dense ? "learned_dense" : "learned";
   double& threshold = dense ? model_->metadata.dense_free_logit_threshold : model_->metadata.free_logit_threshold;
   CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle, model::MakeLearnedOracle(model_, variant, cfg_.grid));
-  std::mt19937_64 rng(SeedFor(cfg_.seed, 9, dense ? 1 : 0));
-  std::vector<int> subset = val_demos_;
-  std::shuffle(subset.begin(), subset.end(), rng);
-  subset.resize(std::min<std::size_t>(subset.size(), static_cast<std::size_t>(gc.planner_calibration_demos)));
-  std::sort(subset.begin(), subset.end());
-  std::vector<SweepInstance> instances;
-  for (int d : subset) {
-    instances.push_back({&store_.demos[static_cast<std::size_t>(d)].scene, &store_.road(static_cast<std::size_t>(d))});
+  std::vector<CalibrationDemo> demos;
+  for (int d : val_demos_) {
+    const auto di = static_cast<std::size_t>(d);
+    demos.push_back({&store_.demos[di].scene, &store_.road(di), &store_.demos[di].expert});
   }
-  std::vector<double> thresholds;
-  for (double t = gc.planner_calibration_min_logit; t <= gc.planner_calibration_max_logit + 1e-9;
-       t += gc.planner_calibration_step) {
-    thresholds.push_back(t);
-  }
-  CURB_ASSIGN_OR_RETURN(std::vector<ThresholdRates> rates,
-                        SweepFreeLogitThreshold(planner, *oracle, threshold, instances, thresholds,
-                                                cfg_.planner.metrics));
+  const CalibrationConfig cc = CalibrationConfigOf(cfg_.constraint);
+  CURB_ASSIGN_OR_RETURN(CalibrationResult cal,
+                        CalibrateFreeLogitThreshold(planner, *oracle, threshold, demos, cc,
+                                                    PlannerCalibrationSeed(cfg_.seed, dense), cfg_.planner.metrics));
   const double before = threshold;
-  threshold = BestThreshold(rates, gc.planner_calibration_max_collision_pct);
+  threshold = cal.threshold;
   const std::string name = dense ? "dense" : "g";
   ck_.reports[name + "_free_logit_threshold"] = threshold;
-  double chosen_collision_pct = 0.0;
-  for (const ThresholdRates& r : rates) {
-    if (std::abs(r.threshold - threshold) > 1e-9) continue;
-    chosen_collision_pct = r.summary.collision_pct;
-    ck_.reports[name + "_calibration_collision_pct"] = r.summary.collision_pct;
-    ck_.reports[name + "_calibration_offroad_pct"] = r.summary.offroad_pct;
-    ck_.reports[name + "_calibration_no_solution_pct"] = r.summary.no_solution_pct;
+  ck_.reports[name + "_calibration_demos"] = cal.used;
+  const ThresholdRates* chosen = cal.chosen();
+  const double chosen_collision_pct = chosen ? chosen->summary.collision_pct : 0.0;
+  if (chosen) {
+    ck_.reports[name + "_calibration_collision_pct"] = chosen->summary.collision_pct;
+    ck_.reports[name + "_calibration_offroad_pct"] = chosen->summary.offroad_pct;
+    ck_.reports[name + "_calibration_no_solution_pct"] = chosen->summary.no_solution_pct;
   }
-  std::istringstream table(ThresholdSweepMarkdown(name, rates));
+  std::istringstream table(ThresholdSweepMarkdown(name, cal.rates));
   for (std::string line; std::getline(table, line);) Log("[calibration] " + line);
-  const bool capped = chosen_collision_pct <= gc.planner_calibration_max_collision_pct + 1e-12;
+  const std::string which =
+      cc.consistent_only ? Fmt("%d of the %d consistent of %d validation demonstrations", cal.used, cal.consistent,
+                               cal.offered)
+                         : Fmt("%d of %d validation demonstrations", cal.used, cal.offered);
   Log(Fmt("[calibration] %s: free-logit threshold %.3f -> %.3f (smallest off-road + no-solution %% of the planner "
-          "with collisions <= %.2f %%%s on %zu validation demonstrations, beyond the paper) in %s",
-          name.c_str(), before, threshold, capped ? gc.planner_calibration_max_collision_pct : chosen_collision_pct,
-          capped ? "" : ", the fewest of the sweep: none met the cap", instances.size(), Hms(Seconds(start)).c_str()));
+          "with collisions <= %.2f %%%s on %s, beyond the paper) in %s",
+          name.c_str(), before, threshold, cal.met_cap ? cc.max_collision_pct : chosen_collision_pct,
+          cal.met_cap ? "" : ", the fewest of the sweep: none met the cap", which.c_str(), Hms(Seconds(start)).c_str()));
   return Status::Ok();
 }
 
@@ -1059,6 +1054,8 @@ Result<TrainSummary> Pipeline::Run() {
 }
 
 }  // namespace
+
+std::uint64_t PlannerCalibrationSeed(int seed, bool dense) { return SeedFor(seed, 9, dense ? 1 : 0); }
 
 std::string SourceRevision() {
   FILE* p = popen("git rev-parse HEAD 2>/dev/null", "r");

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <random>
 #include <sstream>
 
 namespace curb::learning {
@@ -92,6 +93,79 @@ double BestThreshold(std::span<const ThresholdRates> rates, double max_collision
     }
   }
   return threshold;
+}
+
+DemonstrationDataCheck CheckFromHumanOutcome(const TrajectoryOutcome& human) {
+  DemonstrationDataCheck c;
+  c.start_off_road = human.off_road && human.off_road_index == 0;
+  c.start_collision = human.collision && human.collision_index == 0;
+  c.future_off_road = human.off_road;
+  c.future_collision = human.collision;
+  return c;
+}
+
+Result<DemonstrationDataCheck> CheckDemonstrationData(const Trajectory& expert, const Scene& scene,
+                                                      const RoadModel& road, const MetricsConfig& metrics) {
+  CURB_ASSIGN_OR_RETURN(TrajectoryOutcome human, EvaluateOutcome(expert, scene, road, metrics));
+  return CheckFromHumanOutcome(human);
+}
+
+const ThresholdRates* CalibrationResult::chosen() const {
+  for (const ThresholdRates& r : rates) {
+    if (std::abs(r.threshold - threshold) <= 1e-9) return &r;
+  }
+  return nullptr;
+}
+
+Result<CalibrationResult> CalibrateFreeLogitThreshold(const FrenetPlanner& planner, ConstraintOracle& oracle,
+                                                      double model_threshold, std::span<const CalibrationDemo> demos,
+                                                      const CalibrationConfig& config, std::uint64_t seed,
+                                                      const MetricsConfig& metrics) {
+  if (config.max_demos <= 0) return InvalidArgumentError("planner calibration: max_demos must be > 0");
+  if (!std::isfinite(config.min_logit) || !std::isfinite(config.max_logit) || !std::isfinite(config.step) ||
+      config.step <= 0.0 || config.min_logit > config.max_logit) {
+    return InvalidArgumentError("planner calibration: the sweep needs finite min_logit <= max_logit and step > 0");
+  }
+  CalibrationResult result;
+  result.offered = static_cast<int>(demos.size());
+  std::vector<std::size_t> pool;
+  for (std::size_t i = 0; i < demos.size(); ++i) {
+    const CalibrationDemo& d = demos[i];
+    if (!d.scene || !d.road || !d.expert) {
+      return InvalidArgumentError("planner calibration: demonstration " + std::to_string(i) +
+                                  " without scene, road or logged trajectory");
+    }
+    if (config.consistent_only) {
+      auto check = CheckDemonstrationData(*d.expert, *d.scene, *d.road, metrics);
+      // A demonstration the metrics cannot evaluate cannot be judged either: left out.
+      if (!check.ok() || !check->consistent()) continue;
+      ++result.consistent;
+    }
+    pool.push_back(i);
+  }
+  // Shuffling positions (not values) keeps the subset of the same seed and pool size.
+  std::vector<std::size_t> order(pool.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::mt19937_64 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  order.resize(std::min<std::size_t>(order.size(), static_cast<std::size_t>(config.max_demos)));
+  std::sort(order.begin(), order.end());
+  std::vector<SweepInstance> instances;
+  for (std::size_t k : order) instances.push_back({demos[pool[k]].scene, demos[pool[k]].road});
+  if (instances.empty()) {
+    return InvalidArgumentError("planner calibration: no demonstration to sweep (" + std::to_string(demos.size()) +
+                                " offered" + (config.consistent_only ? ", none consistent" : "") + ")");
+  }
+  result.used = static_cast<int>(instances.size());
+  std::vector<double> thresholds;
+  for (double t = config.min_logit; t <= config.max_logit + 1e-9; t += config.step) thresholds.push_back(t);
+  CURB_ASSIGN_OR_RETURN(result.rates,
+                        SweepFreeLogitThreshold(planner, oracle, model_threshold, instances, thresholds, metrics));
+  result.threshold = BestThreshold(result.rates, config.max_collision_pct);
+  result.met_cap = std::any_of(result.rates.begin(), result.rates.end(), [&](const ThresholdRates& r) {
+    return r.summary.collision_pct <= config.max_collision_pct + 1e-12;
+  });
+  return result;
 }
 
 std::string ThresholdSweepMarkdown(const std::string& name, std::span<const ThresholdRates> rates) {

@@ -187,6 +187,22 @@ Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
   out << YAML::Key << "reports" << YAML::Value << YAML::BeginMap;
   for (const auto& [k, v] : md.reports) out << YAML::Key << k << YAML::Value << v;
   out << YAML::EndMap;
+  if (md.recalibration) {
+    const RecalibrationRecord& c = *md.recalibration;
+    out << YAML::Key << "recalibration" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "data_fingerprint" << YAML::Value << c.data_fingerprint;
+    out << YAML::Key << "data_files" << YAML::Value << YAML::BeginSeq;
+    for (const auto& f : c.data_files) {
+      out << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << f.name << YAML::Key << "hash"
+          << YAML::Value << f.hash << YAML::Key << "size_bytes" << YAML::Value << f.size_bytes << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+    out << YAML::Key << "consistent_only" << YAML::Value << c.consistent_only;
+    out << YAML::Key << "demos" << YAML::Value << c.demos;
+    out << YAML::Key << "source_revision" << YAML::Value << c.source_revision;
+    out << YAML::Key << "created_utc" << YAML::Value << (c.created_utc.empty() ? NowUtc() : c.created_utc);
+    out << YAML::EndMap;
+  }
   out << YAML::Key << "training_config" << YAML::Value << YAML::Literal << md.training_config;
   out << YAML::EndMap;
   if (!out.good()) return InternalError("model.yaml: emitter error: " + out.GetLastError());
@@ -233,7 +249,8 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
   static const std::vector<std::string> kKnown = {
       "format_version", "grid",      "channels",        "normalisation", "horizon_s",        "slice_dt_s",
       "vae",            "classifier", "dense",          "thresholds",    "data_fingerprint", "data_files",
-      "source_revision", "created_utc", "weight_checksums", "reports",   "training_config"};
+      "source_revision", "created_utc", "weight_checksums", "reports",   "training_config",
+      "recalibration"};
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     if (std::find(kKnown.begin(), kKnown.end(), key) == kKnown.end()) r.Fail(key, "unknown key");
@@ -276,6 +293,26 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
       }
     } catch (const YAML::Exception&) {
       r.Fail("data_files", "expected a list of {name, hash, size_bytes}");
+    }
+  }
+  if (root["recalibration"]) {
+    const YAML::Node c = root["recalibration"];
+    RecalibrationRecord rec;
+    try {
+      if (!c.IsMap() || c.size() != 6) throw YAML::Exception(YAML::Mark::null_mark(), "shape");
+      rec.data_fingerprint = c["data_fingerprint"].as<std::string>();
+      for (const auto& f : c["data_files"]) {
+        rec.data_files.push_back(
+            {f["name"].as<std::string>(), f["hash"].as<std::string>(), f["size_bytes"].as<std::uint64_t>()});
+      }
+      rec.consistent_only = c["consistent_only"].as<bool>();
+      rec.demos = c["demos"].as<int>();
+      rec.source_revision = c["source_revision"].as<std::string>();
+      rec.created_utc = c["created_utc"].as<std::string>();
+      md.recalibration = rec;
+    } catch (const YAML::Exception&) {
+      r.Fail("recalibration", "expected {data_fingerprint, data_files, consistent_only, demos, source_revision, "
+                              "created_utc}");
     }
   }
   r.Scalar("source_revision", md.source_revision);

@@ -134,6 +134,44 @@ TEST_F(ModelDirTest, CorruptMetadataIsDataLossAndMissingKeysAreNamed) {
   EXPECT_EQ(r.status().code(), StatusCode::kNotFound);
 }
 
+// `curb calibrate`'s record of where the thresholds came from survives a write and a read, a
+// model without one reads as without, and a malformed record is refused naming the key.
+TEST_F(ModelDirTest, RecalibrationRecordRoundTripsAndAMalformedOneIsNamed) {
+  auto plain = ReadModelMetadata(dir_);
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  EXPECT_FALSE(plain->recalibration.has_value());
+  ModelMetadata md = *plain;
+  RecalibrationRecord rec;
+  rec.data_fingerprint = "0123456789abcdef";
+  rec.data_files = {{"us101_crwin_02.csv", "7b254ca079c4090a", 250245}, {"us101_crwin_16.csv", "7ccb0d7f3ad4211e", 136483}};
+  rec.consistent_only = true;
+  rec.demos = 812;
+  rec.source_revision = "b0e939c";
+  rec.created_utc = "2026-12-12T23:50:00Z";
+  md.recalibration = rec;
+  md.free_logit_threshold = -0.75;
+  ASSERT_TRUE(WriteModelMetadata(dir_, md).ok());
+  auto back = ReadModelMetadata(dir_);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_TRUE(back->recalibration.has_value());
+  EXPECT_EQ(back->recalibration->data_fingerprint, rec.data_fingerprint);
+  ASSERT_EQ(back->recalibration->data_files.size(), 2u);
+  EXPECT_EQ(back->recalibration->data_files[1].name, "us101_crwin_16.csv");
+  EXPECT_EQ(back->recalibration->data_files[1].size_bytes, 136483u);
+  EXPECT_TRUE(back->recalibration->consistent_only);
+  EXPECT_EQ(back->recalibration->demos, 812);
+  EXPECT_EQ(back->recalibration->source_revision, "b0e939c");
+  EXPECT_EQ(back->recalibration->created_utc, rec.created_utc);
+  EXPECT_DOUBLE_EQ(back->free_logit_threshold, -0.75);
+  // The weights are untouched: the model still loads.
+  EXPECT_TRUE(LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{})).ok());
+  RewriteYaml("demos: 812", "demos: many");
+  auto bad = ReadModelMetadata(dir_);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("recalibration"), std::string::npos) << bad.status().message();
+}
+
 TEST_F(ModelDirTest, LoadLearnedOracleRefusesUnknownVariant) {
   auto o = LoadLearnedOracle(dir_, "learned_fancy");
   ASSERT_FALSE(o.ok());

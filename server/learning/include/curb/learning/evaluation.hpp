@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "curb/core/status.hpp"
+#include "curb/learning/threshold_sweep.hpp"
 #include "curb/planner/frenet_planner.hpp"
 #include "curb/planner/metrics.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
@@ -175,8 +176,39 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options);
 /// The planner's rates with the learned and the dense model over the demonstrations of
 /// `options` (data_paths, frame_stride, max_demos) for each free-logit threshold of
 /// `thresholds` (SweepFreeLogitThreshold), as markdown tables with the best threshold of each
-/// (smallest collision + off-road + no-solution sum) and the model's own.
-Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<const double> thresholds);
+/// (BestThreshold with the cap of the model's training config) and the model's own. With
+/// `consistent_only`, over the consistent demonstrations only (DemonstrationDataCheck), as
+/// the planner calibration of training uses them.
+Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<const double> thresholds,
+                                      bool consistent_only = false);
+/// `curb calibrate`: sets a trained model's free-logit thresholds (g's and the dense model's)
+/// anew by the planner calibration of training (CalibrateFreeLogitThreshold), on the
+/// demonstrations of `data_paths` cut as in training (its frame stride), with the model's own
+/// training config and seed unless overridden, and rewrites model_dir/model.yaml with them,
+/// their calibration rates in the reports and a RecalibrationRecord. The weights are not
+/// touched. On the training run's own validation windows, in the same order and with the
+/// same settings, it gives the training run's thresholds.
+struct RecalibrationOptions {
+  std::string model_dir;
+  std::vector<std::string> data_paths;
+  std::optional<int> max_demos;         ///< Default: constraint.planner_calibration_demos of the model.
+  std::optional<bool> consistent_only;  ///< Default: constraint.planner_calibration_consistent_only.
+  std::function<void(const std::string&)> log;  ///< Sweep tables and results (stdout when empty).
+};
+
+/// One model's calibration by RecalibrateModel.
+struct VariantCalibration {
+  std::string variant;         ///< "learned" (g) or "learned_dense".
+  double threshold_before = 0.0;
+  CalibrationResult result;
+};
+
+/// Runs it. kInvalidArgument when no data is given, the model's config has the calibration off
+/// (planner_calibration_demos 0) and no max_demos is given, or no demonstration is left; the
+/// errors of loading the model (named) and of writing model.yaml otherwise. model.yaml is only
+/// rewritten when both models were calibrated.
+Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOptions& options);
+
 /// The table as markdown (one row per method).
 std::string EvalMarkdown(const EvalReport& report);
 

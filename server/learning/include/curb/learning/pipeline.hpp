@@ -16,6 +16,7 @@
 // a process killed at any moment, even while saving, leaves a consistent checkpoint.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
@@ -60,5 +61,10 @@ Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& 
 /// `git rev-parse HEAD` of the working directory (with "-dirty" when `git status` shows
 /// changes), or "unknown (<reason>)" when git gives none.
 std::string SourceRevision();
+
+/// The seed of the planner calibration's demonstration subset (CalibrateFreeLogitThreshold)
+/// of a training run with `seed`, for g (`dense` false) or the dense model: `curb calibrate`
+/// draws the same subset as training did from the same demonstrations.
+std::uint64_t PlannerCalibrationSeed(int seed, bool dense);
 
 }  // namespace curb::learning

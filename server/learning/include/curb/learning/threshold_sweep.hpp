@@ -6,6 +6,7 @@
 // `curb eval --threshold-sweep`.
 #pragma once
 
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -51,6 +52,72 @@ Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner&
 /// collisions, where 0.33 % was possible, and 6.6 % collisions on the held-out windows.)
 /// Ties: the higher threshold, the stricter.
 double BestThreshold(std::span<const ThresholdRates> rates, double max_collision_pct);
+
+/// What the logged data of one demonstration lets the metrics judge. NGSIM's positions, box
+/// sizes and the road edges (no shoulders or ramps) are noisy: some logged starts already leave
+/// the road or overlap another vehicle, and some logged futures (of a human who neither crashed
+/// nor left the road) "collide" or "leave the road" under the metrics. There the metrics judge
+/// the data, not a planner. Depends on the data alone, never on a method's outcome.
+struct DemonstrationDataCheck {
+  bool start_off_road = false;    ///< The logged box at t = 0 is over a road edge.
+  bool start_collision = false;   ///< The logged box at t = 0 overlaps another vehicle.
+  bool future_off_road = false;   ///< The logged trajectory leaves the road (at any time).
+  bool future_collision = false;  ///< The logged trajectory overlaps another vehicle (at any time).
+  /// The logged start is on the road and overlaps no one.
+  bool valid_start() const { return !start_off_road && !start_collision; }
+  /// A valid start whose whole logged trajectory is clean under the metrics: the
+  /// demonstrations on which a planner's failures are its own (curb eval's third table).
+  bool consistent() const { return valid_start() && !future_off_road && !future_collision; }
+};
+
+/// The check from the outcome of the logged trajectory itself (EvaluateOutcome of the expert).
+DemonstrationDataCheck CheckFromHumanOutcome(const TrajectoryOutcome& human);
+
+/// The check of a demonstration: EvaluateOutcome of `expert` (its logged trajectory) in `scene`.
+Result<DemonstrationDataCheck> CheckDemonstrationData(const Trajectory& expert, const Scene& scene,
+                                                      const RoadModel& road, const MetricsConfig& metrics);
+
+/// One demonstration offered to the calibration: SweepInstance plus the logged trajectory.
+struct CalibrationDemo {
+  const Scene* scene = nullptr;
+  const RoadModel* road = nullptr;
+  const Trajectory* expert = nullptr;
+};
+
+/// How the planner calibration of a free-logit threshold picks its demonstrations and
+/// threshold (the constraint.planner_calibration_* keys of train.yaml).
+struct CalibrationConfig {
+  int max_demos = 600;              ///< Seeded subset of at most this many (> 0).
+  bool consistent_only = true;      ///< Only consistent demonstrations (DemonstrationDataCheck).
+  double max_collision_pct = 0.25;  ///< BestThreshold's cap.
+  double min_logit = -4.0;          ///< The sweep: min_logit, min_logit + step, ..., max_logit.
+  double max_logit = 2.0;
+  double step = 0.25;
+};
+
+/// The result of CalibrateFreeLogitThreshold.
+struct CalibrationResult {
+  double threshold = 0.0;      ///< BestThreshold of the sweep.
+  bool met_cap = false;        ///< Some threshold had at most max_collision_pct collisions.
+  int offered = 0;             ///< Demonstrations given.
+  int consistent = 0;          ///< Of those, consistent (counted only with consistent_only).
+  int used = 0;                ///< Demonstrations swept (the seeded subset).
+  std::vector<ThresholdRates> rates;
+  /// The rates at `threshold`.
+  const ThresholdRates* chosen() const;
+};
+
+/// The planner calibration: from `demos` (in a fixed order) the consistent ones when
+/// `config.consistent_only`, of those a subset of at most `config.max_demos` drawn by
+/// std::shuffle with std::mt19937_64(`seed`) and put back in their order, then
+/// SweepFreeLogitThreshold over config's thresholds and BestThreshold. The same demos, config
+/// and seed give the same threshold (training and `curb calibrate` share it).
+/// kInvalidArgument for an empty or malformed sweep range, a demo without scene, road or
+/// expert, or no demonstration left to sweep.
+Result<CalibrationResult> CalibrateFreeLogitThreshold(const FrenetPlanner& planner, ConstraintOracle& oracle,
+                                                      double model_threshold, std::span<const CalibrationDemo> demos,
+                                                      const CalibrationConfig& config, std::uint64_t seed,
+                                                      const MetricsConfig& metrics);
 
 /// A markdown table of the sweep.
 std::string ThresholdSweepMarkdown(const std::string& name, std::span<const ThresholdRates> rates);

@@ -9,6 +9,7 @@
 #include "curb/data/demonstrations.hpp"
 #include "curb/grid/grid_encoder.hpp"
 #include "curb/learning/beta_schedule.hpp"
+#include "curb/learning/threshold_sweep.hpp"
 #include "curb/model/network_config.hpp"
 #include "curb/planner/frenet_planner.hpp"
 
@@ -98,6 +99,11 @@ struct ConstraintTrainConfig {
   /// no-solution rate among those with at most planner_calibration_max_collision_pct
   /// collisions (safety first; when no threshold meets it, the smallest sum of all three).
   int planner_calibration_demos = 0;
+  /// Calibrate on the consistent validation demonstrations only (DemonstrationDataCheck: the
+  /// logged start valid and the logged future clean under the metrics), where every failure
+  /// is the planner's; false: on all of them, including those whose logged data already
+  /// collides or leaves the road (the behaviour before session 6).
+  bool planner_calibration_consistent_only = false;
   double planner_calibration_max_collision_pct = 0.25;
   double planner_calibration_min_logit = -4.0;
   double planner_calibration_max_logit = 2.0;
@@ -143,5 +149,9 @@ Result<TrainConfig> ParseTrainConfig(const std::string& yaml_text, const std::st
 
 /// The DemonstrationConfig the data section implies (horizon and step from the grid config).
 DemonstrationConfig MakeDemonstrationConfig(const TrainConfig& config);
+
+/// The planner calibration's settings (CalibrateFreeLogitThreshold) from the
+/// constraint.planner_calibration_* keys; planner_calibration_demos is max_demos.
+CalibrationConfig CalibrationConfigOf(const ConstraintTrainConfig& constraint);
 
 }  // namespace curb::learning

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,17 @@ struct DataFileFingerprint {
   std::string name;   ///< File name (without directory).
   std::string hash;   ///< FNV-1a 64 of the file's bytes, 16 hex digits.
   std::uint64_t size_bytes = 0;
+};
+
+/// Where the free-logit thresholds came from when `curb calibrate` set them after training
+/// (absent: from the training run's own calibration).
+struct RecalibrationRecord {
+  std::string data_fingerprint;             ///< Of the calibration data files (FingerprintFiles).
+  std::vector<DataFileFingerprint> data_files;
+  bool consistent_only = true;              ///< Only the consistent demonstrations were swept.
+  int demos = 0;                            ///< Demonstrations swept (g; the dense model the same set).
+  std::string source_revision;              ///< `git rev-parse HEAD` of the calibrating build.
+  std::string created_utc;                  ///< ISO 8601 time of the calibration.
 };
 
 /// Everything model.yaml holds.
@@ -77,6 +89,8 @@ struct ModelMetadata {
   std::map<std::string, std::string> weight_checksums;
   /// Numbers measured by training (separation, agreement, rates), by name.
   std::map<std::string, double> reports;
+  /// Set by `curb calibrate` (the thresholds above are then its own).
+  std::optional<RecalibrationRecord> recalibration;
 };
 
 /// FNV-1a 64 of a file's bytes as 16 lower-case hex digits, and its size.
