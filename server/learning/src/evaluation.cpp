@@ -43,6 +43,15 @@ struct EvalSetup {
   FrenetPlanner planner;
 };
 
+// `sink` when set, else a line on stdout (flushed: progress of long runs).
+std::function<void(const std::string&)> ProgressLog(const std::function<void(const std::string&)>& sink) {
+  if (sink) return sink;
+  return [](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  };
+}
+
 Result<EvalSetup> LoadEvalSetup(const std::string& model_dir) {
   CURB_ASSIGN_OR_RETURN(model::ModelMetadata md, model::ReadModelMetadata(model_dir));
   CURB_ASSIGN_OR_RETURN(TrainConfig train, ParseTrainConfig(md.training_config, model_dir + "/model.yaml: training_config"));
@@ -300,14 +309,7 @@ Result<EvalReport> PoolEvalDetails(std::span<const std::string> paths) {
 }
 
 Result<EvalReport> RunEvaluation(const EvalOptions& options) {
-  auto log = [&](const std::string& s) {
-    if (options.log) {
-      options.log(s);
-    } else {
-      std::printf("%s\n", s.c_str());
-      std::fflush(stdout);
-    }
-  };
+  const auto log = ProgressLog(options.log);
   CURB_ASSIGN_OR_RETURN(EvalSetup setup, LoadEvalSetup(options.model_dir));
   const TrainConfig& train = setup.train;
   const FrenetPlanner& planner = setup.planner;
@@ -584,14 +586,7 @@ std::string EvalJson(const EvalReport& report) {
 }
 
 Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOptions& options) {
-  auto log = [&](const std::string& line) {
-    if (options.log) {
-      options.log(line);
-    } else {
-      std::printf("%s\n", line.c_str());
-      std::fflush(stdout);
-    }
-  };
+  const auto log = ProgressLog(options.log);
   if (options.data_paths.empty()) return InvalidArgumentError("calibration: no data files given");
   CURB_ASSIGN_OR_RETURN(EvalSetup setup, LoadEvalSetup(options.model_dir));
   const TrainConfig& train = setup.train;

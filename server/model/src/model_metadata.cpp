@@ -116,6 +116,26 @@ void ReadDoubleMap(Reader& r, const YAML::Node& root, const std::string& key, st
   }
 }
 
+// A list of data files as YAML: one flow map {name, hash, size_bytes} per file.
+void EmitDataFiles(YAML::Emitter& out, const std::vector<DataFileFingerprint>& files) {
+  out << YAML::BeginSeq;
+  for (const auto& f : files) {
+    out << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << f.name << YAML::Key << "hash"
+        << YAML::Value << f.hash << YAML::Key << "size_bytes" << YAML::Value << f.size_bytes << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+}
+
+// The inverse; throws YAML::Exception on another shape.
+std::vector<DataFileFingerprint> ParseDataFiles(const YAML::Node& node) {
+  if (!node.IsSequence()) throw YAML::Exception(YAML::Mark::null_mark(), "data_files: not a list");
+  std::vector<DataFileFingerprint> files;
+  for (const auto& f : node) {
+    files.push_back({f["name"].as<std::string>(), f["hash"].as<std::string>(), f["size_bytes"].as<std::uint64_t>()});
+  }
+  return files;
+}
+
 }  // namespace
 
 Result<DataFileFingerprint> FingerprintFile(const std::string& path) {
@@ -173,12 +193,8 @@ Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
       << "free_logit" << YAML::Value << md.free_logit_threshold << YAML::Key << "dense_free_logit" << YAML::Value
       << md.dense_free_logit_threshold << YAML::EndMap;
   out << YAML::Key << "data_fingerprint" << YAML::Value << md.data_fingerprint;
-  out << YAML::Key << "data_files" << YAML::Value << YAML::BeginSeq;
-  for (const auto& f : md.data_files) {
-    out << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << f.name << YAML::Key << "hash"
-        << YAML::Value << f.hash << YAML::Key << "size_bytes" << YAML::Value << f.size_bytes << YAML::EndMap;
-  }
-  out << YAML::EndSeq;
+  out << YAML::Key << "data_files" << YAML::Value;
+  EmitDataFiles(out, md.data_files);
   out << YAML::Key << "source_revision" << YAML::Value << md.source_revision;
   out << YAML::Key << "created_utc" << YAML::Value << (md.created_utc.empty() ? NowUtc() : md.created_utc);
   out << YAML::Key << "weight_checksums" << YAML::Value << YAML::BeginMap;
@@ -191,12 +207,8 @@ Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
     const RecalibrationRecord& c = *md.recalibration;
     out << YAML::Key << "recalibration" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "data_fingerprint" << YAML::Value << c.data_fingerprint;
-    out << YAML::Key << "data_files" << YAML::Value << YAML::BeginSeq;
-    for (const auto& f : c.data_files) {
-      out << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << f.name << YAML::Key << "hash"
-          << YAML::Value << f.hash << YAML::Key << "size_bytes" << YAML::Value << f.size_bytes << YAML::EndMap;
-    }
-    out << YAML::EndSeq;
+    out << YAML::Key << "data_files" << YAML::Value;
+    EmitDataFiles(out, c.data_files);
     out << YAML::Key << "consistent_only" << YAML::Value << c.consistent_only;
     out << YAML::Key << "demos" << YAML::Value << c.demos;
     out << YAML::Key << "source_revision" << YAML::Value << c.source_revision;
@@ -287,10 +299,7 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
   r.Scalar("data_fingerprint", md.data_fingerprint);
   if (const YAML::Node files = r.Node("data_files")) {
     try {
-      for (const auto& f : files) {
-        md.data_files.push_back(
-            {f["name"].as<std::string>(), f["hash"].as<std::string>(), f["size_bytes"].as<std::uint64_t>()});
-      }
+      md.data_files = ParseDataFiles(files);
     } catch (const YAML::Exception&) {
       r.Fail("data_files", "expected a list of {name, hash, size_bytes}");
     }
@@ -301,10 +310,7 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
     try {
       if (!c.IsMap() || c.size() != 6) throw YAML::Exception(YAML::Mark::null_mark(), "shape");
       rec.data_fingerprint = c["data_fingerprint"].as<std::string>();
-      for (const auto& f : c["data_files"]) {
-        rec.data_files.push_back(
-            {f["name"].as<std::string>(), f["hash"].as<std::string>(), f["size_bytes"].as<std::uint64_t>()});
-      }
+      rec.data_files = ParseDataFiles(c["data_files"]);
       rec.consistent_only = c["consistent_only"].as<bool>();
       rec.demos = c["demos"].as<int>();
       rec.source_revision = c["source_revision"].as<std::string>();
