@@ -25,6 +25,8 @@ int PrintTablesAndWriteJson(const learning::EvalReport& report, const std::strin
   std::printf("\nconsistent demonstrations only (valid starts whose logged future is clean as well: of the valid "
               "starts, %d logged futures leave the road, %d collide, by the data's noise):\n\n%s",
               report.future_off_road, report.future_collision, learning::EvalConsistentMarkdown(report).c_str());
+  const std::string avoidable = learning::EvalAvoidableMarkdown(report);
+  if (!avoidable.empty()) std::printf("\n%s", avoidable.c_str());
   std::ofstream f(json_path);
   f << learning::EvalJson(report);
   if (!f) {

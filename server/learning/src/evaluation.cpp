@@ -224,6 +224,9 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
   std::size_t next_vehicle = 0;
   for (auto& [key, index] : vehicle_index) index = next_vehicle++;
   std::set<std::tuple<std::string, std::int64_t, int>> seen;
+  const bool has_hindsight = method_index.count("hindsight") > 0;
+  std::vector<AvoidableFailures> avoidable(methods.size()), avoidable_valid(methods.size()),
+      avoidable_consistent(methods.size());
   // A demonstration's rows are consecutive (every method, then human).
   for (std::size_t begin = 0; begin < rows.size();) {
     const EvalRow& first = rows[begin];
@@ -254,9 +257,22 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
     }
     const bool consistent = valid_start && human->solved && !human->off_road && !human->collision;
     const std::size_t vehicle = vehicle_index.at(std::make_pair(first.window, first.ego_id));
+    bool clean_candidate = false;  // the hindsight row solved it without a failure
+    for (std::size_t i = begin; i < end; ++i) {
+      if (rows[i].method == "hindsight") clean_candidate = rows[i].solved && !rows[i].collision && !rows[i].off_road;
+    }
     for (std::size_t i = begin; i < end; ++i) {
       const EvalRow& r = rows[i];
       const std::size_t m = method_index.at(r.method);
+      const auto count_avoidable = [&](AvoidableFailures& a) {
+        if (!clean_candidate) return;
+        a.no_solution += r.solved ? 0 : 1;
+        a.collisions += r.collision ? 1 : 0;
+        a.off_road += r.off_road ? 1 : 0;
+      };
+      count_avoidable(avoidable[m]);
+      if (valid_start) count_avoidable(avoidable_valid[m]);
+      if (consistent) count_avoidable(avoidable_consistent[m]);
       const auto add = [&](MetricsAccumulator& a) {
         if (!r.solved) {
           a.AddNoSolution();
@@ -287,9 +303,14 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
   for (std::size_t m = 0; m < methods.size(); ++m) {
     const auto it = seconds.find(methods[m]);
     const double s = it == seconds.end() ? 0.0 : it->second;
-    report.methods.push_back({methods[m], acc[m].Summary(), s, 0, {}});
-    report.methods_valid_start.push_back({methods[m], acc_valid[m].Summary(), s, 0, {}});
-    report.methods_consistent.push_back({methods[m], acc_consistent[m].Summary(), s, 0, {}});
+    report.methods.push_back({methods[m], acc[m].Summary(), s, 0, {}, std::nullopt});
+    report.methods_valid_start.push_back({methods[m], acc_valid[m].Summary(), s, 0, {}, std::nullopt});
+    report.methods_consistent.push_back({methods[m], acc_consistent[m].Summary(), s, 0, {}, std::nullopt});
+    if (has_hindsight) {
+      report.methods.back().avoidable = avoidable[m];
+      report.methods_valid_start.back().avoidable = avoidable_valid[m];
+      report.methods_consistent.back().avoidable = avoidable_consistent[m];
+    }
   }
   AddIntervals(report.methods, by_vehicle);
   AddIntervals(report.methods_valid_start, by_vehicle_valid);
@@ -516,7 +537,14 @@ std::string MethodsJson(const std::vector<MethodResult>& methods) {
        << ", \"ci95\": {\"collision_pct\": [" << Num(m.ci95.collision.lo_pct) << ", " << Num(m.ci95.collision.hi_pct)
        << "], \"offroad_pct\": [" << Num(m.ci95.off_road.lo_pct) << ", " << Num(m.ci95.off_road.hi_pct)
        << "], \"no_solution_pct\": [" << Num(m.ci95.no_solution.lo_pct) << ", " << Num(m.ci95.no_solution.hi_pct)
-       << "]}}";
+       << "]}";
+    if (m.avoidable) {
+      const double scale = m.summary.n > 0 ? 100.0 / m.summary.n : 0.0;
+      os << ", \"avoidable\": {\"collision_pct\": " << Num(m.avoidable->collisions * scale)
+         << ", \"offroad_pct\": " << Num(m.avoidable->off_road * scale)
+         << ", \"no_solution_pct\": " << Num(m.avoidable->no_solution * scale) << "}";
+    }
+    os << "}";
   }
   os << "}";
   return os.str();
@@ -574,6 +602,32 @@ std::string EvalMarkdown(const EvalReport& report) { return MethodsMarkdown(repo
 std::string EvalValidStartMarkdown(const EvalReport& report) { return MethodsMarkdown(report.methods_valid_start); }
 
 std::string EvalConsistentMarkdown(const EvalReport& report) { return MethodsMarkdown(report.methods_consistent); }
+
+std::string EvalAvoidableMarkdown(const EvalReport& report) {
+  const MethodResult* hindsight = FindMethod(report.methods_consistent, "hindsight");
+  if (!hindsight || !hindsight->avoidable) return "";
+  const int n = hindsight->summary.n;
+  const double scale = n > 0 ? 100.0 / n : 0.0;
+  std::ostringstream os;
+  char buf[320];
+  std::snprintf(buf, sizeof(buf),
+                "%d of the %d consistent demonstrations (%.2f %%) have no clean candidate: every oracle fails there "
+                "(hindsight's no solution). The methods' failures where a clean candidate existed:\n\n",
+                hindsight->summary.num_no_solution, n, hindsight->summary.num_no_solution * scale);
+  os << buf;
+  os << "| method | avoidable collision % | avoidable off-road % | avoidable no solution % | avoidable sum % | all "
+        "failures sum % |\n|---|---:|---:|---:|---:|---:|\n";
+  for (const MethodResult& m : report.methods_consistent) {
+    if (!m.avoidable || m.name == "hindsight" || m.name == "human") continue;
+    const AvoidableFailures& a = *m.avoidable;
+    std::snprintf(buf, sizeof(buf), "| %s | %.2f | %.2f | %.2f | %.2f | %.2f |\n", m.name.c_str(),
+                  a.collisions * scale, a.off_road * scale, a.no_solution * scale,
+                  (a.collisions + a.off_road + a.no_solution) * scale,
+                  m.summary.collision_pct + m.summary.offroad_pct + m.summary.no_solution_pct);
+    os << buf;
+  }
+  return os.str();
+}
 
 std::string EvalJson(const EvalReport& report) {
   std::ostringstream os;

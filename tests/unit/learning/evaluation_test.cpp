@@ -229,6 +229,61 @@ TEST(EvaluationTest, PoolingDetailsCsvsAddsUpTheRuns) {
 // The bootstrap over vehicles on hand-made counts: identical vehicles give a zero-width
 // interval; failures concentrated in one vehicle of twenty give a wide one reaching 0 (a
 // resample misses that vehicle with probability (19/20)^20 = 36 %); the seed fixes the result.
+// A method's failures count as avoidable exactly where the hindsight row found a clean
+// candidate: hand-made rows of four consistent demonstrations.
+TEST(EvaluationTest, AvoidableFailuresAreThoseWhereACleanCandidateExisted) {
+  std::vector<learning::EvalRow> rows;
+  const auto add = [&](int frame, const std::string& method, bool solved, bool collision, bool off_road) {
+    learning::EvalRow r;
+    r.window = "w";
+    r.ego_id = 1 + frame % 2;
+    r.frame = frame;
+    r.method = method;
+    r.solved = solved;
+    r.collision = collision;
+    r.off_road = off_road;
+    rows.push_back(r);
+  };
+  // frame 0: a clean candidate existed, learned collides (avoidable collision);
+  // frame 1: none existed, learned leaves the road (unavoidable);
+  // frame 2: one existed, learned finds none (avoidable no solution);
+  // frame 3: one existed, learned is clean.
+  const bool hindsight_solved[] = {true, false, true, true};
+  const bool learned_solved[] = {true, true, false, true};
+  const bool learned_collides[] = {true, false, false, false};
+  const bool learned_off_road[] = {false, true, false, false};
+  for (int f = 0; f < 4; ++f) {
+    add(f, "learned", learned_solved[f], learned_collides[f], learned_off_road[f]);
+    add(f, "hindsight", hindsight_solved[f], false, false);
+    add(f, "human", true, false, false);
+  }
+  auto report = learning::ReportFromRows(rows, {});
+  ASSERT_TRUE(report.ok()) << report.status().ToString();
+  const learning::MethodResult* learned = learning::FindMethod(report->methods_consistent, "learned");
+  ASSERT_NE(learned, nullptr);
+  ASSERT_TRUE(learned->avoidable.has_value());
+  EXPECT_EQ(learned->avoidable->collisions, 1);
+  EXPECT_EQ(learned->avoidable->off_road, 0);
+  EXPECT_EQ(learned->avoidable->no_solution, 1);
+  EXPECT_EQ(learned->summary.num_off_road, 1);
+  const learning::MethodResult* hindsight = learning::FindMethod(report->methods_consistent, "hindsight");
+  ASSERT_NE(hindsight, nullptr);
+  EXPECT_EQ(hindsight->avoidable->no_solution, 0);
+  const std::string table = learning::EvalAvoidableMarkdown(*report);
+  EXPECT_NE(table.find("1 of the 4 consistent demonstrations (25.00 %)"), std::string::npos) << table;
+  EXPECT_NE(table.find("| learned | 25.00 | 0.00 | 25.00 | 50.00 | 75.00 |"), std::string::npos) << table;
+  EXPECT_NE(learning::EvalJson(*report).find("\"avoidable\": {\"collision_pct\": 25.0000"), std::string::npos);
+  // Without a hindsight row there is nothing to compare with.
+  std::vector<learning::EvalRow> without;
+  for (const auto& r : rows) {
+    if (r.method != "hindsight") without.push_back(r);
+  }
+  auto plain = learning::ReportFromRows(without, {});
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  EXPECT_FALSE(learning::FindMethod(plain->methods_consistent, "learned")->avoidable.has_value());
+  EXPECT_EQ(learning::EvalAvoidableMarkdown(*plain), "");
+}
+
 TEST(EvaluationTest, VehicleBootstrapIntervals) {
   const std::vector<learning::VehicleCounts> same(12, learning::VehicleCounts{10, 1, 2, 0});
   const learning::RateIntervals flat = learning::VehicleBootstrapIntervals(same, 500, 7);

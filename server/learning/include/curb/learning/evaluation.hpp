@@ -81,6 +81,15 @@ struct RateIntervals {
 RateIntervals VehicleBootstrapIntervals(std::span<const VehicleCounts> vehicles, int resamples, std::uint64_t seed,
                                         double level = 0.95);
 
+/// A method's failures in the demonstrations where a clean candidate existed (the
+/// "hindsight" row solved the demonstration without a collision or road departure): the
+/// failures of the method itself. Its other failures are where every oracle fails.
+struct AvoidableFailures {
+  int collisions = 0;
+  int off_road = 0;
+  int no_solution = 0;
+};
+
 /// One row of the table.
 struct MethodResult {
   std::string name;
@@ -92,6 +101,8 @@ struct MethodResult {
   /// with kEvalBootstrapResamples and kEvalBootstrapSeed): how far the rates could move with
   /// another draw of vehicles from the same traffic.
   RateIntervals ci95;
+  /// Set when the evaluation has a "hindsight" row (every curb eval run does).
+  std::optional<AvoidableFailures> avoidable;
 };
 
 /// The bootstrap of every curb eval table: resamples and seed.
@@ -216,12 +227,18 @@ std::string EvalMarkdown(const EvalReport& report);
 std::string EvalValidStartMarkdown(const EvalReport& report);
 /// The table of the consistent demonstrations (see EvalReport::methods_consistent).
 std::string EvalConsistentMarkdown(const EvalReport& report);
+/// The methods' avoidable failures (AvoidableFailures) over the consistent demonstrations, in
+/// percent of them, against all their failures and the demonstrations without a clean
+/// candidate; empty without a "hindsight" row.
+std::string EvalAvoidableMarkdown(const EvalReport& report);
 /// The tables print each rate with its 95 % interval over vehicles ("0.59 [0.12, 1.30]") and
 /// the number of vehicles; the JSON adds "vehicles" and "ci95": {"collision_pct": [lo, hi],
 /// "offroad_pct": [..], "no_solution_pct": [..]} to every method:
 /// {"methods": {"<name>": {"collision_pct":..,"offroad_pct":..,"no_solution_pct":..,"ade_m":..,"fde_m":..,"n":..}},
 ///  "valid_start": {"start_off_road": .., "start_collision": .., "methods": {same per method}},
 ///  "consistent": {"future_off_road": .., "future_collision": .., "methods": {same per method}}}
+/// and, with a "hindsight" row, "avoidable": {"collision_pct": .., "offroad_pct": ..,
+/// "no_solution_pct": ..} in every method of every table (AvoidableFailures, in percent of n).
 std::string EvalJson(const EvalReport& report);
 
 }  // namespace curb::learning
