@@ -690,13 +690,7 @@ Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOpti
                   vc.result.met_cap ? "" : "; no threshold met the collision cap: the fewest of the sweep");
     log(line);
     threshold = vc.result.threshold;
-    md.reports[name + "_free_logit_threshold"] = threshold;
-    md.reports[name + "_calibration_demos"] = vc.result.used;
-    if (chosen) {
-      md.reports[name + "_calibration_collision_pct"] = chosen->summary.collision_pct;
-      md.reports[name + "_calibration_offroad_pct"] = chosen->summary.offroad_pct;
-      md.reports[name + "_calibration_no_solution_pct"] = chosen->summary.no_solution_pct;
-    }
+    AddCalibrationReports(name, vc.result, md.reports);
     out.push_back(std::move(vc));
   }
   CURB_ASSIGN_OR_RETURN(auto fingerprints, model::FingerprintFiles(options.data_paths));

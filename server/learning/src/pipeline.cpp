@@ -843,15 +843,9 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
   const double before = threshold;
   threshold = cal.threshold;
   const std::string name = dense ? "dense" : "g";
-  ck_.reports[name + "_free_logit_threshold"] = threshold;
-  ck_.reports[name + "_calibration_demos"] = cal.used;
+  AddCalibrationReports(name, cal, ck_.reports);
   const ThresholdRates* chosen = cal.chosen();
   const double chosen_collision_pct = chosen ? chosen->summary.collision_pct : 0.0;
-  if (chosen) {
-    ck_.reports[name + "_calibration_collision_pct"] = chosen->summary.collision_pct;
-    ck_.reports[name + "_calibration_offroad_pct"] = chosen->summary.offroad_pct;
-    ck_.reports[name + "_calibration_no_solution_pct"] = chosen->summary.no_solution_pct;
-  }
   std::istringstream table(ThresholdSweepMarkdown(name, cal.rates));
   for (std::string line; std::getline(table, line);) Log("[calibration] " + line);
   const std::string which =

@@ -168,6 +168,17 @@ Result<CalibrationResult> CalibrateFreeLogitThreshold(const FrenetPlanner& plann
   return result;
 }
 
+void AddCalibrationReports(const std::string& name, const CalibrationResult& calibration,
+                           std::map<std::string, double>& reports) {
+  reports[name + "_free_logit_threshold"] = calibration.threshold;
+  reports[name + "_calibration_demos"] = calibration.used;
+  if (const ThresholdRates* chosen = calibration.chosen()) {
+    reports[name + "_calibration_collision_pct"] = chosen->summary.collision_pct;
+    reports[name + "_calibration_offroad_pct"] = chosen->summary.offroad_pct;
+    reports[name + "_calibration_no_solution_pct"] = chosen->summary.no_solution_pct;
+  }
+}
+
 std::string ThresholdSweepMarkdown(const std::string& name, std::span<const ThresholdRates> rates) {
   std::ostringstream os;
   os << "| " << name << " threshold | collision % | off-road % | no solution % | sum % | n |\n";

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <span>
 #include <string>
 #include <vector>
@@ -118,6 +119,12 @@ Result<CalibrationResult> CalibrateFreeLogitThreshold(const FrenetPlanner& plann
                                                       double model_threshold, std::span<const CalibrationDemo> demos,
                                                       const CalibrationConfig& config, std::uint64_t seed,
                                                       const MetricsConfig& metrics);
+
+/// Records a calibration in a model's reports: `<name>_free_logit_threshold`,
+/// `<name>_calibration_demos` and the rates at the threshold (`<name>_calibration_collision_pct`,
+/// `_offroad_pct`, `_no_solution_pct`); `name` is "g" or "dense".
+void AddCalibrationReports(const std::string& name, const CalibrationResult& calibration,
+                           std::map<std::string, double>& reports);
 
 /// A markdown table of the sweep.
 std::string ThresholdSweepMarkdown(const std::string& name, std::span<const ThresholdRates> rates);
