@@ -495,7 +495,7 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
     std::snprintf(line, sizeof(line),
                   "\n%s: model threshold %.3f, best of the sweep (planner_calibration_max_collision_pct of its "
                   "training config) %.3f (%zu %sdemonstrations of %d)\n\n",
-                  variant, own, BestThreshold(rates, train.constraint.planner_calibration_max_collision_pct),
+                  variant, own, BestThreshold(rates, train.constraint.planner_calibration.max_collision_pct),
                   instances.size(), consistent_only ? "consistent " : "", offered);
     out += line + ThresholdSweepMarkdown(variant, rates);
   }
@@ -644,7 +644,7 @@ Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOpti
   if (options.data_paths.empty()) return InvalidArgumentError("calibration: no data files given");
   CURB_ASSIGN_OR_RETURN(EvalSetup setup, LoadEvalSetup(options.model_dir));
   const TrainConfig& train = setup.train;
-  CalibrationConfig cc = CalibrationConfigOf(train.constraint);
+  CalibrationConfig cc = train.constraint.planner_calibration;
   if (options.max_demos) cc.max_demos = *options.max_demos;
   if (options.consistent_only) cc.consistent_only = *options.consistent_only;
   if (cc.max_demos <= 0) {

@@ -824,8 +824,8 @@ Status Pipeline::CalibrateThresholds(bool dense) {
 // The free-logit threshold from the planner's rates on validation demonstrations
 // (constraint.planner_calibration_*; CalibrateFreeLogitThreshold, shared with curb calibrate).
 Status Pipeline::CalibrateOnPlanner(bool dense) {
-  const auto& gc = cfg_.constraint;
-  if (gc.planner_calibration_demos <= 0) return Status::Ok();
+  const CalibrationConfig& cc = cfg_.constraint.planner_calibration;
+  if (cc.max_demos <= 0) return Status::Ok();
   const auto start = Clock::now();
   CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(cfg_.planner));
   const char* variant = dense ? "learned_dense" : "learned";
@@ -836,7 +836,6 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
     const auto di = static_cast<std::size_t>(d);
     demos.push_back({&store_.demos[di].scene, &store_.road(di), &store_.demos[di].expert});
   }
-  const CalibrationConfig cc = CalibrationConfigOf(cfg_.constraint);
   CURB_ASSIGN_OR_RETURN(CalibrationResult cal,
                         CalibrateFreeLogitThreshold(planner, *oracle, threshold, demos, cc,
                                                     PlannerCalibrationSeed(cfg_.seed, dense), cfg_.planner.metrics));

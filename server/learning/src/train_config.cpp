@@ -52,12 +52,13 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("expert_relative_margin", c.constraint.expert_relative_margin, 0.0, 10.0);
     g.Get("dense_learns_rare_scene_pairs", c.constraint.dense_learns_rare_scene_pairs);
     g.Get("no_solution_fallback_candidates", c.constraint.no_solution_fallback_candidates, 0, 91);
-    g.Get("planner_calibration_demos", c.constraint.planner_calibration_demos, 0, 1000000);
-    g.Get("planner_calibration_consistent_only", c.constraint.planner_calibration_consistent_only);
-    g.Get("planner_calibration_min_logit", c.constraint.planner_calibration_min_logit, -50.0, 50.0);
-    g.Get("planner_calibration_max_logit", c.constraint.planner_calibration_max_logit, -50.0, 50.0);
-    g.Get("planner_calibration_step", c.constraint.planner_calibration_step, 0.01, 10.0);
-    g.Get("planner_calibration_max_collision_pct", c.constraint.planner_calibration_max_collision_pct, 0.0, 100.0);
+    CalibrationConfig& cal = c.constraint.planner_calibration;
+    g.Get("planner_calibration_demos", cal.max_demos, 0, 1000000);
+    g.Get("planner_calibration_consistent_only", cal.consistent_only);
+    g.Get("planner_calibration_min_logit", cal.min_logit, -50.0, 50.0);
+    g.Get("planner_calibration_max_logit", cal.max_logit, -50.0, 50.0);
+    g.Get("planner_calibration_step", cal.step, 0.01, 10.0);
+    g.Get("planner_calibration_max_collision_pct", cal.max_collision_pct, 0.0, 100.0);
     g.Get("expert_free_quantile", c.constraint.expert_free_quantile, 0.0, 0.5);
   });
   r.Section("dense", [&](ConfigReader& d) {
@@ -70,7 +71,7 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
   if (c.constraint.min_iterations > c.constraint.max_iterations) {
     r.Fail("constraint", "min_iterations must not exceed max_iterations");
   }
-  if (c.constraint.planner_calibration_min_logit > c.constraint.planner_calibration_max_logit) {
+  if (c.constraint.planner_calibration.min_logit > c.constraint.planner_calibration.max_logit) {
     r.Fail("constraint", "planner_calibration_min_logit must not exceed planner_calibration_max_logit");
   }
 }
@@ -127,17 +128,6 @@ DemonstrationConfig MakeDemonstrationConfig(const TrainConfig& config) {
   d.neighbour_radius_m = config.data.neighbour_radius_m;
   d.frame_stride = config.data.frame_stride;
   return d;
-}
-
-CalibrationConfig CalibrationConfigOf(const ConstraintTrainConfig& constraint) {
-  CalibrationConfig c;
-  c.max_demos = constraint.planner_calibration_demos;
-  c.consistent_only = constraint.planner_calibration_consistent_only;
-  c.max_collision_pct = constraint.planner_calibration_max_collision_pct;
-  c.min_logit = constraint.planner_calibration_min_logit;
-  c.max_logit = constraint.planner_calibration_max_logit;
-  c.step = constraint.planner_calibration_step;
-  return c;
 }
 
 }  // namespace curb::learning

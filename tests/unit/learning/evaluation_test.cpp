@@ -531,7 +531,7 @@ TEST(CalibrationTest, RecalibrateModelRewritesTheThresholdsOnly) {
   const std::vector<Demonstration> demos = BuildDemonstrations(*rec, learning::MakeDemonstrationConfig(*train));
   std::vector<learning::CalibrationDemo> offered;
   for (const Demonstration& d : demos) offered.push_back({&d.scene, &rec->road, &d.expert});
-  learning::CalibrationConfig cc = learning::CalibrationConfigOf(train->constraint);
+  learning::CalibrationConfig cc = train->constraint.planner_calibration;
   cc.max_demos = 12;
   cc.consistent_only = true;
   auto planner = FrenetPlanner::Create(train->planner);

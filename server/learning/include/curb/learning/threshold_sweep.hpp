@@ -86,10 +86,16 @@ struct CalibrationDemo {
 };
 
 /// How the planner calibration of a free-logit threshold picks its demonstrations and
-/// threshold (the constraint.planner_calibration_* keys of train.yaml).
+/// threshold: the constraint.planner_calibration_* keys of train.yaml
+/// (ConstraintTrainConfig::planner_calibration; `max_demos` is planner_calibration_demos).
 struct CalibrationConfig {
-  int max_demos = 600;              ///< Seeded subset of at most this many (> 0).
-  bool consistent_only = true;      ///< Only consistent demonstrations (DemonstrationDataCheck).
+  /// Seeded subset of at most this many; training: 0 = no calibration (keep the pair-level
+  /// thresholds); CalibrateFreeLogitThreshold needs > 0.
+  int max_demos = 0;
+  /// Only the consistent demonstrations (DemonstrationDataCheck), where every failure is the
+  /// planner's; false: all of them, including those whose logged data already collides or
+  /// leaves the road (the behaviour before session 6).
+  bool consistent_only = false;
   double max_collision_pct = 0.25;  ///< BestThreshold's cap.
   double min_logit = -4.0;          ///< The sweep: min_logit, min_logit + step, ..., max_logit.
   double max_logit = 2.0;

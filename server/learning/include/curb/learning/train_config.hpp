@@ -95,19 +95,12 @@ struct ConstraintTrainConfig {
   /// 0 = off: keep the pair-level thresholds) the planner's collision, off-road and
   /// no-solution rates are measured for every threshold from planner_calibration_min_logit to
   /// planner_calibration_max_logit in steps of planner_calibration_step
-  /// (SweepFreeLogitThreshold), and BestThreshold keeps the one with the smallest off-road +
-  /// no-solution rate among those with at most planner_calibration_max_collision_pct
-  /// collisions (safety first; when no threshold meets it, the smallest sum of all three).
-  int planner_calibration_demos = 0;
-  /// Calibrate on the consistent validation demonstrations only (DemonstrationDataCheck: the
-  /// logged start valid and the logged future clean under the metrics), where every failure
-  /// is the planner's; false: on all of them, including those whose logged data already
-  /// collides or leaves the road (the behaviour before session 6).
-  bool planner_calibration_consistent_only = false;
-  double planner_calibration_max_collision_pct = 0.25;
-  double planner_calibration_min_logit = -4.0;
-  double planner_calibration_max_logit = 2.0;
-  double planner_calibration_step = 0.25;
+  /// (CalibrateFreeLogitThreshold), and BestThreshold keeps the one with the smallest
+  /// off-road + no-solution rate among those with at most planner_calibration_max_collision_pct
+  /// collisions (safety first; when no threshold meets it, the fewest collisions of the sweep).
+  /// Keys planner_calibration_demos (max_demos), _consistent_only, _max_collision_pct,
+  /// _min_logit, _max_logit, _step.
+  CalibrationConfig planner_calibration;
   /// Beyond the paper: after training, the free-logit threshold is lowered (never raised
   /// above 0) to this quantile of the validation experts' logits, so that at least
   /// 1 - quantile of the experts' pairs are free (0 = keep the threshold at 0).
@@ -149,9 +142,5 @@ Result<TrainConfig> ParseTrainConfig(const std::string& yaml_text, const std::st
 
 /// The DemonstrationConfig the data section implies (horizon and step from the grid config).
 DemonstrationConfig MakeDemonstrationConfig(const TrainConfig& config);
-
-/// The planner calibration's settings (CalibrateFreeLogitThreshold) from the
-/// constraint.planner_calibration_* keys; planner_calibration_demos is max_demos.
-CalibrationConfig CalibrationConfigOf(const ConstraintTrainConfig& constraint);
 
 }  // namespace curb::learning
