@@ -19,6 +19,14 @@ lane_offset_weight: 1.0
 
 # Lane width for the outer lateral targets when the road shows a single lane and no edges.
 fallback_lane_width_m: 3.7
+# Low-speed mode (Werling et al. 2010): a candidate slower than low_speed_threshold_mps at
+# its start or end moves laterally with the distance it travels, not with time (0: off, the
+# paper's d(t) for all), along a lateral path at least low_speed_min_path_m long whose
+# heading against the road stays within low_speed_max_heading_rad. A standing ego keeps its
+# heading instead of sliding or turning on the spot.
+low_speed_threshold_mps: 5.0
+low_speed_min_path_m: 10.0
+low_speed_max_heading_rad: 0.3
 
 metrics:
   # Others whose logged future ends more than this before a planned time are left out then.

@@ -24,6 +24,9 @@ planner:                      # the paper's planner (same values as config/plann
   speed_weight: 1.0
   lane_offset_weight: 1.0
   fallback_lane_width_m: 3.7
+  low_speed_threshold_mps: 5.0     # lateral motion with distance, not time, below (0: off)
+  low_speed_min_path_m: 10.0        # along a lateral path at least this long
+  low_speed_max_heading_rad: 0.3   # largest heading against the road from that motion
   metrics: {max_extrapolation_s: 0.5}
 
 vae:

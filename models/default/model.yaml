@@ -16,8 +16,8 @@ dense: {in_channels: 4, rows: 32, cols: 128, channels: [16, 32, 32], context_lay
 thresholds:
   ood_score: 0.10092796415090576
   ood_quantile: 0.96999999999999997
-  free_logit: -0.25
-  dense_free_logit: 0.5
+  free_logit: 1.75
+  dense_free_logit: 1.5
 data_fingerprint: 6bdb3642173c614b
 data_files:
   - {name: us101_crwin_02.csv, hash: 7b254ca079c4090a, size_bytes: 250245}
@@ -38,32 +38,33 @@ data_files:
   - {name: us101_crwin_25.csv, hash: 41c0920eaffec749, size_bytes: 175070}
   - {name: us101_crwin_26.csv, hash: 61963abe6eca384b, size_bytes: 136955}
   - {name: us101_crwin_28.csv, hash: 095bfd6ce52ac5c4, size_bytes: 156652}
-source_revision: a64dbe971ea6e0d9128a21e5ed3156f436943d1e
-created_utc: 2026-12-12T18:21:37Z
+source_revision: b02c9e3bc085075846212d8f2b2893f039cf35ad-dirty
+created_utc: 2026-12-13T01:36:40Z
 weight_checksums:
-  dense.pt: 67b00f8ee8310cc4
-  g.pt: 05dd46851c46dad3
+  dense.pt: eaff2b9683c2fac3
+  g.pt: 037b36e958653360
   vae.pt: 7236b0f056cc94c6
 reports:
-  alg1_constrained_labels: 4681
+  alg1_constrained_labels: 4520
   alg1_converged: 0
   alg1_iterations: 6
   alg1_last_collision_pct: 0
-  alg1_last_no_solution_pct: 5.2000000000000002
-  alg1_last_offroad_pct: 2.7999999999999998
+  alg1_last_no_solution_pct: 3.6000000000000001
+  alg1_last_offroad_pct: 1.6000000000000001
   alg1_planner_free_labels: 0
   dense_agreement_pairs: 18168
-  dense_agreement_pct: 79.210700132100399
-  dense_calibration_collision_pct: 1.1666666666666667
-  dense_calibration_no_solution_pct: 1.1666666666666667
+  dense_agreement_pct: 78.054821664464995
+  dense_calibration_collision_pct: 0.33333333333333331
+  dense_calibration_demos: 600
+  dense_calibration_no_solution_pct: 4.166666666666667
   dense_calibration_offroad_pct: 1.3333333333333333
-  dense_check_ms_median: 10.318421499999999
-  dense_check_ms_p99: 15.557833609999989
-  dense_drivable_area_ms_median: 10.0230815
-  dense_drivable_area_ms_p99: 13.75449626999999
-  dense_free_logit_threshold: 0.5
-  dense_validation_expert_free_pct: 95.766666666666666
-  dense_validation_expert_free_pct_at_0: 95.766666666666666
+  dense_check_ms_median: 10.93852
+  dense_check_ms_p99: 16.33167332
+  dense_drivable_area_ms_median: 10.7345785
+  dense_drivable_area_ms_p99: 19.370152589999979
+  dense_free_logit_threshold: 1.5
+  dense_validation_expert_free_pct: 95.36666666666666
+  dense_validation_expert_free_pct_at_0: 95.36666666666666
   figure2_expert_above_p_th_pct: 3.7000000000000002
   figure2_expert_score_median: 0.062213925644755363
   figure2_samples: 2000
@@ -71,15 +72,16 @@ reports:
   figure2_too_close_above_p_th_pct: 89.25
   figure2_too_close_score_median: 0.11780785024166107
   g_calibration_collision_pct: 0.16666666666666666
-  g_calibration_no_solution_pct: 0.33333333333333331
-  g_calibration_offroad_pct: 0.83333333333333337
-  g_free_logit_threshold: -0.25
-  g_pairs_per_s: 18513.442956173021
-  g_validation_expert_free_pct: 97.783333333333331
-  g_validation_expert_free_pct_at_0: 97.783333333333331
+  g_calibration_demos: 600
+  g_calibration_no_solution_pct: 6
+  g_calibration_offroad_pct: 0.33333333333333331
+  g_free_logit_threshold: 1.75
+  g_pairs_per_s: 16804.049732196403
+  g_validation_expert_free_pct: 96.666666666666671
+  g_validation_expert_free_pct_at_0: 96.666666666666671
   ood_threshold: 0.10092796415090576
   train_demos: 1817
-  train_wall_s_this_run: 335.36220148299998
+  train_wall_s_this_run: 442.31403260299999
   vae_validation_rmse: 0.07770730322226882
   validation_demos: 1073
   validation_expert_score_median: 0.062328703701496124
@@ -110,6 +112,9 @@ training_config: |
     speed_weight: 1.0
     lane_offset_weight: 1.0
     fallback_lane_width_m: 3.7
+    low_speed_threshold_mps: 5.0     # lateral motion with distance, not time, below (0: off)
+    low_speed_min_path_m: 10.0        # along a lateral path at least this long
+    low_speed_max_heading_rad: 0.3   # largest heading against the road from that motion
     metrics: {max_extrapolation_s: 0.5}
 
   vae:

@@ -40,7 +40,8 @@ struct Range {
 };
 // Bounds shared by the YAML reader and Create().
 constexpr Range kHorizon{0.5, 20.0}, kTrajDt{0.01, 1.0}, kSliceDt{0.01, 5.0}, kSpeed{0.0, 60.0},
-    kWeight{0.0, 1e6}, kLaneWidth{1.0, 10.0}, kExtrapolation{0.0, 10.0};
+    kWeight{0.0, 1e6}, kLaneWidth{1.0, 10.0}, kExtrapolation{0.0, 10.0}, kLowSpeed{0.0, 60.0},
+    kMinPath{0.5, 200.0}, kReachHeading{0.01, 1.2};
 constexpr int kMaxLateral = 21, kMaxSpeeds = 101;
 
 bool In(double v, Range r) { return std::isfinite(v) && v >= r.lo && v <= r.hi; }
@@ -73,6 +74,13 @@ Status ValidateConfig(const PlannerConfig& c) {
   if (!In(c.fallback_lane_width_m, kLaneWidth)) {
     return bad("fallback_lane_width_m", c.fallback_lane_width_m, kLaneWidth);
   }
+  if (!In(c.low_speed_threshold_mps, kLowSpeed)) {
+    return bad("low_speed_threshold_mps", c.low_speed_threshold_mps, kLowSpeed);
+  }
+  if (!In(c.low_speed_min_path_m, kMinPath)) return bad("low_speed_min_path_m", c.low_speed_min_path_m, kMinPath);
+  if (!In(c.low_speed_max_heading_rad, kReachHeading)) {
+    return bad("low_speed_max_heading_rad", c.low_speed_max_heading_rad, kReachHeading);
+  }
   if (!In(c.metrics.max_extrapolation_s, kExtrapolation)) {
     return bad("metrics.max_extrapolation_s", c.metrics.max_extrapolation_s, kExtrapolation);
   }
@@ -87,6 +95,7 @@ void ReadPlannerConfig(ConfigReader& reader, PlannerConfig& c) {
   for (const char* key : {"horizon_s", "trajectory_dt_s", "slice_dt_s", "num_lateral_targets", "num_speed_targets",
                           "min_target_speed_mps", "max_target_speed_mps", "lateral_jerk_weight",
                           "longitudinal_jerk_weight", "speed_weight", "lane_offset_weight", "fallback_lane_width_m",
+                          "low_speed_threshold_mps", "low_speed_min_path_m", "low_speed_max_heading_rad",
                           "metrics"}) {
     reader.Require(key);
   }
@@ -102,6 +111,9 @@ void ReadPlannerConfig(ConfigReader& reader, PlannerConfig& c) {
   reader.Get("speed_weight", c.speed_weight, kWeight.lo, kWeight.hi);
   reader.Get("lane_offset_weight", c.lane_offset_weight, kWeight.lo, kWeight.hi);
   reader.Get("fallback_lane_width_m", c.fallback_lane_width_m, kLaneWidth.lo, kLaneWidth.hi);
+  reader.Get("low_speed_threshold_mps", c.low_speed_threshold_mps, kLowSpeed.lo, kLowSpeed.hi);
+  reader.Get("low_speed_min_path_m", c.low_speed_min_path_m, kMinPath.lo, kMinPath.hi);
+  reader.Get("low_speed_max_heading_rad", c.low_speed_max_heading_rad, kReachHeading.lo, kReachHeading.hi);
   reader.Section("metrics", [&](ConfigReader& m) {
     m.Require("max_extrapolation_s");
     m.Get("max_extrapolation_s", c.metrics.max_extrapolation_s, kExtrapolation.lo, kExtrapolation.hi);
@@ -197,6 +209,37 @@ double WrapNear(double a) {
   while (a <= -kPi) a += 2.0 * kPi;
   return a;
 }
+
+// d and its first three time derivatives at one time.
+struct LateralState {
+  double d, d_dot, d_ddot, d_dddot;
+};
+
+// The lateral profile of a candidate at t: d(t) (time mode) or d(sigma(t)) with
+// sigma = s(t) - s(0) (low-speed mode), by the chain rule.
+LateralState LateralAt(const Candidate& c, double t) {
+  if (!c.lateral_in_arc_length) {
+    return {c.lateral.Eval(t), c.lateral.Eval(t, 1), c.lateral.Eval(t, 2), c.lateral.Eval(t, 3)};
+  }
+  const double sigma = c.longitudinal.Eval(t) - c.longitudinal.Eval(0.0);
+  const double v = c.longitudinal.Eval(t, 1), a = c.longitudinal.Eval(t, 2), j = c.longitudinal.Eval(t, 3);
+  const double p1 = c.lateral.Eval(sigma, 1), p2 = c.lateral.Eval(sigma, 2), p3 = c.lateral.Eval(sigma, 3);
+  return {c.lateral.Eval(sigma), p1 * v, p2 * v * v + p1 * a, p3 * v * v * v + 3.0 * p2 * v * a + p1 * j};
+}
+
+// The lateral jerk cost (integral of the squared third time derivative of d over [0, T]) of a
+// low-speed candidate: composite Simpson over 200 intervals of a smooth integrand.
+double LowSpeedLateralJerk(const Candidate& c, double horizon_s) {
+  constexpr int kIntervals = 200;
+  const double h = horizon_s / kIntervals;
+  double total = 0.0;
+  for (int i = 0; i <= kIntervals; ++i) {
+    const double jerk = LateralAt(c, h * i).d_dddot;
+    const double w = (i == 0 || i == kIntervals) ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0);
+    total += w * jerk * jerk;
+  }
+  return total * h / 3.0;
+}
 }  // namespace
 
 Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, const RoadModel& road) const {
@@ -222,18 +265,34 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
 
   std::vector<Candidate> out;
   out.reserve(lateral.targets_d_m.size() * speeds.size());
+  // Low-speed mode: the start slope dd/ds, limited to the reach heading.
+  const double max_slope = std::tan(config_.low_speed_max_heading_rad);
+  const double start_slope =
+      std::clamp(s_dot0 > 0.1 ? ego.vd_mps / s_dot0 : std::tan(std::clamp(ego.heading_rad, -1.2, 1.2)), -max_slope,
+                 max_slope);
   for (std::size_t li = 0; li < lateral.targets_d_m.size(); ++li) {
     const double target_d = lateral.targets_d_m[li];
-    const Polynomial d_poly = Polynomial::Quintic(ego.d_m, ego.vd_mps, 0.0, target_d, 0.0, 0.0, horizon);
-    const double lateral_jerk = d_poly.SquaredDerivativeIntegral(3, horizon);
+    const Polynomial d_of_t = Polynomial::Quintic(ego.d_m, ego.vd_mps, 0.0, target_d, 0.0, 0.0, horizon);
+    const double time_mode_jerk = d_of_t.SquaredDerivativeIntegral(3, horizon);
     for (std::size_t si = 0; si < speeds.size(); ++si) {
       Candidate c;
       c.lateral_index = static_cast<int>(li);
       c.speed_index = static_cast<int>(si);
       c.target_d_m = target_d;
       c.target_speed_mps = speeds[si];
-      c.lateral = d_poly;
       c.longitudinal = Polynomial::Quartic(ego.s_m, s_dot0, 0.0, speeds[si], 0.0, horizon);
+      c.lateral_in_arc_length = std::min(s_dot0, speeds[si]) < config_.low_speed_threshold_mps;
+      if (c.lateral_in_arc_length) {
+        // The speed profile is monotone, so the arc length travelled is s(T) - s(0) >= 0.
+        const double travel = c.longitudinal.Eval(horizon) - ego.s_m;
+        const double path = std::max(travel, config_.low_speed_min_path_m);
+        const double reach = (8.0 / 15.0) * max_slope * path;
+        const double end_d = ego.d_m + std::clamp(target_d - ego.d_m, -reach, reach);
+        c.lateral = Polynomial::Quintic(ego.d_m, start_slope, 0.0, end_d, 0.0, 0.0, path);
+        c.target_d_m = c.lateral.Eval(travel);
+      } else {
+        c.lateral = d_of_t;
+      }
       c.trajectory.points.reserve(static_cast<std::size_t>(steps) + 1);
       c.frenet.reserve(static_cast<std::size_t>(steps) + 1);
       double previous_yaw = scene.ego.yaw_rad;
@@ -244,16 +303,23 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
         f.s_m = c.longitudinal.Eval(t);
         f.s_dot_mps = c.longitudinal.Eval(t, 1);
         f.s_ddot_mps2 = c.longitudinal.Eval(t, 2);
-        f.d_m = d_poly.Eval(t);
-        f.d_dot_mps = d_poly.Eval(t, 1);
-        f.d_ddot_mps2 = d_poly.Eval(t, 2);
+        const LateralState lat = LateralAt(c, t);
+        f.d_m = lat.d;
+        f.d_dot_mps = lat.d_dot;
+        f.d_ddot_mps2 = lat.d_ddot;
         const Vec2 tangent = ref.TangentAt(f.s_m);
-        const double v_tangent = f.s_dot_mps * ArcFactor(ref.CurvatureAt(f.s_m), f.d_m);
+        const Vec2 normal(-tangent.y(), tangent.x());
+        const double arc_factor = ArcFactor(ref.CurvatureAt(f.s_m), f.d_m);
+        const double v_tangent = f.s_dot_mps * arc_factor;
         const double speed = std::hypot(v_tangent, f.d_dot_mps);
-        // Velocity in the scene frame: v_tangent along the tangent, d' along the normal.
-        const Vec2 velocity = v_tangent * tangent + f.d_dot_mps * Vec2(-tangent.y(), tangent.x());
+        // Direction of motion in the scene frame: v_tangent along the tangent, d' along the
+        // normal; in the low-speed mode the path's own direction (1 - kappa d, dd/dsigma),
+        // the same where the ego moves and defined however slowly it does.
+        const Vec2 direction = c.lateral_in_arc_length
+                                   ? arc_factor * tangent + c.lateral.Eval(f.s_m - ego.s_m, 1) * normal
+                                   : v_tangent * tangent + f.d_dot_mps * normal;
         // Standing still the path has no direction: keep the last heading.
-        const double yaw = speed > 1e-3 ? std::atan2(velocity.y(), velocity.x()) : previous_yaw;
+        const double yaw = speed > 1e-3 ? std::atan2(direction.y(), direction.x()) : previous_yaw;
         previous_yaw = yaw;
         const Vec2 p = ref.ToCartesian({f.s_m, f.d_m});
         c.trajectory.points.push_back({t, p.x(), p.y(), yaw, speed});
@@ -271,10 +337,10 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
         }
         c.frenet.push_back(f);
       }
-      c.lateral_jerk = lateral_jerk;
+      c.lateral_jerk = c.lateral_in_arc_length ? LowSpeedLateralJerk(c, horizon) : time_mode_jerk;
       c.longitudinal_jerk = c.longitudinal.SquaredDerivativeIntegral(3, horizon);
       c.speed_error_mps = speeds[si] - limit;
-      c.lane_offset_m = target_d - lateral.ego_lane_center_d_m;
+      c.lane_offset_m = c.target_d_m - lateral.ego_lane_center_d_m;
       c.cost = config_.lateral_jerk_weight * c.lateral_jerk + config_.longitudinal_jerk_weight * c.longitudinal_jerk +
                config_.speed_weight * c.speed_error_mps * c.speed_error_mps +
                config_.lane_offset_weight * c.lane_offset_m * c.lane_offset_m;

@@ -445,6 +445,110 @@ TEST(PlannerErrorsTest, BadInputsAreErrorsNotCrashes) {
             StatusCode::kFailedPrecondition);
 }
 
+// --- Low-speed mode ----------------------------------------------------------------------
+
+// Heading of a trajectory point against the straight test road (which runs along +x).
+double RoadHeading(const TrajectoryPoint& p) { return WrapAngle(p.yaw_rad); }
+
+TEST(LowSpeedModeTest, StandingEgoKeepsItsPlaceAndHeading) {
+  // Standing 0.6 m left of its lane centre: every lateral target asks it to move sideways.
+  const Scene scene = EgoScene(30.0, testing::kLane2 + 0.6, 0.0);
+  const RoadModel road = StraightRoad();
+  const PlannerConfig config = ShippedConfig();
+  ASSERT_GT(config.low_speed_threshold_mps, 0.0);
+  Result<std::vector<Candidate>> candidates = MakePlanner(config).Candidates(scene, road);
+  ASSERT_TRUE(candidates.ok()) << candidates.status().ToString();
+  for (const Candidate& c : *candidates) {
+    EXPECT_TRUE(c.lateral_in_arc_length);
+    const double travel = c.frenet.back().s_m - c.frenet.front().s_m;
+    for (const TrajectoryPoint& p : c.trajectory.points) {
+      // The heading never turns further from the road than the reach heading, on the spot or not.
+      EXPECT_LE(std::abs(RoadHeading(p)), config.low_speed_max_heading_rad + 1e-6) << c.lateral_index;
+    }
+    if (c.speed_index == 0) {
+      // Target speed 0 from standing: it stays where it is, as it is.
+      EXPECT_NEAR(travel, 0.0, 1e-9);
+      for (const TrajectoryPoint& p : c.trajectory.points) {
+        EXPECT_NEAR(p.x_m, 30.0, 1e-9);
+        EXPECT_NEAR(p.y_m, testing::kLane2 + 0.6, 1e-9);
+        EXPECT_NEAR(p.yaw_rad, 0.0, 1e-9);
+      }
+    }
+    // Sideways only as far as the path travelled allows: |shift| <= (8/15) tan(h) * max(travel, L).
+    const double path = std::max(travel, config.low_speed_min_path_m);
+    EXPECT_LE(std::abs(c.target_d_m - (testing::kLane2 + 0.6)),
+              (8.0 / 15.0) * std::tan(config.low_speed_max_heading_rad) * path + 1e-9);
+    EXPECT_NEAR(c.frenet.back().d_m, c.target_d_m, 1e-9);
+    EXPECT_NEAR(c.lane_offset_m, c.target_d_m - testing::kLane2, 1e-9);
+  }
+}
+
+TEST(LowSpeedModeTest, OffItIsThePapersPlannerThatSlidesAStandingEgoSideways) {
+  PlannerConfig config = ShippedConfig();
+  config.low_speed_threshold_mps = 0.0;
+  const Scene scene = EgoScene(30.0, testing::kLane2 + 0.6, 0.0);
+  Result<std::vector<Candidate>> candidates = MakePlanner(config).Candidates(scene, StraightRoad());
+  ASSERT_TRUE(candidates.ok()) << candidates.status().ToString();
+  // Lane keeping at target speed 0: d(t) reaches the lane centre 0.6 m away without moving
+  // forward, so the motion (and the heading taken from it) is sideways.
+  const Candidate& keep = (*candidates)[3 * 13 + 0];
+  EXPECT_FALSE(keep.lateral_in_arc_length);
+  EXPECT_NEAR(keep.target_d_m, testing::kLane2, 1e-9);
+  EXPECT_NEAR(keep.trajectory.points.back().y_m, testing::kLane2, 1e-6);
+  EXPECT_NEAR(keep.trajectory.points.back().x_m, 30.0, 1e-9);
+  EXPECT_NEAR(std::abs(RoadHeading(keep.trajectory.points[25])), 1.5707963, 1e-3);
+}
+
+TEST(LowSpeedModeTest, LateralPathByTheChainRuleAtConstantSpeed) {
+  // At a constant 4 m/s (below a threshold of 10) sigma = 4 t: d(t) = D(4 t), so the time
+  // derivatives are 4^k D^(k) and the lateral jerk cost is 4^5 times D's over the 20 m.
+  PlannerConfig config = ShippedConfig();
+  config.low_speed_threshold_mps = 10.0;
+  Scene scene = EgoScene(30.0, testing::kLane2 + 0.6, 4.0);
+  Result<std::vector<Candidate>> candidates = MakePlanner(config).Candidates(scene, StraightRoad());
+  ASSERT_TRUE(candidates.ok()) << candidates.status().ToString();
+  const double reach = (8.0 / 15.0) * std::tan(config.low_speed_max_heading_rad) * 20.0;
+  for (int lateral = 0; lateral < 7; ++lateral) {
+    const Candidate& c = (*candidates)[lateral * 13 + 2];  // target speed 4 m/s
+    ASSERT_TRUE(c.lateral_in_arc_length);
+    ASSERT_NEAR(c.frenet.back().s_m - c.frenet.front().s_m, 20.0, 1e-9);
+    // The nominal target, limited to the reach of a 20 m path.
+    const double nominal = testing::kLane1 - lateral * 3.7 / 3.0;
+    const double start = testing::kLane2 + 0.6;
+    EXPECT_NEAR(c.target_d_m, start + std::clamp(nominal - start, -reach, reach), 1e-9);
+    for (const FrenetSample& f : c.frenet) {
+      const double sigma = 4.0 * f.t_s;
+      EXPECT_NEAR(f.d_m, c.lateral.Eval(sigma), 1e-9);
+      EXPECT_NEAR(f.d_dot_mps, 4.0 * c.lateral.Eval(sigma, 1), 1e-9);
+      EXPECT_NEAR(f.d_ddot_mps2, 16.0 * c.lateral.Eval(sigma, 2), 1e-9);
+    }
+    const double expected = std::pow(4.0, 5) * c.lateral.SquaredDerivativeIntegral(3, 20.0);
+    EXPECT_NEAR(c.lateral_jerk, expected, 1e-6 * std::max(1.0, expected)) << lateral;
+  }
+}
+
+TEST(LowSpeedModeTest, CandidatesAboveTheThresholdKeepTheirTimeProfile) {
+  // Start and target speed at or above the threshold: the paper's d(t), to the bit.
+  PlannerConfig paper = ShippedConfig();
+  paper.low_speed_threshold_mps = 0.0;
+  const Scene scene = EgoScene(30.0, testing::kLane2 + 0.6, 15.0);
+  Result<std::vector<Candidate>> with = MakePlanner(ShippedConfig()).Candidates(scene, StraightRoad());
+  Result<std::vector<Candidate>> without = MakePlanner(paper).Candidates(scene, StraightRoad());
+  ASSERT_TRUE(with.ok() && without.ok());
+  int time_mode = 0;
+  for (std::size_t i = 0; i < with->size(); ++i) {
+    const Candidate& a = (*with)[i];
+    const Candidate& b = (*without)[i];
+    EXPECT_EQ(a.lateral_in_arc_length, a.target_speed_mps < ShippedConfig().low_speed_threshold_mps);
+    if (a.lateral_in_arc_length) continue;
+    ++time_mode;
+    EXPECT_EQ(a.lateral.coefficients(), b.lateral.coefficients());
+    EXPECT_DOUBLE_EQ(a.cost, b.cost);
+    EXPECT_DOUBLE_EQ(a.trajectory.points.back().y_m, b.trajectory.points.back().y_m);
+  }
+  EXPECT_EQ(time_mode, 7 * 10);  // target speeds 6 .. 24 m/s
+}
+
 // --- Config ------------------------------------------------------------------------------
 
 TEST(PlannerConfigTest, ShippedFileLoads) {
@@ -482,6 +586,11 @@ TEST(PlannerConfigTest, StrictKeysAndRanges) {
   expect_error(Replace(text, "min_target_speed_mps: 0.0", "min_target_speed_mps: 30.0"), "max_target_speed_mps");
   expect_error(Replace(text, "  max_extrapolation_s: 0.5", "  max_extrapolation_s: 0.5\n  bogus: 1"), "metrics.bogus");
   expect_error(Replace(text, "speed_weight: 1.0\n", ""), "speed_weight");
+  expect_error(Replace(text, "low_speed_max_heading_rad: 0.3", "low_speed_max_heading_rad: 2.0"),
+               "low_speed_max_heading_rad");
+  expect_error(Replace(text, "low_speed_min_path_m: 10.0\n", ""), "low_speed_min_path_m");
+  expect_error(Replace(text, "low_speed_threshold_mps: 5.0", "low_speed_threshold_mps: -1.0"),
+               "low_speed_threshold_mps");
   // FrenetPlanner::Create applies the same rules to a config built in code.
   PlannerConfig bad;
   bad.trajectory_dt_s = 0.3;

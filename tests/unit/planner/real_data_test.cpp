@@ -2,6 +2,7 @@
 // the unconstrained and the rule-based oracle, evaluated against the replayed log.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "curb/data/demonstrations.hpp"
@@ -77,6 +78,56 @@ TEST(PlannerRealDataTest, RuleBasedOracleCollidesFarLessThanUnconstrained) {
   EXPECT_LT(rule_summary.no_solution_pct, 10.0);
   // Plans that react to the traffic stay closer to what the human did.
   EXPECT_LT(rule_summary.ade_m, free_summary.ade_m);
+}
+
+// Window 15's vehicle 494 stands in the queue of lane 1 for the whole window, 0.77 m from the
+// left road edge. The paper's time-based lateral profiles slide a standing ego sideways and
+// turn its box across the lane, so no candidate was clean (the lane-keeping one left the road
+// within 0.5 s); the low-speed mode keeps it in place, as the human stayed.
+TEST(PlannerRealDataTest, StandingEgoInAQueueHasACleanCandidate) {
+  const std::string path = kSource + "/data/ngsim/us101_crwin_15.csv";
+  Result<Recording> recording = LoadRecording(path);
+  ASSERT_TRUE(recording.ok()) << recording.status().ToString();
+  const std::vector<Demonstration> demos = BuildDemonstrations(*recording, DemonstrationConfig{});
+  const auto demo = std::find_if(demos.begin(), demos.end(),
+                                 [](const Demonstration& d) { return d.ego_id == 494 && d.frame == 10; });
+  ASSERT_NE(demo, demos.end());
+  ASSERT_LT(demo->scene.ego.velocity_mps.norm(), 0.1);
+  Result<PlannerConfig> shipped = LoadPlannerConfig(kSource + "/config/planner.yaml");
+  ASSERT_TRUE(shipped.ok()) << shipped.status().ToString();
+  PlannerConfig paper = *shipped;
+  paper.low_speed_threshold_mps = 0.0;
+
+  Result<TrajectoryOutcome> human = EvaluateOutcome(demo->expert, demo->scene, recording->road, shipped->metrics);
+  ASSERT_TRUE(human.ok());
+  EXPECT_FALSE(human->collision || human->off_road);
+
+  const auto outcomes = [&](const PlannerConfig& config) {
+    std::vector<TrajectoryOutcome> out;
+    Result<FrenetPlanner> planner = FrenetPlanner::Create(config);
+    EXPECT_TRUE(planner.ok());
+    Result<std::vector<Candidate>> candidates = planner->Candidates(demo->scene, recording->road);
+    EXPECT_TRUE(candidates.ok()) << candidates.status().ToString();
+    for (const Candidate& c : *candidates) {
+      Result<TrajectoryOutcome> o = EvaluateOutcome(PlannedFuture(c.trajectory), demo->scene, recording->road,
+                                                    config.metrics);
+      EXPECT_TRUE(o.ok()) << o.status().ToString();
+      out.push_back(*o);
+    }
+    return out;
+  };
+  const std::vector<TrajectoryOutcome> with = outcomes(*shipped), without = outcomes(paper);
+  ASSERT_EQ(with.size(), 91u);
+  ASSERT_EQ(without.size(), 91u);
+  // Without the low-speed mode no candidate is clean, and standing in the lane leaves the road.
+  for (const TrajectoryOutcome& o : without) EXPECT_TRUE(o.collision || o.off_road);
+  EXPECT_TRUE(without[3 * 13 + 0].off_road);
+  EXPECT_LT(without[3 * 13 + 0].off_road_time_s, 0.5);
+  // Standing still in the ego lane (target speed 0) is clean, as the logged future is.
+  const TrajectoryOutcome& stand = with[3 * 13 + 0];
+  EXPECT_FALSE(stand.collision);
+  EXPECT_FALSE(stand.off_road);
+  EXPECT_NEAR(stand.min_edge_clearance_m, human->min_edge_clearance_m, 0.05);
 }
 
 }  // namespace

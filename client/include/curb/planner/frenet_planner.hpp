@@ -40,6 +40,20 @@ struct PlannerConfig {
   /// Lane width used to place the outer lateral targets when the road has only one lane
   /// centre and no usable edges around the ego, m.
   double fallback_lane_width_m = 3.7;
+  /// Low-speed mode (Werling et al. 2010): a candidate whose speed falls below this at any
+  /// time (its start or target ds/dt is below it) moves laterally as a function of the arc
+  /// length it travels, d(s - s0), not of time, so that a slow or standing ego does not slide
+  /// sideways. 0 turns the mode off (the paper's planner: d(t) for every candidate), m/s.
+  double low_speed_threshold_mps = 5.0;
+  /// A low-speed candidate follows a lateral path d(sigma) planned over at least this arc
+  /// length, and over the arc length it travels when that is longer; it moves along it as far
+  /// as its speed takes it within the horizon. So a standing or creeping ego keeps its heading
+  /// instead of turning on the spot, m.
+  double low_speed_min_path_m = 10.0;
+  /// Largest heading against the road that the lateral path of a low-speed candidate reaches:
+  /// its lateral shift is limited to (8/15) tan(this) times the path's length (a quintic
+  /// shift's steepest slope is 15/8 shift / length), rad.
+  double low_speed_max_heading_rad = 0.3;
   MetricsConfig metrics;
 };
 
@@ -66,9 +80,16 @@ struct FrenetSample {
 struct Candidate {
   int lateral_index = 0;     ///< 0 = leftmost target.
   int speed_index = 0;       ///< 0 = slowest target.
-  double target_d_m = 0.0;   ///< Lateral offset at T.
+  /// Lateral offset at T: the lateral target, or in the low-speed mode where the candidate
+  /// gets to on its lateral path by T (the target when it travels the whole path and the
+  /// target is within the reach limit, PlannerConfig::low_speed_max_heading_rad).
+  double target_d_m = 0.0;
   double target_speed_mps = 0.0;  ///< ds/dt at T.
-  Polynomial lateral;        ///< d(t), t in [0, T].
+  /// False: `lateral` is d(t), t in [0, T]. True (low-speed mode): `lateral` is d(sigma) of
+  /// the arc length travelled sigma = s(t) - s(0), a path over
+  /// [0, max(s(T) - s(0), PlannerConfig::low_speed_min_path_m)] evaluated up to s(T) - s(0).
+  bool lateral_in_arc_length = false;
+  Polynomial lateral;        ///< d(t) or d(sigma), see lateral_in_arc_length.
   Polynomial longitudinal;   ///< s(t), t in [0, T].
   /// Timed poses in the scene frame at t = 0, dt, ..., T (yaw from the path, speed along it).
   Trajectory trajectory;
@@ -79,7 +100,7 @@ struct Candidate {
   double lateral_jerk = 0.0;       ///< Integral of d'''^2 over [0, T], m^2/s^5.
   double longitudinal_jerk = 0.0;  ///< Integral of s'''^2 over [0, T], m^2/s^5.
   double speed_error_mps = 0.0;    ///< Target speed - speed limit.
-  double lane_offset_m = 0.0;      ///< target d - ego lane centre.
+  double lane_offset_m = 0.0;      ///< target_d_m - ego lane centre.
   double cost = 0.0;               ///< Weighted sum of the four terms (squared errors).
 };
 
@@ -125,7 +146,9 @@ class FrenetPlanner {
 
   /// Every candidate for the scene's ego on `road`, with its cost. The start is the ego's
   /// Frenet state (s, d, ds/dt = vs / (1 - kappa d), d' = vd) with zero accelerations (a
-  /// Scene carries none). kInvalidArgument when the scene fails ValidateScene;
+  /// Scene carries none). Candidates in the low-speed mode start with the ego's path slope
+  /// dd/ds (vd / (ds/dt), or the tangent of its heading against the road when it stands),
+  /// limited to the reach heading, and so with the same d' = vd at t = 0. kInvalidArgument when the scene fails ValidateScene;
   /// kFailedPrecondition when the road has no usable speed limit (not finite or <= 0) or no
   /// lane centres at the ego's s to place the lateral targets.
   Result<std::vector<Candidate>> Candidates(const Scene& scene, const RoadModel& road) const;
