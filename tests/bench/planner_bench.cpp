@@ -1,5 +1,6 @@
 // Planner benchmark: per scene of a real NGSIM window, the time to generate the 91
-// candidates, to check them with the rule-based oracle (one Check call), to compute its
+// candidates (and, as the baseline of the same run, the paper's d(t)-only candidates without
+// the low-speed mode), to check them with the rule-based oracle (one Check call), to compute its
 // drivable area (11 slices of 32 x 128) and to plan, in thread CPU time. Prints numbers;
 // not a test.
 //
@@ -41,6 +42,11 @@ void PrintStats(const char* what, std::vector<double> us) {
               at(0.99), us.back());
 }
 
+double Median(std::vector<double> us) {
+  std::sort(us.begin(), us.end());
+  return us.empty() ? 0.0 : us[us.size() / 2];
+}
+
 int Fail(const curb::Status& status) {
   std::fprintf(stderr, "curb_bench_planner: %s\n", status.ToString().c_str());
   return 1;
@@ -69,6 +75,11 @@ int main(int argc, char** argv) {
   if (!rule_config.ok()) return Fail(rule_config.status());
   curb::Result<curb::FrenetPlanner> planner = curb::FrenetPlanner::Create(*planner_config);
   if (!planner.ok()) return Fail(planner.status());
+  // Baseline of the same run: the paper's planner, d(t) for every candidate (no low-speed mode).
+  curb::PlannerConfig paper_config = *planner_config;
+  paper_config.low_speed_threshold_mps = 0.0;
+  curb::Result<curb::FrenetPlanner> paper_planner = curb::FrenetPlanner::Create(paper_config);
+  if (!paper_planner.ok()) return Fail(paper_planner.status());
   curb::Result<curb::RuleBasedOracle> rules = curb::RuleBasedOracle::Create(*rule_config);
   if (!rules.ok()) return Fail(rules.status());
   curb::UnconstrainedOracle free_oracle;
@@ -83,8 +94,8 @@ int main(int argc, char** argv) {
   const std::size_t stride = std::max<std::size_t>(1, demos.size() / max_scenes);
   for (std::size_t i = 0; i < demos.size() && scenes.size() < max_scenes; i += stride) scenes.push_back(&demos[i]);
 
-  std::vector<double> candidates_us, check_us, area_us, plan_rules_us, plan_free_us;
-  std::size_t objects = 0, solved = 0;
+  std::vector<double> candidates_us, paper_candidates_us, check_us, area_us, plan_rules_us, plan_free_us;
+  std::size_t objects = 0, solved = 0, low_speed = 0;
   for (int pass = 0; pass < 2; ++pass) {  // pass 0 warms caches and the allocator
     const bool record = pass == 1;
     for (const curb::Demonstration* demo : scenes) {
@@ -94,6 +105,10 @@ int main(int argc, char** argv) {
       curb::Result<std::vector<curb::Candidate>> candidates = planner->Candidates(scene, road);
       const double t_candidates = MicrosSince(t0);
       if (!candidates.ok()) return Fail(candidates.status());
+      t0 = Clock::now();
+      curb::Result<std::vector<curb::Candidate>> paper_candidates = paper_planner->Candidates(scene, road);
+      const double t_paper_candidates = MicrosSince(t0);
+      if (!paper_candidates.ok()) return Fail(paper_candidates.status());
       std::vector<curb::Trajectory> trajectories;
       for (const curb::Candidate& c : *candidates) trajectories.push_back(c.trajectory);
       t0 = Clock::now();
@@ -114,6 +129,8 @@ int main(int argc, char** argv) {
       if (!plan_free.ok()) return Fail(plan_free.status());
       if (!record) continue;
       candidates_us.push_back(t_candidates);
+      paper_candidates_us.push_back(t_paper_candidates);
+      for (const curb::Candidate& c : *candidates) low_speed += c.lateral_in_arc_length ? 1 : 0;
       check_us.push_back(t_check);
       area_us.push_back(t_area);
       plan_rules_us.push_back(t_plan_rules);
@@ -127,6 +144,9 @@ int main(int argc, char** argv) {
               scenes.size(), demos.size(), static_cast<double>(objects) / scenes.size(),
               static_cast<std::size_t>(planner_config->num_lateral_targets * planner_config->num_speed_targets));
   PrintStats("Candidates (91 trajectories)", candidates_us);
+  PrintStats("Candidates, paper's d(t) for all", paper_candidates_us);
+  std::printf("  low-speed candidates: %.1f per scene; Candidates / paper's (p50): %.2f\n",
+              static_cast<double>(low_speed) / scenes.size(), Median(candidates_us) / Median(paper_candidates_us));
   PrintStats("RuleBasedOracle::Check (91)", check_us);
   PrintStats("RuleBasedOracle::DrivableArea", area_us);
   PrintStats("Plan with rule-based oracle", plan_rules_us);
