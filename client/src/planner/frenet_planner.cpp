@@ -265,11 +265,14 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
 
   std::vector<Candidate> out;
   out.reserve(lateral.targets_d_m.size() * speeds.size());
-  // Low-speed mode: the start slope dd/ds, limited to the reach heading.
+  // Low-speed mode: the start slope dd/ds, from the velocity when the ego moves (ds/dt above
+  // kSlopeFromVelocityMps), else from its heading (within the largest reach heading's range,
+  // so a heading across the road counts as the steepest); limited to the reach heading.
+  constexpr double kSlopeFromVelocityMps = 0.1;
   const double max_slope = std::tan(config_.low_speed_max_heading_rad);
+  const double heading_slope = std::tan(std::clamp(ego.heading_rad, -kReachHeading.hi, kReachHeading.hi));
   const double start_slope =
-      std::clamp(s_dot0 > 0.1 ? ego.vd_mps / s_dot0 : std::tan(std::clamp(ego.heading_rad, -1.2, 1.2)), -max_slope,
-                 max_slope);
+      std::clamp(s_dot0 > kSlopeFromVelocityMps ? ego.vd_mps / s_dot0 : heading_slope, -max_slope, max_slope);
   for (std::size_t li = 0; li < lateral.targets_d_m.size(); ++li) {
     const double target_d = lateral.targets_d_m[li];
     const Polynomial d_of_t = Polynomial::Quintic(ego.d_m, ego.vd_mps, 0.0, target_d, 0.0, 0.0, horizon);
