@@ -59,15 +59,16 @@ int RunCheck(const std::vector<std::string>& argv) {
   auto reply = (*client)->Check(*scene, trajectories, std::chrono::milliseconds(*deadline_ms));
   if (!reply.ok()) return kErrors.Fail(reply.status());
 
-  std::printf("%5s %4s %6s %9s %6s %-18s %5s %7s %9s %9s\n", "cand", "lat", "d_m", "v_mps", "valid", "reason",
-              "index", "t_s", "margin", "cost");
+  // lateral: d(t) ("time") or, in the planner's low-speed mode, d of the arc length ("arc").
+  std::printf("%5s %4s %7s %6s %9s %6s %-18s %5s %7s %9s %9s\n", "cand", "lat", "lateral", "d_m", "v_mps", "valid",
+              "reason", "index", "t_s", "margin", "cost");
   int valid = 0;
   for (size_t i = 0; i < candidates->size(); ++i) {
     const Candidate& c = (*candidates)[i];
     const TrajectoryVerdict& v = reply->verdicts[i];
     valid += v.is_valid;
-    std::printf("%5zu %4d %6.2f %9.2f %6s %-18s %5d %7.2f %9.3f %9.2f\n", i, c.lateral_index, c.target_d_m,
-                c.target_speed_mps, v.is_valid ? "yes" : "no", ViolationReasonName(v.reason),
+    std::printf("%5zu %4d %7s %6.2f %9.2f %6s %-18s %5d %7.2f %9.3f %9.2f\n", i, c.lateral_index,
+                c.lateral_in_arc_length ? "arc" : "time", c.target_d_m, c.target_speed_mps, v.is_valid ? "yes" : "no", ViolationReasonName(v.reason),
                 v.first_violation_index, v.first_violation_time_s, v.margin, c.cost);
   }
   std::printf("%d of %zu candidates allowed; round trip %.2f ms (curbd: %.2f ms queued, %.2f ms computing; request %s)\n",

@@ -83,10 +83,15 @@ TEST_F(Cli, CheckPrintsOneVerdictPerCandidateAsTheLocalOracle) {
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"((\d+) of 91 candidates allowed)"))) << r.out;
   const int remote_allowed = std::stoi(m[1].str());
-  int rows = 0;
+  int rows = 0, arc_rows = 0;
   std::istringstream lines(r.out);
   std::string line;
-  while (std::getline(lines, line)) rows += std::regex_search(line, std::regex(R"(^\s+\d+\s+\d+\s+-?\d)"));
+  while (std::getline(lines, line)) {
+    std::smatch row;
+    if (!std::regex_search(line, row, std::regex(R"(^\s+\d+\s+\d+\s+(time|arc)\s+-?\d)"))) continue;
+    ++rows;
+    arc_rows += row[1].str() == "arc";
+  }
   EXPECT_EQ(rows, 91);
 
   auto scene = SceneAt(*recording_, vehicle_, frame_, DemonstrationConfig{});
@@ -97,7 +102,12 @@ TEST_F(Cli, CheckPrintsOneVerdictPerCandidateAsTheLocalOracle) {
   auto candidates = planner->Candidates(*scene, *road);
   ASSERT_TRUE(candidates.ok());
   std::vector<Trajectory> trajectories;
-  for (const auto& c : *candidates) trajectories.push_back(c.trajectory);
+  int local_arc = 0;
+  for (const auto& c : *candidates) {
+    trajectories.push_back(c.trajectory);
+    local_arc += c.lateral_in_arc_length;
+  }
+  EXPECT_EQ(arc_rows, local_arc);  // the lateral column names the planner's low-speed mode
   auto rc = LoadRuleBasedConfig(std::string(CURB_SOURCE_DIR) + "/config/rule_based.yaml");
   auto oracle = RuleBasedOracle::Create(*rc);
   auto verdicts = oracle->Check(*scene, *road, trajectories, CheckOptions{});
