@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # How much does the planner calibration of the free-logit thresholds matter? For every fold
 # of a cross-validation run (deploy/crossval.sh CVDIR), this recalibrates a copy of the fold's
-# model on that fold's own validation windows in three ways (`curb calibrate`):
+# model on that fold's own validation windows in four ways (`curb calibrate`):
 #   all600  600 of all validation demonstrations (what training did: reproduces its thresholds)
 #   c600    600 of the consistent validation demonstrations
 #   call    every consistent validation demonstration
+#   aall    every validation demonstration
 # sweeps the thresholds on the fold's held-out windows (`curb eval --threshold-sweep
 # --consistent-only`, the cross-validation's frame stride), and pools, per calibration, the
 # held-out rates at the chosen thresholds. It also prints the best threshold of each fold chosen
@@ -33,11 +34,12 @@ for fold in "${FOLDS[@]}"; do
   [ -n "$val" ] || { echo "$name: no validation windows in $log" >&2; exit 1; }
   vfiles=(); for w in $val; do vfiles+=("data/ngsim/$w.csv"); done
   hfiles=(); for w in $fold; do hfiles+=("data/ngsim/us101_crwin_$w.csv"); done
-  for variant in all600 c600 call; do
+  for variant in all600 c600 call aall; do
     case $variant in
       all600) opts=(--subset all --max-demos 600) ;;
       c600) opts=(--subset consistent --max-demos 600) ;;
       call) opts=(--subset consistent --max-demos 100000000) ;;
+      aall) opts=(--subset all --max-demos 100000000) ;;
     esac
     [ -s "$OUT/$name.$variant.log" ] && continue
     rm -rf "$OUT/$name.$variant.model"
@@ -88,12 +90,12 @@ BEGIN {
   for (vi = 1; vi <= 2; ++vi) {
     v = variants[vi]
     printf "\n%s, consistent held-out demonstrations of the five folds (collision / off-road / no solution %%)\n\n", v
-    printf "| fold | trained | all600 | c600 | call | best on its held-out windows |\n|---|---|---|---|---|---|\n"
+    printf "| fold | trained | all600 | c600 | call | aall | best on its held-out windows |\n|---|---|---|---|---|---|---|\n"
     for (i = 1; i <= nf; ++i) {
       sweep(out "/" fold[i] ".heldout_sweep.txt", v)
       row = "| " fold[i]
-      for (k = 0; k < 4; ++k) {
-        cal = k == 0 ? "all600" : (k == 1 ? "all600" : (k == 2 ? "c600" : "call"))
+      for (k = 0; k < 5; ++k) {
+        cal = k <= 1 ? "all600" : (k == 2 ? "c600" : (k == 3 ? "call" : "aall"))
         file = out "/" fold[i] "." cal ".log"
         if (k == 0) {  # the model'"'"'s own threshold: the one before the all600 recalibration
           while ((getline line < file) > 0) if (index(line, v ": free-logit threshold ") == 1) { split(line, f, "threshold "); split(f[2], f, " "); t = sprintf("%.2f", f[1] + 0) }
@@ -117,6 +119,7 @@ BEGIN {
     show(v " all600", "all600 (training'"'"'s calibration, recomputed)")
     show(v " c600", "c600 (600 consistent)")
     show(v " call", "call (every consistent)")
+    show(v " aall", "aall (every validation demonstration)")
     show(v " best", "best threshold per fold on its held-out windows (a bound, not a method)")
     for (t = -2; t <= 1.001; t += 0.5) { key = sprintf("%.2f", t); show(v " fixed " key, "one threshold " key " for all folds") }
   }
