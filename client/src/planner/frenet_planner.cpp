@@ -210,21 +210,22 @@ double WrapNear(double a) {
   return a;
 }
 
-// d and its first three time derivatives at one time.
+// d and its first three time derivatives at one time; in the low-speed mode also the path's
+// slope dd/dsigma (0 in the time mode).
 struct LateralState {
-  double d, d_dot, d_ddot, d_dddot;
+  double d, d_dot, d_ddot, d_dddot, path_slope;
 };
 
 // The lateral profile of a candidate at t: d(t) (time mode) or d(sigma(t)) with
 // sigma = s(t) - s(0) (low-speed mode), by the chain rule.
 LateralState LateralAt(const Candidate& c, double t) {
   if (!c.lateral_in_arc_length) {
-    return {c.lateral.Eval(t), c.lateral.Eval(t, 1), c.lateral.Eval(t, 2), c.lateral.Eval(t, 3)};
+    return {c.lateral.Eval(t), c.lateral.Eval(t, 1), c.lateral.Eval(t, 2), c.lateral.Eval(t, 3), 0.0};
   }
   const double sigma = c.longitudinal.Eval(t) - c.longitudinal.Eval(0.0);
   const double v = c.longitudinal.Eval(t, 1), a = c.longitudinal.Eval(t, 2), j = c.longitudinal.Eval(t, 3);
   const double p1 = c.lateral.Eval(sigma, 1), p2 = c.lateral.Eval(sigma, 2), p3 = c.lateral.Eval(sigma, 3);
-  return {c.lateral.Eval(sigma), p1 * v, p2 * v * v + p1 * a, p3 * v * v * v + 3.0 * p2 * v * a + p1 * j};
+  return {c.lateral.Eval(sigma), p1 * v, p2 * v * v + p1 * a, p3 * v * v * v + 3.0 * p2 * v * a + p1 * j, p1};
 }
 
 // The lateral jerk cost (integral of the squared third time derivative of d over [0, T]) of a
@@ -319,7 +320,7 @@ Result<std::vector<Candidate>> FrenetPlanner::Candidates(const Scene& scene, con
         // normal; in the low-speed mode the path's own direction (1 - kappa d, dd/dsigma),
         // the same where the ego moves and defined however slowly it does.
         const Vec2 direction = c.lateral_in_arc_length
-                                   ? arc_factor * tangent + c.lateral.Eval(f.s_m - ego.s_m, 1) * normal
+                                   ? arc_factor * tangent + lat.path_slope * normal
                                    : v_tangent * tangent + f.d_dot_mps * normal;
         // Standing still the path has no direction: keep the last heading.
         const double yaw = speed > 1e-3 ? std::atan2(direction.y(), direction.x()) : previous_yaw;
