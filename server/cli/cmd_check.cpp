@@ -68,8 +68,8 @@ int RunCheck(const std::vector<std::string>& argv) {
     const TrajectoryVerdict& v = reply->verdicts[i];
     valid += v.is_valid;
     std::printf("%5zu %4d %7s %6.2f %9.2f %6s %-18s %5d %7.2f %9.3f %9.2f\n", i, c.lateral_index,
-                c.lateral_in_arc_length ? "arc" : "time", c.target_d_m, c.target_speed_mps, v.is_valid ? "yes" : "no", ViolationReasonName(v.reason),
-                v.first_violation_index, v.first_violation_time_s, v.margin, c.cost);
+                c.lateral_in_arc_length ? "arc" : "time", c.target_d_m, c.target_speed_mps, v.is_valid ? "yes" : "no",
+                ViolationReasonName(v.reason), v.first_violation_index, v.first_violation_time_s, v.margin, c.cost);
   }
   std::printf("%d of %zu candidates allowed; round trip %.2f ms (curbd: %.2f ms queued, %.2f ms computing; request %s)\n",
               valid, candidates->size(), reply->round_trip_s * 1e3, reply->queue_time_s * 1e3,

@@ -32,19 +32,16 @@ struct Clock {
 
 double MicrosSince(double start_us) { return Clock::now() - start_us; }
 
-void PrintStats(const char* what, std::vector<double> us) {
-  if (us.empty()) return;
+// Prints mean, p50, p99 and max of `us`; returns the p50 (0 when empty).
+double PrintStats(const char* what, std::vector<double> us) {
+  if (us.empty()) return 0.0;
   std::sort(us.begin(), us.end());
   double sum = 0.0;
   for (double v : us) sum += v;
   const auto at = [&](double q) { return us[std::min(us.size() - 1, static_cast<std::size_t>(q * us.size()))]; };
   std::printf("  %-34s mean %8.1f us   p50 %8.1f us   p99 %8.1f us   max %8.1f us\n", what, sum / us.size(), at(0.5),
               at(0.99), us.back());
-}
-
-double Median(std::vector<double> us) {
-  std::sort(us.begin(), us.end());
-  return us.empty() ? 0.0 : us[us.size() / 2];
+  return at(0.5);
 }
 
 int Fail(const curb::Status& status) {
@@ -143,10 +140,10 @@ int main(int argc, char** argv) {
   std::printf("  %zu scenes (of %zu demonstrations), %.1f others per scene, %zu candidates per scene\n",
               scenes.size(), demos.size(), static_cast<double>(objects) / scenes.size(),
               static_cast<std::size_t>(planner_config->num_lateral_targets * planner_config->num_speed_targets));
-  PrintStats("Candidates (91 trajectories)", candidates_us);
-  PrintStats("Candidates, paper's d(t) for all", paper_candidates_us);
+  const double candidates_p50_us = PrintStats("Candidates (91 trajectories)", candidates_us);
+  const double paper_p50_us = PrintStats("Candidates, paper's d(t) for all", paper_candidates_us);
   std::printf("  low-speed candidates: %.1f per scene; Candidates / paper's (p50): %.2f\n",
-              static_cast<double>(low_speed) / scenes.size(), Median(candidates_us) / Median(paper_candidates_us));
+              static_cast<double>(low_speed) / scenes.size(), candidates_p50_us / paper_p50_us);
   PrintStats("RuleBasedOracle::Check (91)", check_us);
   PrintStats("RuleBasedOracle::DrivableArea", area_us);
   PrintStats("Plan with rule-based oracle", plan_rules_us);

@@ -148,8 +148,8 @@ class FrenetPlanner {
   /// Frenet state (s, d, ds/dt = vs / (1 - kappa d), d' = vd) with zero accelerations (a
   /// Scene carries none). Candidates in the low-speed mode start with the ego's path slope
   /// dd/ds (vd / (ds/dt), or the tangent of its heading against the road when it stands),
-  /// limited to the reach heading, and so with the same d' = vd at t = 0. kInvalidArgument when the scene fails ValidateScene;
-  /// kFailedPrecondition when the road has no usable speed limit (not finite or <= 0) or no
+  /// limited to the reach heading, so d' = vd at t = 0 unless that limit applies.
+  /// kInvalidArgument when the scene fails ValidateScene; kFailedPrecondition when the road has no usable speed limit (not finite or <= 0) or no
   /// lane centres at the ego's s to place the lateral targets.
   Result<std::vector<Candidate>> Candidates(const Scene& scene, const RoadModel& road) const;
 
