@@ -27,6 +27,10 @@ fallback_lane_width_m: 3.7
 low_speed_threshold_mps: 5.0
 low_speed_min_path_m: 10.0
 low_speed_max_heading_rad: 0.3
+# When the oracle allows no candidate, ask it again with its relaxed constraint (a learned
+# model's fallback free-logit threshold; rule-based and unconstrained have none) and take the
+# cheapest candidate it allows then. false: the paper's planner, one strict check.
+relaxed_fallback: true
 
 metrics:
   # Others whose logged future ends more than this before a planned time are left out then.

@@ -27,6 +27,7 @@ planner:                      # the paper's planner (same values as config/plann
   low_speed_threshold_mps: 5.0     # lateral motion with distance, not time, below (0: off)
   low_speed_min_path_m: 10.0        # along a lateral path at least this long
   low_speed_max_heading_rad: 0.3   # largest heading against the road from that motion
+  relaxed_fallback: true           # no candidate allowed: ask again with the model's fallback threshold
   metrics: {max_extrapolation_s: 0.5}
 
 vae:
@@ -79,6 +80,12 @@ constraint:
   planner_calibration_min_logit: -4.0
   planner_calibration_max_logit: 2.0
   planner_calibration_step: 0.25
+  # beyond the paper: the fallback threshold of the relaxed check (the planner's
+  # relaxed_fallback asks it when the strict one leaves no candidate): on 600 consistent
+  # validation demonstrations, the smallest off-road + no-solution rate among the fallback
+  # thresholds -4, -3.75, ... up to the strict one that add at most 0.25 collision points
+  planner_calibration_fallback: true
+  planner_calibration_fallback_max_added_collision_pct: 0.25
 
 dense:
   # Input: the 4 state channels of each mask slice; output: one free-logit map per ego velocity

@@ -20,6 +20,7 @@ planner:
   low_speed_threshold_mps: 5.0     # lateral motion with distance, not time, below (0: off)
   low_speed_min_path_m: 10.0        # along a lateral path at least this long
   low_speed_max_heading_rad: 0.3   # largest heading against the road from that motion
+  relaxed_fallback: true           # no candidate allowed: ask again with the model's fallback threshold
   metrics: {max_extrapolation_s: 0.5}
 vae:
   arch: {in_channels: 7, rows: 32, cols: 128, patch: 4, channels: [16, 32], latent_dim: 8}
@@ -47,6 +48,7 @@ constraint:
   obvious_per_demo: 1
   planner_free_share: 0.3
   planner_calibration_demos: 16
+  planner_calibration_fallback: true
 dense:
   arch: {in_channels: 4, rows: 32, cols: 128, channels: [8, 16], context_layers: 1, full_channels: 8,
          vs_bins_mps: [0, 8, 16, 24], vd_bins_mps: [-1, 0, 1]}

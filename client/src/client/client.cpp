@@ -409,6 +409,7 @@ std::future<Result<CheckReply>> Client::CheckAsync(const Scene& scene, const std
   msgs::ToWire(scene, &req.scene());
   msgs::ToWire(candidates, &req.candidates());
   req.stop_at_first_violation(options.stop_at_first_violation);
+  req.relaxed(options.relaxed);
   const double deadline_s =
       std::chrono::duration<double>((Clock::now() + timeout).time_since_epoch()).count();
   req.deadline(msgs::TimeToWire(deadline_s));

@@ -96,7 +96,7 @@ void ReadPlannerConfig(ConfigReader& reader, PlannerConfig& c) {
                           "min_target_speed_mps", "max_target_speed_mps", "lateral_jerk_weight",
                           "longitudinal_jerk_weight", "speed_weight", "lane_offset_weight", "fallback_lane_width_m",
                           "low_speed_threshold_mps", "low_speed_min_path_m", "low_speed_max_heading_rad",
-                          "metrics"}) {
+                          "relaxed_fallback", "metrics"}) {
     reader.Require(key);
   }
   reader.Get("horizon_s", c.horizon_s, kHorizon.lo, kHorizon.hi);
@@ -114,6 +114,7 @@ void ReadPlannerConfig(ConfigReader& reader, PlannerConfig& c) {
   reader.Get("low_speed_threshold_mps", c.low_speed_threshold_mps, kLowSpeed.lo, kLowSpeed.hi);
   reader.Get("low_speed_min_path_m", c.low_speed_min_path_m, kMinPath.lo, kMinPath.hi);
   reader.Get("low_speed_max_heading_rad", c.low_speed_max_heading_rad, kReachHeading.lo, kReachHeading.hi);
+  reader.Get("relaxed_fallback", c.relaxed_fallback);
   reader.Section("metrics", [&](ConfigReader& m) {
     m.Require("max_extrapolation_s");
     m.Get("max_extrapolation_s", c.metrics.max_extrapolation_s, kExtrapolation.lo, kExtrapolation.hi);
@@ -379,22 +380,33 @@ Result<PlanResult> FrenetPlanner::Plan(const Scene& scene, const RoadModel& road
   for (std::size_t i = 0; i < result.candidates.size(); ++i) {
     trajectories.push_back(PlannedFuture(result.candidates[i].trajectory, &dropped[i]));
   }
+  // The cheapest candidate the oracle allows under `options`; -1 when none.
+  const auto choose = [&](const CheckOptions& options) -> Result<int> {
+    CURB_ASSIGN_OR_RETURN(result.verdicts, oracle.Check(scene, road, trajectories, options));
+    if (result.verdicts.size() != result.candidates.size()) {
+      return InternalError("oracle '" + oracle.name() + "' returned " + std::to_string(result.verdicts.size()) +
+                           " verdicts for " + std::to_string(result.candidates.size()) + " trajectories");
+    }
+    for (std::size_t i = 0; i < result.verdicts.size(); ++i) {
+      if (result.verdicts[i].first_violation_index >= 0) result.verdicts[i].first_violation_index += dropped[i];
+    }
+    int chosen = -1;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < result.candidates.size(); ++i) {
+      if (result.verdicts[i].is_valid && result.candidates[i].cost < best) {
+        best = result.candidates[i].cost;
+        chosen = static_cast<int>(i);
+      }
+    }
+    return chosen;
+  };
   CheckOptions options;
   options.stop_at_first_violation = true;
-  CURB_ASSIGN_OR_RETURN(result.verdicts, oracle.Check(scene, road, trajectories, options));
-  if (result.verdicts.size() != result.candidates.size()) {
-    return InternalError("oracle '" + oracle.name() + "' returned " + std::to_string(result.verdicts.size()) +
-                         " verdicts for " + std::to_string(result.candidates.size()) + " trajectories");
-  }
-  for (std::size_t i = 0; i < result.verdicts.size(); ++i) {
-    if (result.verdicts[i].first_violation_index >= 0) result.verdicts[i].first_violation_index += dropped[i];
-  }
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < result.candidates.size(); ++i) {
-    if (result.verdicts[i].is_valid && result.candidates[i].cost < best) {
-      best = result.candidates[i].cost;
-      result.chosen_index = static_cast<int>(i);
-    }
+  CURB_ASSIGN_OR_RETURN(result.chosen_index, choose(options));
+  if (result.chosen_index < 0 && config_.relaxed_fallback) {
+    options.relaxed = true;
+    result.relaxed_check = true;
+    CURB_ASSIGN_OR_RETURN(result.chosen_index, choose(options));
   }
   result.has_solution = result.chosen_index >= 0;
   return result;

@@ -221,6 +221,7 @@ struct DdsServer::Impl {
     CURB_RETURN_IF_ERROR(ReadScene(req.scene(), request_roads, &request_roads_mu, &job->scene, &job->road));
     CURB_RETURN_IF_ERROR(msgs::FromWire(req.candidates(), options.limits, "candidates", &job->candidates));
     job->check_options.stop_at_first_violation = req.stop_at_first_violation();
+    job->check_options.relaxed = req.relaxed();
     job->prepare_s = std::chrono::duration<double>(Clock::now() - t0).count();
     return Status::Ok();
   }

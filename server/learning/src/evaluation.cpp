@@ -426,14 +426,21 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
       };
       for (std::size_t m = 0; m < oracles.size(); ++m) {
         const PlanResult& plan = *plans[m];
+        const std::string& name = oracles[m].first;
+        // The paper's planner (one strict check) beside the learned ones: the same plan, except
+        // no solution where the strict check allowed no candidate.
+        const bool strict_row = train.planner.relaxed_fallback && (name == "learned" || name == "learned_dense");
         if (!plan.has_solution) {
-          add_row(oracles[m].first, nullptr, &plan, std::nullopt);
+          add_row(name, nullptr, &plan, std::nullopt);
+          if (strict_row) add_row(name + "_strict", nullptr, &plan, std::nullopt);
           continue;
         }
         const Trajectory& tr = plan.chosen().trajectory;
         CURB_ASSIGN_OR_RETURN(TrajectoryOutcome outcome, EvaluateOutcome(tr, demo.scene, rec.road, train.planner.metrics));
         auto errors = ComputeDisplacementErrors(tr, demo.expert);
-        add_row(oracles[m].first, &outcome, &plan, errors.ok() ? std::optional(*errors) : std::nullopt);
+        const auto shown = errors.ok() ? std::optional(*errors) : std::nullopt;
+        add_row(name, &outcome, &plan, shown);
+        if (strict_row) add_row(name + "_strict", plan.relaxed_check ? nullptr : &outcome, &plan, plan.relaxed_check ? std::nullopt : shown);
       }
       auto errors = ComputeDisplacementErrors(demo.expert, demo.expert);
       add_row("human", &human, nullptr, errors.ok() ? std::optional(*errors) : std::nullopt);
@@ -498,6 +505,21 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
                   variant, own, BestThreshold(rates, train.constraint.planner_calibration.max_collision_pct),
                   instances.size(), consistent_only ? "consistent " : "", offered);
     out += line + ThresholdSweepMarkdown(variant, rates);
+    const double fallback = std::string(variant) == "learned" ? md.fallback_free_logit_threshold
+                                                               : md.dense_fallback_free_logit_threshold;
+    std::vector<double> fallbacks;
+    for (double t : thresholds) {
+      if (t < own - 1e-9) fallbacks.push_back(t);
+    }
+    fallbacks.push_back(own);
+    CURB_ASSIGN_OR_RETURN(std::vector<ThresholdRates> fb_rates,
+                          SweepFallbackThreshold(setup.planner, *oracle, own, instances, own, fallbacks,
+                                                 train.planner.metrics));
+    std::snprintf(line, sizeof(line),
+                  "\n%s with the relaxed check (PlannerConfig::relaxed_fallback): strict threshold %.3f, the model's "
+                  "fallback threshold %.3f; rates per fallback threshold:\n\n",
+                  variant, own, fallback);
+    out += line + ThresholdSweepMarkdown(std::string(variant) + " fallback", fb_rates);
   }
   return out;
 }
@@ -691,6 +713,27 @@ Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOpti
     log(line);
     threshold = vc.result.threshold;
     AddCalibrationReports(name, vc.result, md.reports);
+    double& fallback = dense ? md.dense_fallback_free_logit_threshold : md.fallback_free_logit_threshold;
+    fallback = threshold;
+    if (cc.fallback) {
+      // The oracle has the thresholds of the file: its margins are relative to threshold_before.
+      CURB_ASSIGN_OR_RETURN(vc.fallback,
+                            CalibrateFallbackThreshold(setup.planner, *oracle, vc.threshold_before, offered, threshold,
+                                                       cc, PlannerCalibrationSeed(train.seed, dense),
+                                                       train.planner.metrics));
+      log(ThresholdSweepMarkdown(name + " fallback", vc.fallback->rates));
+      const ThresholdRates* fb = vc.fallback->chosen();
+      std::snprintf(line, sizeof(line),
+                    "%s: fallback free-logit threshold %.3f (%d of %d consistent demonstrations; collision / off-road "
+                    "/ no solution %.2f / %.2f / %.2f %%)\n",
+                    variant, vc.fallback->threshold, vc.fallback->used, vc.fallback->consistent,
+                    fb ? fb->summary.collision_pct : 0.0, fb ? fb->summary.offroad_pct : 0.0,
+                    fb ? fb->summary.no_solution_pct : 0.0);
+      log(line);
+      fallback = vc.fallback->threshold;
+      AddFallbackCalibrationReports(name, *vc.fallback, md.reports);
+    }
+    md.reports[name + "_fallback_free_logit_threshold"] = fallback;
     out.push_back(std::move(vc));
   }
   CURB_ASSIGN_OR_RETURN(auto fingerprints, model::FingerprintFiles(options.data_paths));

@@ -816,6 +816,10 @@ Status Pipeline::CalibrateThresholds(bool dense) {
   ck_.reports[name + "_validation_expert_free_pct"] = free_pct;
   ck_.reports[name + "_validation_expert_free_pct_at_0"] = free_at_0;
   (dense ? model_->metadata.dense_free_logit_threshold : model_->metadata.free_logit_threshold) = threshold;
+  // No relaxation until the planner calibration sets a fallback threshold.
+  (dense ? model_->metadata.dense_fallback_free_logit_threshold : model_->metadata.fallback_free_logit_threshold) =
+      threshold;
+  ck_.reports[name + "_fallback_free_logit_threshold"] = threshold;
   Log(Fmt("[%s] validation expert pairs free: %.2f%% at logit 0; threshold %.3f (quantile %.4f) -> %.2f%% free (%zu pairs)",
           name.c_str(), free_at_0, threshold, q, free_pct, logits.size()));
   return Status::Ok();
@@ -855,6 +859,27 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
           "with collisions <= %.2f %%%s on %s, beyond the paper) in %s",
           name.c_str(), before, threshold, cal.met_cap ? cc.max_collision_pct : chosen_collision_pct,
           cal.met_cap ? "" : ", the fewest of the sweep: none met the cap", which.c_str(), Hms(Seconds(start)).c_str()));
+  double& fallback =
+      dense ? model_->metadata.dense_fallback_free_logit_threshold : model_->metadata.fallback_free_logit_threshold;
+  fallback = threshold;
+  ck_.reports[name + "_fallback_free_logit_threshold"] = threshold;
+  if (!cc.fallback) return Status::Ok();
+  // The oracle shares model_'s metadata: its margins are relative to the new strict threshold.
+  const auto fallback_start = Clock::now();
+  CURB_ASSIGN_OR_RETURN(CalibrationResult fb,
+                        CalibrateFallbackThreshold(planner, *oracle, /*model_threshold=*/threshold, demos, threshold, cc,
+                                                   PlannerCalibrationSeed(cfg_.seed, dense), cfg_.planner.metrics));
+  fallback = fb.threshold;
+  AddFallbackCalibrationReports(name, fb, ck_.reports);
+  std::istringstream fb_table(ThresholdSweepMarkdown(name + " fallback (strict " + Fmt("%.2f", threshold) + ")", fb.rates));
+  for (std::string line; std::getline(fb_table, line);) Log("[calibration] " + line);
+  const ThresholdRates* fb_chosen = fb.chosen();
+  Log(Fmt("[calibration] %s: fallback free-logit threshold %.3f (smallest off-road + no-solution %% of the planner "
+          "with the relaxed check, at most %.2f collision points more than the strict threshold alone, on %d of the "
+          "%d consistent of %d validation demonstrations: %.2f / %.2f / %.2f %%, beyond the paper) in %s",
+          name.c_str(), fallback, cc.fallback_max_added_collision_pct, fb.used, fb.consistent, fb.offered,
+          fb_chosen ? fb_chosen->summary.collision_pct : 0.0, fb_chosen ? fb_chosen->summary.offroad_pct : 0.0,
+          fb_chosen ? fb_chosen->summary.no_solution_pct : 0.0, Hms(Seconds(fallback_start)).c_str()));
   return Status::Ok();
 }
 
@@ -1006,6 +1031,12 @@ Result<TrainSummary> Pipeline::Run() {
   if (ck_.reports.count("dense_free_logit_threshold")) {
     model_->metadata.dense_free_logit_threshold = ck_.reports["dense_free_logit_threshold"];
   }
+  model_->metadata.fallback_free_logit_threshold = ck_.reports.count("g_fallback_free_logit_threshold")
+                                                       ? ck_.reports["g_fallback_free_logit_threshold"]
+                                                       : model_->metadata.free_logit_threshold;
+  model_->metadata.dense_fallback_free_logit_threshold = ck_.reports.count("dense_fallback_free_logit_threshold")
+                                                             ? ck_.reports["dense_fallback_free_logit_threshold"]
+                                                             : model_->metadata.dense_free_logit_threshold;
   if (ck_.phase == kPhaseConstraint) {
     CURB_RETURN_IF_ERROR(RunAlgorithm1());
     CURB_RETURN_IF_ERROR(CalibrateThresholds(false));

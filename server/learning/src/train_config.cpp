@@ -59,6 +59,8 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("planner_calibration_max_logit", cal.max_logit, -50.0, 50.0);
     g.Get("planner_calibration_step", cal.step, 0.01, 10.0);
     g.Get("planner_calibration_max_collision_pct", cal.max_collision_pct, 0.0, 100.0);
+    g.Get("planner_calibration_fallback", cal.fallback);
+    g.Get("planner_calibration_fallback_max_added_collision_pct", cal.fallback_max_added_collision_pct, 0.0, 100.0);
     g.Get("expert_free_quantile", c.constraint.expert_free_quantile, 0.0, 0.5);
   });
   r.Section("dense", [&](ConfigReader& d) {

@@ -95,6 +95,13 @@ class LearnedOracle final : public ConstraintOracle {
  private:
   const grid::GridConfig& cfg() const { return encoder_.config(); }
   int rows() const { return cfg().spec.rows; }
+  // The free-logit threshold a check compares against: the strict one, or the model's
+  // fallback threshold when the check is relaxed.
+  double Threshold(const CheckOptions& options) const {
+    const ModelMetadata& md = model_->metadata;
+    if (variant_ == "learned") return options.relaxed ? md.fallback_free_logit_threshold : md.free_logit_threshold;
+    return options.relaxed ? md.dense_fallback_free_logit_threshold : md.dense_free_logit_threshold;
+  }
   int cols() const { return cfg().spec.cols; }
 
   Result<std::vector<TrajectoryVerdict>> CheckLocked(const Scene& scene, const RoadModel& road,
@@ -121,8 +128,7 @@ class LearnedOracle final : public ConstraintOracle {
       CURB_RETURN_IF_ERROR(DenseLogits(scene, poses, others, road, trajectories.size(), options, logits));
     }
     // Poses are grouped by trajectory and ordered by slice.
-    const double threshold = variant_ == "learned" ? model_->metadata.free_logit_threshold
-                                                   : model_->metadata.dense_free_logit_threshold;
+    const double threshold = Threshold(options);
     std::vector<double> margin(trajectories.size(), std::numeric_limits<double>::infinity());
     for (std::size_t p = 0; p < poses.size(); ++p) {
       const SlicePose& sp = poses[p];
@@ -152,7 +158,7 @@ class LearnedOracle final : public ConstraintOracle {
                     std::vector<double>& logits) {
     torch::InferenceMode guard;
     const std::size_t per_grid = encoder_.floats_per_grid();
-    const double threshold = model_->metadata.free_logit_threshold;
+    const double threshold = Threshold(options);
     std::vector<char> failed(verdicts.size(), 0);
     std::vector<std::vector<std::size_t>> by_slice(static_cast<std::size_t>(cfg().num_slices));
     for (std::size_t p = 0; p < poses.size(); ++p) by_slice[static_cast<std::size_t>(poses[p].slice)].push_back(p);
@@ -194,7 +200,7 @@ class LearnedOracle final : public ConstraintOracle {
                      std::size_t num_trajectories, const CheckOptions& options, std::vector<double>& logits) {
     torch::InferenceMode guard;
     const FrenetAgentState ego_now = ToFrenet(scene.ego, road);
-    const double threshold = model_->metadata.dense_free_logit_threshold;
+    const double threshold = Threshold(options);
     const auto num_slices = static_cast<std::size_t>(cfg().num_slices);
     std::vector<FrenetAgentState> centres;
     for (std::size_t k = 0; k < num_slices; ++k) centres.push_back(MaskCentreAt(ego_now, k * cfg().slice_dt_s));

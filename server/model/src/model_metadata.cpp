@@ -191,7 +191,9 @@ Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
   out << YAML::Key << "thresholds" << YAML::Value << YAML::BeginMap << YAML::Key << "ood_score" << YAML::Value
       << md.ood_threshold << YAML::Key << "ood_quantile" << YAML::Value << md.ood_quantile << YAML::Key
       << "free_logit" << YAML::Value << md.free_logit_threshold << YAML::Key << "dense_free_logit" << YAML::Value
-      << md.dense_free_logit_threshold << YAML::EndMap;
+      << md.dense_free_logit_threshold << YAML::Key << "fallback_free_logit" << YAML::Value
+      << md.fallback_free_logit_threshold << YAML::Key << "dense_fallback_free_logit" << YAML::Value
+      << md.dense_fallback_free_logit_threshold << YAML::EndMap;
   out << YAML::Key << "data_fingerprint" << YAML::Value << md.data_fingerprint;
   out << YAML::Key << "data_files" << YAML::Value;
   EmitDataFiles(out, md.data_files);
@@ -289,12 +291,26 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
       md.ood_quantile = t["ood_quantile"].as<double>();
       md.free_logit_threshold = t["free_logit"].as<double>();
       md.dense_free_logit_threshold = t["dense_free_logit"].as<double>();
+      md.fallback_free_logit_threshold = t["fallback_free_logit"].as<double>();
+      md.dense_fallback_free_logit_threshold = t["dense_fallback_free_logit"].as<double>();
     } catch (const YAML::Exception&) {
-      r.Fail("thresholds", "expected {ood_score, ood_quantile, free_logit, dense_free_logit}");
+      r.Fail("thresholds",
+             "expected {ood_score, ood_quantile, free_logit, dense_free_logit, fallback_free_logit, "
+             "dense_fallback_free_logit}");
     }
     if (!std::isfinite(md.ood_threshold) || md.ood_threshold <= 0.0) {
       r.Fail("thresholds.ood_score", "must be a positive finite number");
     }
+    const auto check_pair = [&](const char* strict_key, double strict, const char* fallback_key, double fallback) {
+      if (!std::isfinite(strict)) r.Fail(std::string("thresholds.") + strict_key, "must be finite");
+      if (!std::isfinite(fallback) || fallback > strict) {
+        r.Fail(std::string("thresholds.") + fallback_key,
+               std::string("must be finite and at most ") + strict_key + " (" + std::to_string(strict) + ")");
+      }
+    };
+    check_pair("free_logit", md.free_logit_threshold, "fallback_free_logit", md.fallback_free_logit_threshold);
+    check_pair("dense_free_logit", md.dense_free_logit_threshold, "dense_fallback_free_logit",
+               md.dense_fallback_free_logit_threshold);
   }
   r.Scalar("data_fingerprint", md.data_fingerprint);
   if (const YAML::Node files = r.Node("data_files")) {

@@ -37,13 +37,22 @@ struct TrajectoryVerdict {
   double first_violation_time_s = 0.0;  ///< t_s of that point.
   ViolationReason reason = ViolationReason::kNone;
   /// Distance to the decision boundary: for rule-based checks the smallest clearance in
-  /// metres (negative when violated); for learned checks the smallest logit of "free".
+  /// metres (negative when violated); for learned checks the smallest logit of "free" minus
+  /// the threshold checked against (CheckOptions::relaxed), over the slices evaluated.
   double margin = 0.0;
 };
 
 /// Options of a check.
 struct CheckOptions {
   bool stop_at_first_violation = true;  ///< Stop evaluating a trajectory at its first violation.
+  /// Check against the backend's relaxed constraint instead of its strict one. The learned
+  /// backends then use the model's fallback free-logit threshold (model.yaml
+  /// `thresholds.fallback_free_logit` / `dense_fallback_free_logit`, at most the strict one,
+  /// calibrated on validation demonstrations), and their margins are relative to it; the
+  /// backends without a relaxed constraint (unconstrained, rule-based) check the same one.
+  /// A planner asks relaxed only after no candidate passed the strict check (FrenetPlanner
+  /// with PlannerConfig::relaxed_fallback).
+  bool relaxed = false;
 };
 
 /// The constraint function g as a service to planners.

@@ -54,6 +54,11 @@ struct PlannerConfig {
   /// its lateral shift is limited to (8/15) tan(this) times the path's length (a quintic
   /// shift's steepest slope is 15/8 shift / length), rad.
   double low_speed_max_heading_rad = 0.3;
+  /// When no candidate passes the oracle's check, ask it again with CheckOptions::relaxed
+  /// and take the cheapest candidate allowed then (a learned backend's fallback threshold;
+  /// backends without a relaxed constraint answer the same, so there is still no solution).
+  /// false: the paper's planner, one strict check.
+  bool relaxed_fallback = true;
   MetricsConfig metrics;
 };
 
@@ -109,7 +114,11 @@ struct PlanResult {
   bool has_solution = false;
   int chosen_index = -1;  ///< Index into candidates of the cheapest allowed one, -1 if none.
   std::vector<Candidate> candidates;         ///< All candidates, with cost.
-  std::vector<TrajectoryVerdict> verdicts;   ///< The oracle's verdict per candidate.
+  /// The oracle's verdict per candidate: of the relaxed check when relaxed_check.
+  std::vector<TrajectoryVerdict> verdicts;
+  /// The strict check allowed no candidate, and the planner asked again relaxed
+  /// (PlannerConfig::relaxed_fallback): has_solution and chosen_index are the relaxed check's.
+  bool relaxed_check = false;
   double speed_limit_mps = 0.0;    ///< The speed limit used by the cost.
   double ego_lane_center_d_m = 0.0;  ///< The lane centre used by the cost.
 
@@ -155,7 +164,8 @@ class FrenetPlanner {
 
   /// Generates the candidates, asks `oracle` once (all candidates in one Check call, stop at
   /// the first violation), drops the disallowed ones and picks the cheapest (ties: lowest
-  /// index). The oracle is asked about each candidate's future only (its points with t > 0):
+  /// index). When none is allowed and relaxed_fallback is set, asks a second time with
+  /// CheckOptions::relaxed and picks the same way among the candidates allowed then. The oracle is asked about each candidate's future only (its points with t > 0):
   /// the start point is the ego's current state, shared by every candidate and not the
   /// planner's choice. The verdicts' first_violation_index still index the full candidate
   /// trajectory. Errors of the oracle are returned as they are.

@@ -192,8 +192,9 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options);
 /// the planner calibration of training uses them.
 Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<const double> thresholds,
                                       bool consistent_only = false);
-/// `curb calibrate`: sets a trained model's free-logit thresholds (g's and the dense model's)
-/// anew by the planner calibration of training (CalibrateFreeLogitThreshold), on the
+/// `curb calibrate`: sets a trained model's free-logit thresholds (g's and the dense model's,
+/// and their fallback thresholds) anew by the planner calibration of training
+/// (CalibrateFreeLogitThreshold, then CalibrateFallbackThreshold), on the
 /// demonstrations of `data_paths` cut as in training (its frame stride), with the model's own
 /// training config and seed unless overridden, and rewrites model_dir/model.yaml with them,
 /// their calibration rates in the reports and a RecalibrationRecord. The weights are not
@@ -212,6 +213,10 @@ struct VariantCalibration {
   std::string variant;         ///< "learned" (g) or "learned_dense".
   double threshold_before = 0.0;
   CalibrationResult result;
+  /// The fallback calibration (CalibrateFallbackThreshold), when the training config has
+  /// constraint.planner_calibration_fallback; without, the fallback threshold is set to the
+  /// strict one.
+  std::optional<CalibrationResult> fallback;
 };
 
 /// Runs it. kInvalidArgument when no data is given, the model's config has the calibration off

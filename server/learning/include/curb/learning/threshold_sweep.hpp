@@ -45,6 +45,20 @@ Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner&
                                                             std::span<const double> thresholds,
                                                             const MetricsConfig& metrics);
 
+/// The rates of `planner` with PlannerConfig::relaxed_fallback had the strict threshold been
+/// `strict_threshold` and the fallback threshold each of `fallback_thresholds` (each at most
+/// `strict_threshold`; equal: no relaxation): the cheapest candidate whose smallest free logit
+/// is at least the strict threshold, else the cheapest at least the fallback one, exactly as
+/// FrenetPlanner::Plan picks with a model of those thresholds. `ThresholdRates::threshold` is
+/// the fallback threshold. kInvalidArgument for a fallback threshold above the strict one;
+/// otherwise as SweepFreeLogitThreshold.
+Result<std::vector<ThresholdRates>> SweepFallbackThreshold(const FrenetPlanner& planner, ConstraintOracle& oracle,
+                                                           double model_threshold,
+                                                           std::span<const SweepInstance> instances,
+                                                           double strict_threshold,
+                                                           std::span<const double> fallback_thresholds,
+                                                           const MetricsConfig& metrics);
+
 /// Safety first: among the thresholds of `rates` whose collision percentage is at most
 /// `max_collision_pct`, the one with the smallest off-road + no-solution percentage; when
 /// none is, the same among the thresholds with the fewest collisions of the sweep. (Until
@@ -53,6 +67,14 @@ Result<std::vector<ThresholdRates>> SweepFreeLogitThreshold(const FrenetPlanner&
 /// collisions, where 0.33 % was possible, and 6.6 % collisions on the held-out windows.)
 /// Ties: the higher threshold, the stricter.
 double BestThreshold(std::span<const ThresholdRates> rates, double max_collision_pct);
+
+/// The fallback threshold from SweepFallbackThreshold's `rates`: among the fallback thresholds
+/// (at most `strict_threshold`) whose collision percentage exceeds that of `strict_threshold`'s
+/// entry (no relaxation) by at most `max_added_collision_pct`, the one with the smallest
+/// off-road + no-solution percentage; ties: the higher. `strict_threshold` when `rates` has
+/// no entry for it or no lower threshold is better.
+double BestFallbackThreshold(std::span<const ThresholdRates> rates, double strict_threshold,
+                             double max_added_collision_pct);
 
 /// What the logged data of one demonstration lets the metrics judge. NGSIM's positions, box
 /// sizes and the road edges (no shoulders or ramps) are noisy: some logged starts already leave
@@ -97,6 +119,11 @@ struct CalibrationConfig {
   /// leaves the road (the behaviour before session 6).
   bool consistent_only = false;
   double max_collision_pct = 0.25;  ///< BestThreshold's cap.
+  /// Also calibrate the fallback threshold of the relaxed constraint (CalibrateFallbackThreshold);
+  /// false: the fallback threshold is the strict one (no relaxation).
+  bool fallback = false;
+  /// BestFallbackThreshold's allowance: collision percentage points the fallback may add.
+  double fallback_max_added_collision_pct = 0.25;
   double min_logit = -4.0;          ///< The sweep: min_logit, min_logit + step, ..., max_logit.
   double max_logit = 2.0;
   double step = 0.25;
@@ -125,6 +152,26 @@ Result<CalibrationResult> CalibrateFreeLogitThreshold(const FrenetPlanner& plann
                                                       double model_threshold, std::span<const CalibrationDemo> demos,
                                                       const CalibrationConfig& config, std::uint64_t seed,
                                                       const MetricsConfig& metrics);
+
+/// The fallback calibration, after the strict one has set `strict_threshold`: of `demos` (in a
+/// fixed order) the consistent ones (the relaxed check trades no-solutions for the planner's
+/// own failures, which only they measure), a subset of at most `config.max_demos` drawn as in
+/// CalibrateFreeLogitThreshold with `seed`, SweepFallbackThreshold over config.min_logit,
+/// min_logit + step, ... below `strict_threshold` and `strict_threshold` itself, and
+/// BestFallbackThreshold with config.fallback_max_added_collision_pct. `threshold` is the
+/// fallback threshold (`strict_threshold` when no lower one is better), `met_cap` is true.
+/// Errors as CalibrateFreeLogitThreshold's, and kInvalidArgument for a non-finite
+/// `strict_threshold` or a negative or non-finite allowance.
+Result<CalibrationResult> CalibrateFallbackThreshold(const FrenetPlanner& planner, ConstraintOracle& oracle,
+                                                     double model_threshold, std::span<const CalibrationDemo> demos,
+                                                     double strict_threshold, const CalibrationConfig& config,
+                                                     std::uint64_t seed, const MetricsConfig& metrics);
+
+/// Records a fallback calibration in a model's reports: `<name>_fallback_free_logit_threshold`,
+/// `<name>_fallback_calibration_demos` and the rates at it (`<name>_fallback_calibration_collision_pct`,
+/// `_offroad_pct`, `_no_solution_pct`).
+void AddFallbackCalibrationReports(const std::string& name, const CalibrationResult& calibration,
+                                   std::map<std::string, double>& reports);
 
 /// Records a calibration in a model's reports: `<name>_free_logit_threshold`,
 /// `<name>_calibration_demos` and the rates at the threshold (`<name>_calibration_collision_pct`,

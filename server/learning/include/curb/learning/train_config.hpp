@@ -99,7 +99,11 @@ struct ConstraintTrainConfig {
   /// off-road + no-solution rate among those with at most planner_calibration_max_collision_pct
   /// collisions (safety first; when no threshold meets it, the fewest collisions of the sweep).
   /// Keys planner_calibration_demos (max_demos), _consistent_only, _max_collision_pct,
-  /// _min_logit, _max_logit, _step.
+  /// _min_logit, _max_logit, _step. With planner_calibration_fallback (default false) the
+  /// fallback thresholds of the relaxed constraint follow (CalibrateFallbackThreshold: the
+  /// consistent validation demonstrations, at most
+  /// planner_calibration_fallback_max_added_collision_pct more collisions than the strict
+  /// threshold alone); without, they equal the strict ones.
   CalibrationConfig planner_calibration;
   /// Beyond the paper: after training, the free-logit threshold is lowered (never raised
   /// above 0) to this quantile of the validation experts' logits, so that at least

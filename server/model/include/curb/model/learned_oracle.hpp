@@ -7,7 +7,9 @@
 // from their logged/predicted futures) is encoded and g gives a logit of "free"; a pair is
 // constrained when the logit is below the model's free_logit threshold. The verdict's
 // first_violation_index is the first trajectory point at or after the first constrained t_k,
-// the margin the smallest logit over the evaluated slices. Trajectories covering no slice
+// the margin the smallest logit over the evaluated slices minus the threshold. A relaxed
+// check (CheckOptions::relaxed) compares against the model's fallback_free_logit threshold
+// instead (dense_fallback_free_logit for "learned_dense"), margins relative to it. Trajectories covering no slice
 // time (shorter than the slice step or outside 0..5 s) get kOutsideGrid; malformed ones
 // (empty, NaN, non-increasing t) kInvalidInput.
 // Check ("learned_dense"): the same slices, each pose looked up in the dense model's output

@@ -29,7 +29,9 @@ namespace curb::model {
 /// 2 = the dense model takes the 4 state channels only and outputs one logit map per ego
 /// velocity bin (DenseArchitecture::vs_bins_mps / vd_bins_mps); version 1 directories (one
 /// map per forward pass with the ego's speed as input planes) are refused and need retraining.
-inline constexpr int kModelFormatVersion = 2;
+/// 3 = thresholds.fallback_free_logit and dense_fallback_free_logit (the relaxed constraint
+/// of CheckOptions::relaxed) are required; version 2 directories are refused.
+inline constexpr int kModelFormatVersion = 3;
 
 /// File names inside a model directory.
 inline constexpr const char* kMetadataFile = "model.yaml";
@@ -79,6 +81,12 @@ struct ModelMetadata {
   double free_logit_threshold = 0.0;
   /// The same for the dense model's logits.
   double dense_free_logit_threshold = 0.0;
+  /// The relaxed constraint (CheckOptions::relaxed): a pair is free under it when g's
+  /// free-logit is >= this; at most free_logit_threshold (equal: no relaxation). Training's
+  /// planner calibration sets it (ConstraintTrainConfig::planner_calibration_fallback).
+  double fallback_free_logit_threshold = 0.0;
+  /// The same for the dense model (at most dense_free_logit_threshold).
+  double dense_fallback_free_logit_threshold = 0.0;
 
   std::string data_fingerprint;             ///< FNV-1a 64 over the per-file hashes, in order.
   std::vector<DataFileFingerprint> data_files;
