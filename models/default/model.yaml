@@ -1,5 +1,5 @@
 # Curb model directory metadata (see server/model/include/curb/model/model_metadata.hpp)
-format_version: 2
+format_version: 3
 grid: {rows: 32, cols: 128, resolution_m: 0.5}
 channels: [others_occupancy, others_vs, others_vd, lane_markings, ego_occupancy, ego_vs, ego_vd]
 normalisation:
@@ -18,6 +18,8 @@ thresholds:
   ood_quantile: 0.96999999999999997
   free_logit: 1.75
   dense_free_logit: 1.5
+  fallback_free_logit: -1.25
+  dense_fallback_free_logit: -1.25
 data_fingerprint: 6bdb3642173c614b
 data_files:
   - {name: us101_crwin_02.csv, hash: 7b254ca079c4090a, size_bytes: 250245}
@@ -38,8 +40,8 @@ data_files:
   - {name: us101_crwin_25.csv, hash: 41c0920eaffec749, size_bytes: 175070}
   - {name: us101_crwin_26.csv, hash: 61963abe6eca384b, size_bytes: 136955}
   - {name: us101_crwin_28.csv, hash: 095bfd6ce52ac5c4, size_bytes: 156652}
-source_revision: b02c9e3bc085075846212d8f2b2893f039cf35ad-dirty
-created_utc: 2026-12-13T01:36:40Z
+source_revision: 493b93e0b5f033478ddabfc3dde48cf11967ea71
+created_utc: 2026-12-13T04:06:27Z
 weight_checksums:
   dense.pt: eaff2b9683c2fac3
   g.pt: 037b36e958653360
@@ -58,10 +60,15 @@ reports:
   dense_calibration_demos: 600
   dense_calibration_no_solution_pct: 4.166666666666667
   dense_calibration_offroad_pct: 1.3333333333333333
-  dense_check_ms_median: 10.93852
-  dense_check_ms_p99: 16.33167332
-  dense_drivable_area_ms_median: 10.7345785
-  dense_drivable_area_ms_p99: 19.370152589999979
+  dense_check_ms_median: 9.4511095000000012
+  dense_check_ms_p99: 12.270714589999997
+  dense_drivable_area_ms_median: 9.5281005000000007
+  dense_drivable_area_ms_p99: 16.303807949999985
+  dense_fallback_calibration_collision_pct: 0.83333333333333337
+  dense_fallback_calibration_demos: 600
+  dense_fallback_calibration_no_solution_pct: 0.16666666666666666
+  dense_fallback_calibration_offroad_pct: 1.1666666666666667
+  dense_fallback_free_logit_threshold: -1.25
   dense_free_logit_threshold: 1.5
   dense_validation_expert_free_pct: 95.36666666666666
   dense_validation_expert_free_pct_at_0: 95.36666666666666
@@ -75,13 +82,18 @@ reports:
   g_calibration_demos: 600
   g_calibration_no_solution_pct: 6
   g_calibration_offroad_pct: 0.33333333333333331
+  g_fallback_calibration_collision_pct: 0
+  g_fallback_calibration_demos: 600
+  g_fallback_calibration_no_solution_pct: 0
+  g_fallback_calibration_offroad_pct: 0
+  g_fallback_free_logit_threshold: -1.25
   g_free_logit_threshold: 1.75
-  g_pairs_per_s: 16804.049732196403
+  g_pairs_per_s: 18609.793016224372
   g_validation_expert_free_pct: 96.666666666666671
   g_validation_expert_free_pct_at_0: 96.666666666666671
   ood_threshold: 0.10092796415090576
   train_demos: 1817
-  train_wall_s_this_run: 442.31403260299999
+  train_wall_s_this_run: 520.44930669999997
   vae_validation_rmse: 0.07770730322226882
   validation_demos: 1073
   validation_expert_score_median: 0.062328703701496124
@@ -115,6 +127,7 @@ training_config: |
     low_speed_threshold_mps: 5.0     # lateral motion with distance, not time, below (0: off)
     low_speed_min_path_m: 10.0        # along a lateral path at least this long
     low_speed_max_heading_rad: 0.3   # largest heading against the road from that motion
+    relaxed_fallback: true           # no candidate allowed: ask again with the model's fallback threshold
     metrics: {max_extrapolation_s: 0.5}
 
   vae:
@@ -167,6 +180,12 @@ training_config: |
     planner_calibration_min_logit: -4.0
     planner_calibration_max_logit: 2.0
     planner_calibration_step: 0.25
+    # beyond the paper: the fallback threshold of the relaxed check (the planner's
+    # relaxed_fallback asks it when the strict one leaves no candidate): on 600 consistent
+    # validation demonstrations, the smallest off-road + no-solution rate among the fallback
+    # thresholds -4, -3.75, ... up to the strict one that add at most 0.25 collision points
+    planner_calibration_fallback: true
+    planner_calibration_fallback_max_added_collision_pct: 0.25
 
   dense:
     # Input: the 4 state channels of each mask slice; output: one free-logit map per ego velocity

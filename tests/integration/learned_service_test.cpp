@@ -73,6 +73,8 @@ TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
     ASSERT_TRUE((*client)->WaitForServer(60s).ok()) << server->Log();
     auto local = model::LoadLearnedOracle(model_dir, v.name);
     ASSERT_TRUE(local.ok()) << local.status().ToString();
+    auto md = model::ReadModelMetadata(model_dir);
+    ASSERT_TRUE(md.ok()) << md.status().ToString();
     int valid = 0;
     int total = 0;
     for (size_t i = 0; i < v.scenes; ++i) {
@@ -88,6 +90,37 @@ TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
       ExpectSame(reply->verdicts, *expected, what);
       for (const auto& verdict : reply->verdicts) valid += verdict.is_valid;
       total += static_cast<int>(reply->verdicts.size());
+      if (i >= 4) continue;
+      // The relaxed check travels as well: the model's fallback threshold, here and in curbd.
+      CheckOptions relaxed;
+      relaxed.relaxed = true;
+      auto expected_relaxed = (*local)->Check(c.scene, *road, c.candidates, relaxed);
+      ASSERT_TRUE(expected_relaxed.ok()) << what << ": " << expected_relaxed.status().ToString();
+      auto reply_relaxed = (*client)->Check(c.scene, c.candidates, 30s, relaxed);
+      ASSERT_TRUE(reply_relaxed.ok()) << what << ": " << reply_relaxed.status().ToString();
+      ExpectSame(reply_relaxed->verdicts, *expected_relaxed, what + " (relaxed)");
+      // Over all slices, relaxed margins are the strict ones plus strict - fallback threshold,
+      // and every trajectory valid strictly is valid relaxed.
+      CheckOptions all_strict, all_relaxed;
+      all_strict.stop_at_first_violation = all_relaxed.stop_at_first_violation = false;
+      all_relaxed.relaxed = true;
+      auto strict_all = (*local)->Check(c.scene, *road, c.candidates, all_strict);
+      auto relaxed_all = (*local)->Check(c.scene, *road, c.candidates, all_relaxed);
+      ASSERT_TRUE(strict_all.ok() && relaxed_all.ok()) << what;
+      const double shift = std::string(v.name) == "learned"
+                               ? md->free_logit_threshold - md->fallback_free_logit_threshold
+                               : md->dense_free_logit_threshold - md->dense_fallback_free_logit_threshold;
+      for (size_t k = 0; k < strict_all->size(); ++k) {
+        const TrajectoryVerdict& a = (*strict_all)[k];
+        const TrajectoryVerdict& b = (*relaxed_all)[k];
+        if (a.is_valid) EXPECT_TRUE(b.is_valid) << what << " candidate " << k;
+        if (a.reason == ViolationReason::kLearnedConstraint || a.reason == ViolationReason::kNone) {
+          EXPECT_NEAR(b.margin, a.margin + shift, 1e-9 * (1.0 + std::abs(a.margin))) << what << " candidate " << k;
+          if (b.reason == ViolationReason::kLearnedConstraint || b.reason == ViolationReason::kNone) {
+            EXPECT_EQ(b.is_valid, b.margin >= 0.0) << what << " candidate " << k;
+          }
+        }
+      }
     }
     EXPECT_GT(total, 0);
     // The drivable area of one scene, through the service and in process.

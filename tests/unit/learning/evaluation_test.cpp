@@ -48,6 +48,18 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
     EXPECT_EQ(all->summary.n, 40) << name;
     EXPECT_EQ(valid->summary.n, 40 - report->start_off_road - report->start_collision) << name;
   }
+  // The paper's planner beside each learned one (relaxed_fallback in the model's planner
+  // config): the same solutions and failures where the strict check allowed a candidate, so
+  // at least as many no-solutions, and the relaxed check turns some of them into plans.
+  for (const char* name : {"learned", "learned_dense"}) {
+    const auto* relaxed = learning::FindMethod(report->methods, name);
+    const auto* strict = learning::FindMethod(report->methods, std::string(name) + "_strict");
+    ASSERT_NE(strict, nullptr) << name;
+    EXPECT_EQ(strict->summary.n, 40) << name;
+    EXPECT_GE(strict->summary.num_no_solution, relaxed->summary.num_no_solution) << name;
+    EXPECT_LE(strict->summary.num_collisions, relaxed->summary.num_collisions) << name;
+    EXPECT_LE(strict->summary.num_off_road, relaxed->summary.num_off_road) << name;
+  }
   const auto* human = learning::FindMethod(report->methods, "human");
   EXPECT_DOUBLE_EQ(human->summary.ade_m, 0.0);
   EXPECT_EQ(human->summary.num_no_solution, 0);
@@ -98,7 +110,7 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
     const std::size_t second_comma = line.find(',', line.find(',') + 1);
     vehicles.insert(line.substr(0, second_comma));
   }
-  EXPECT_EQ(rows, 40 * 6);
+  EXPECT_EQ(rows, 40 * 8);  // six methods and the two learned ones' strict rows
   std::remove(options.details_csv_path.c_str());
   // Every row counts the distinct vehicles of its demonstrations and brackets its rates with
   // the bootstrap interval over them.
@@ -334,6 +346,7 @@ TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
   int previous_no_solution = -1;
   for (std::size_t k = 0; k < thresholds.size(); ++k) {
     (*model)->metadata.free_logit_threshold = thresholds[k];
+    (*model)->metadata.fallback_free_logit_threshold = thresholds[k];  // no relaxation
     auto at = model::MakeLearnedOracle(*model, "learned", grid);
     ASSERT_TRUE(at.ok());
     MetricsAccumulator acc;
@@ -379,6 +392,99 @@ TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
       EXPECT_LE(rest(*pick), rest(r)) << r.threshold;
     }
   }
+}
+
+// The fallback sweep must give, at every fallback threshold, exactly what the planner with
+// relaxed_fallback gets from a model with that strict and fallback threshold.
+TEST(ThresholdSweepTest, EachFallbackThresholdMatchesPlanningWithTheRelaxedCheck) {
+  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
+  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_27.csv");
+  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+  DemonstrationConfig dc;
+  dc.frame_stride = 20;
+  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
+  ASSERT_GE(demos.size(), 10u);
+  std::vector<learning::SweepInstance> instances;
+  for (std::size_t i = 0; i < demos.size() && i < 16; ++i) instances.push_back({&demos[i].scene, &rec->road});
+  const grid::GridConfig grid;
+  auto model = model::LoadModelDirectory(dir, model::ExpectedInputsFor(grid));
+  ASSERT_TRUE(model.ok()) << model.status().ToString();
+  PlannerConfig pc;
+  ASSERT_TRUE(pc.relaxed_fallback);
+  auto planner = FrenetPlanner::Create(pc);
+  ASSERT_TRUE(planner.ok());
+  const double strict = 3.0;  // strict enough that some demonstrations need the relaxed check
+  const std::vector<double> fallbacks = {-4.0, -1.0, 1.0, strict};
+  auto oracle = model::MakeLearnedOracle(*model, "learned", grid);
+  ASSERT_TRUE(oracle.ok());
+  auto rates = learning::SweepFallbackThreshold(*planner, **oracle, (*model)->metadata.free_logit_threshold,
+                                                instances, strict, fallbacks, MetricsConfig{});
+  ASSERT_TRUE(rates.ok()) << rates.status().ToString();
+  ASSERT_EQ(rates->size(), fallbacks.size());
+  int relaxed_plans = 0;
+  int previous_no_solution = 0;
+  for (std::size_t k = 0; k < fallbacks.size(); ++k) {
+    (*model)->metadata.free_logit_threshold = strict;
+    (*model)->metadata.fallback_free_logit_threshold = fallbacks[k];
+    auto at = model::MakeLearnedOracle(*model, "learned", grid);
+    ASSERT_TRUE(at.ok());
+    MetricsAccumulator acc;
+    for (const auto& in : instances) {
+      auto plan = planner->Plan(*in.scene, *in.road, **at);
+      ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+      relaxed_plans += plan->relaxed_check && plan->has_solution;
+      if (!plan->has_solution) {
+        acc.AddNoSolution();
+        continue;
+      }
+      auto o = EvaluateOutcome(plan->chosen().trajectory, *in.scene, *in.road, MetricsConfig{});
+      ASSERT_TRUE(o.ok());
+      acc.AddSolved(*o, std::nullopt);
+    }
+    const EvalSummary want = acc.Summary();
+    const EvalSummary& got = (*rates)[k].summary;
+    EXPECT_EQ(got.n, want.n) << fallbacks[k];
+    EXPECT_EQ(got.num_no_solution, want.num_no_solution) << fallbacks[k];
+    EXPECT_EQ(got.num_collisions, want.num_collisions) << fallbacks[k];
+    EXPECT_EQ(got.num_off_road, want.num_off_road) << fallbacks[k];
+    if (k > 0) EXPECT_GE(got.num_no_solution, previous_no_solution) << "a higher fallback never adds solutions";
+    previous_no_solution = got.num_no_solution;
+  }
+  EXPECT_GT(relaxed_plans, 0) << "no demonstration needed the relaxed check: the test proves nothing";
+  // At the strict threshold itself the fallback sweep is the strict sweep.
+  const std::vector<double> one = {strict};
+  auto strict_rates = learning::SweepFreeLogitThreshold(*planner, **oracle, (*model)->metadata.free_logit_threshold,
+                                                        instances, one, MetricsConfig{});
+  ASSERT_TRUE(strict_rates.ok());
+  EXPECT_EQ((*strict_rates)[0].summary.num_no_solution, rates->back().summary.num_no_solution);
+  EXPECT_EQ((*strict_rates)[0].summary.num_collisions, rates->back().summary.num_collisions);
+  // A fallback above the strict threshold is refused.
+  const std::vector<double> above = {strict + 1.0};
+  EXPECT_EQ(learning::SweepFallbackThreshold(*planner, **oracle, 0.0, instances, strict, above, MetricsConfig{})
+                .status()
+                .code(),
+            StatusCode::kInvalidArgument);
+}
+
+// BestFallbackThreshold: the fewest off-road + no-solution within the collision allowance over
+// the strict threshold's own rate; ties go to the higher threshold; nothing better: the strict one.
+TEST(ThresholdSweepTest, BestFallbackThresholdKeepsTheCollisionAllowance) {
+  const auto rates_at = [](double t, double c, double o, double ns) {
+    learning::ThresholdRates r;
+    r.threshold = t;
+    r.summary.collision_pct = c;
+    r.summary.offroad_pct = o;
+    r.summary.no_solution_pct = ns;
+    return r;
+  };
+  const std::vector<learning::ThresholdRates> rates = {
+      rates_at(-3.0, 1.00, 0.0, 0.5), rates_at(-2.0, 0.40, 0.1, 1.0), rates_at(-1.0, 0.40, 0.0, 1.1),
+      rates_at(0.0, 0.30, 0.0, 2.0), rates_at(1.0, 0.20, 0.0, 4.0)};
+  EXPECT_DOUBLE_EQ(learning::BestFallbackThreshold(rates, 1.0, 0.25), -1.0);  // -2 and -1 tie at 1.1
+  EXPECT_DOUBLE_EQ(learning::BestFallbackThreshold(rates, 1.0, 1.0), -3.0);
+  EXPECT_DOUBLE_EQ(learning::BestFallbackThreshold(rates, 1.0, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(learning::BestFallbackThreshold(rates, 0.0, 0.15), -1.0);  // 1.0 is above the strict one
+  EXPECT_DOUBLE_EQ(learning::BestFallbackThreshold(rates, 0.5, 10.0), 0.5);  // no entry for the strict one
 }
 
 // Which logged data the metrics can judge: a start over the edge or in a collision is not a
@@ -462,6 +568,35 @@ TEST(CalibrationTest, SweepsTheConsistentDemonstrationsAndRepeatsWithTheSeed) {
     EXPECT_EQ(a->rates[k].summary.num_off_road, b->rates[k].summary.num_off_road);
   }
   EXPECT_EQ(a->threshold, b->threshold);
+  // The fallback calibration sweeps the consistent demonstrations whatever consistent_only
+  // says, from min_logit up to the strict threshold, and keeps BestFallbackThreshold.
+  learning::CalibrationConfig fc = cc;
+  fc.max_demos = 100000;
+  fc.consistent_only = false;
+  fc.min_logit = -4.0;
+  auto fb = learning::CalibrateFallbackThreshold(*planner, **oracle, own, offered, all->threshold, fc, 11,
+                                                 MetricsConfig{});
+  ASSERT_TRUE(fb.ok()) << fb.status().ToString();
+  EXPECT_EQ(fb->used, consistent);
+  ASSERT_FALSE(fb->rates.empty());
+  EXPECT_DOUBLE_EQ(fb->rates.front().threshold, -4.0);
+  EXPECT_DOUBLE_EQ(fb->rates.back().threshold, all->threshold);
+  for (const auto& r : fb->rates) EXPECT_EQ(r.summary.n, consistent) << r.threshold;
+  EXPECT_LE(fb->threshold, all->threshold);
+  EXPECT_EQ(fb->threshold,
+            learning::BestFallbackThreshold(fb->rates, all->threshold, fc.fallback_max_added_collision_pct));
+  // At the strict threshold the fallback sweep is the strict sweep on the same demonstrations.
+  const auto strict_entry = std::find_if(all->rates.begin(), all->rates.end(),
+                                         [&](const auto& r) { return r.threshold == all->threshold; });
+  ASSERT_NE(strict_entry, all->rates.end());
+  EXPECT_EQ(fb->rates.back().summary.num_no_solution, strict_entry->summary.num_no_solution);
+  EXPECT_EQ(fb->rates.back().summary.num_collisions, strict_entry->summary.num_collisions);
+  fc.fallback_max_added_collision_pct = -1.0;
+  EXPECT_EQ(learning::CalibrateFallbackThreshold(*planner, **oracle, own, offered, all->threshold, fc, 11,
+                                                 MetricsConfig{})
+                .status()
+                .code(),
+            StatusCode::kInvalidArgument);
   // Without the filter every demonstration is a candidate for the subset.
   cc.consistent_only = false;
   cc.max_demos = 100000;
@@ -543,6 +678,18 @@ TEST(CalibrationTest, RecalibrateModelRewritesTheThresholdsOnly) {
                                                      train->planner.metrics);
   ASSERT_TRUE(direct.ok()) << direct.status().ToString();
   EXPECT_DOUBLE_EQ(direct->threshold, after->free_logit_threshold);
+  // The shipped training config calibrates the fallback thresholds as well, after the strict ones.
+  ASSERT_TRUE(cc.fallback);
+  ASSERT_TRUE((*result)[0].fallback.has_value());
+  EXPECT_DOUBLE_EQ(after->fallback_free_logit_threshold, (*result)[0].fallback->threshold);
+  EXPECT_DOUBLE_EQ(after->dense_fallback_free_logit_threshold, (*result)[1].fallback->threshold);
+  EXPECT_LE(after->fallback_free_logit_threshold, after->free_logit_threshold);
+  EXPECT_DOUBLE_EQ(after->reports.at("g_fallback_free_logit_threshold"), after->fallback_free_logit_threshold);
+  auto direct_fallback = learning::CalibrateFallbackThreshold(
+      *planner, **oracle, before->free_logit_threshold, offered, direct->threshold, cc,
+      learning::PlannerCalibrationSeed(train->seed, false), train->planner.metrics);
+  ASSERT_TRUE(direct_fallback.ok()) << direct_fallback.status().ToString();
+  EXPECT_DOUBLE_EQ(direct_fallback->threshold, after->fallback_free_logit_threshold);
   // No data, or a missing model, are errors naming what is wrong; model.yaml stays as written.
   options.data_paths.clear();
   EXPECT_EQ(learning::RecalibrateModel(options).status().code(), StatusCode::kInvalidArgument);

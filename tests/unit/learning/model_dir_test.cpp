@@ -61,11 +61,49 @@ TEST_F(ModelDirTest, RoundTripGivesIdenticalOutputs) {
 }
 
 TEST_F(ModelDirTest, RefusesAnotherFormatVersion) {
-  RewriteYaml("format_version: 2", "format_version: 99");
+  RewriteYaml("format_version: 3", "format_version: 99");
   auto r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
   EXPECT_NE(r.status().message().find("format_version 99"), std::string::npos) << r.status().message();
+  // Version 2 (before the fallback thresholds) needs retraining.
+  RewriteYaml("format_version: 99", "format_version: 2");
+  r = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("retrain"), std::string::npos) << r.status().message();
+}
+
+// The fallback thresholds of the relaxed check round-trip; a missing one, or one above its
+// strict threshold, is refused naming the key.
+TEST_F(ModelDirTest, FallbackThresholdsRoundTripAndMustNotExceedTheStrictOnes) {
+  auto plain = ReadModelMetadata(dir_);
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  ModelMetadata md = *plain;
+  md.free_logit_threshold = 1.5;
+  md.fallback_free_logit_threshold = -1.25;
+  md.dense_free_logit_threshold = 0.5;
+  md.dense_fallback_free_logit_threshold = 0.5;
+  ASSERT_TRUE(WriteModelMetadata(dir_, md).ok());
+  auto back = ReadModelMetadata(dir_);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_DOUBLE_EQ(back->fallback_free_logit_threshold, -1.25);
+  EXPECT_DOUBLE_EQ(back->dense_fallback_free_logit_threshold, 0.5);
+  md.fallback_free_logit_threshold = 2.0;
+  ASSERT_TRUE(WriteModelMetadata(dir_, md).ok());
+  auto above = ReadModelMetadata(dir_);
+  ASSERT_FALSE(above.ok());
+  EXPECT_EQ(above.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(above.status().message().find("thresholds.fallback_free_logit"), std::string::npos)
+      << above.status().message();
+  md.fallback_free_logit_threshold = -1.25;
+  ASSERT_TRUE(WriteModelMetadata(dir_, md).ok());
+  RewriteYaml("dense_fallback_free_logit: 0.5", "");
+  auto missing = ReadModelMetadata(dir_);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(missing.status().message().find("dense_fallback_free_logit"), std::string::npos)
+      << missing.status().message();
 }
 
 TEST_F(ModelDirTest, RefusesAnotherGridSpec) {
@@ -150,6 +188,7 @@ TEST_F(ModelDirTest, RecalibrationRecordRoundTripsAndAMalformedOneIsNamed) {
   rec.created_utc = "2026-12-12T23:50:00Z";
   md.recalibration = rec;
   md.free_logit_threshold = -0.75;
+  md.fallback_free_logit_threshold = -0.75;
   ASSERT_TRUE(WriteModelMetadata(dir_, md).ok());
   auto back = ReadModelMetadata(dir_);
   ASSERT_TRUE(back.ok()) << back.status().ToString();

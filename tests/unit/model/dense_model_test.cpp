@@ -221,7 +221,7 @@ class DenseModelDirTest : public ::testing::Test {
 
 TEST_F(DenseModelDirTest, MetadataRecordsTheBinsAndRoundTrips) {
   const std::string text = ReadYaml();
-  EXPECT_NE(text.find("format_version: 2"), std::string::npos);
+  EXPECT_NE(text.find("format_version: 3"), std::string::npos);
   EXPECT_NE(text.find("vs_bins_mps: [0, 5, 10, 20]"), std::string::npos) << text;
   EXPECT_NE(text.find("vd_bins_mps: [-1, 0, 1]"), std::string::npos) << text;
   EXPECT_NE(text.find("full_channels: 6"), std::string::npos) << text;
@@ -239,7 +239,7 @@ TEST_F(DenseModelDirTest, MetadataRecordsTheBinsAndRoundTrips) {
 
 TEST_F(DenseModelDirTest, RefusesFormatOneWithAClearMessage) {
   std::string text = ReadYaml();
-  const auto pos = text.find("format_version: 2");
+  const auto pos = text.find("format_version: 3");
   ASSERT_NE(pos, std::string::npos);
   text.replace(pos, 17, "format_version: 1");
   WriteYaml(text);

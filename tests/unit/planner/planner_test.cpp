@@ -379,6 +379,82 @@ TEST(PlannerCostTest, DisallowedCandidatesAreDroppedAndNoSolutionIsAResult) {
   EXPECT_EQ(empty->candidates.size(), 91u);
 }
 
+// An oracle with a strict and a relaxed constraint: strictly it forbids `strict_forbidden`,
+// relaxed only `relaxed_forbidden`; it records the relaxed flag of every call.
+class TwoLevelOracle final : public ConstraintOracle {
+ public:
+  TwoLevelOracle(std::vector<int> strict_forbidden, std::vector<int> relaxed_forbidden)
+      : strict_(std::move(strict_forbidden)), relaxed_(std::move(relaxed_forbidden)) {}
+  std::string name() const override { return "two_level"; }
+  Result<std::vector<TrajectoryVerdict>> Check(const Scene&, const RoadModel&, const std::vector<Trajectory>& t,
+                                              const CheckOptions& options) override {
+    relaxed_calls.push_back(options.relaxed);
+    std::vector<TrajectoryVerdict> v(t.size());
+    for (int i : options.relaxed ? relaxed_ : strict_) {
+      if (i < static_cast<int>(v.size())) {
+        v[i].is_valid = false;
+        v[i].reason = ViolationReason::kLearnedConstraint;
+      }
+    }
+    return v;
+  }
+  Result<DrivableMask> DrivableArea(const Scene&, const RoadModel&) override { return DrivableMask{}; }
+  std::vector<bool> relaxed_calls;
+
+ private:
+  std::vector<int> strict_, relaxed_;
+};
+
+TEST(RelaxedFallbackTest, AsksRelaxedOnlyWhenTheStrictCheckAllowsNoCandidate) {
+  const RoadModel road = StraightRoad(20.0);
+  const Scene scene = EgoScene(30.0, testing::kLane2, 20.0);
+  std::vector<int> all(91), all_but_two;
+  for (int i = 0; i < 91; ++i) {
+    all[i] = i;
+    if (i != 5 && i != 40) all_but_two.push_back(i);
+  }
+  const FrenetPlanner planner = MakePlanner(ShippedConfig());
+  ASSERT_TRUE(ShippedConfig().relaxed_fallback);
+
+  // Strictly nothing is allowed; relaxed 5 and 40: the cheaper of the two, from the relaxed check.
+  TwoLevelOracle fallback(all, all_but_two);
+  Result<PlanResult> plan = planner.Plan(scene, road, fallback);
+  ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+  EXPECT_EQ(fallback.relaxed_calls, (std::vector<bool>{false, true}));
+  ASSERT_TRUE(plan->has_solution);
+  EXPECT_TRUE(plan->relaxed_check);
+  const int cheaper = plan->candidates[5].cost <= plan->candidates[40].cost ? 5 : 40;
+  EXPECT_EQ(plan->chosen_index, cheaper);
+  EXPECT_TRUE(plan->verdicts[5].is_valid);  // the relaxed check's verdicts
+  EXPECT_FALSE(plan->verdicts[0].is_valid);
+
+  // A strict solution: one check, the strict choice, even where relaxed would allow more.
+  TwoLevelOracle strict_ok(all_but_two, {});
+  Result<PlanResult> direct = planner.Plan(scene, road, strict_ok);
+  ASSERT_TRUE(direct.ok());
+  EXPECT_EQ(strict_ok.relaxed_calls, (std::vector<bool>{false}));
+  EXPECT_FALSE(direct->relaxed_check);
+  EXPECT_EQ(direct->chosen_index, cheaper);
+
+  // Nothing allowed either way: no solution after both checks.
+  TwoLevelOracle never(all, all);
+  Result<PlanResult> none = planner.Plan(scene, road, never);
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->has_solution);
+  EXPECT_TRUE(none->relaxed_check);
+  EXPECT_EQ(never.relaxed_calls.size(), 2u);
+
+  // relaxed_fallback off: the paper's planner, one strict check and no solution.
+  PlannerConfig paper = ShippedConfig();
+  paper.relaxed_fallback = false;
+  TwoLevelOracle off(all, all_but_two);
+  Result<PlanResult> strict_only = MakePlanner(paper).Plan(scene, road, off);
+  ASSERT_TRUE(strict_only.ok());
+  EXPECT_EQ(off.relaxed_calls, (std::vector<bool>{false}));
+  EXPECT_FALSE(strict_only->has_solution);
+  EXPECT_FALSE(strict_only->relaxed_check);
+}
+
 // An oracle that forbids every trajectory holding a point at t <= 0 and flags the point at
 // t = 1 s of the others: the planner must ask about the planned future only and report the
 // violation index in the full candidate's points.
@@ -591,6 +667,8 @@ TEST(PlannerConfigTest, StrictKeysAndRanges) {
   expect_error(Replace(text, "low_speed_min_path_m: 10.0\n", ""), "low_speed_min_path_m");
   expect_error(Replace(text, "low_speed_threshold_mps: 5.0", "low_speed_threshold_mps: -1.0"),
                "low_speed_threshold_mps");
+  expect_error(Replace(text, "relaxed_fallback: true\n", ""), "relaxed_fallback");
+  expect_error(Replace(text, "relaxed_fallback: true", "relaxed_fallback: sometimes"), "relaxed_fallback");
   // FrenetPlanner::Create applies the same rules to a config built in code.
   PlannerConfig bad;
   bad.trajectory_dt_s = 0.3;
