@@ -13,11 +13,12 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: curb check --data FILE --vehicle ID --frame N [--planner-config FILE] [--deadline-ms MS]\n"
-    "                  [DDS flags]\n"
+    "                  [--relaxed] [DDS flags]\n"
     "  --data     NGSIM trajectory file or CommonRoad 2020a XML scenario\n"
     "  --vehicle  vehicle id used as the ego; --frame its frame (0-based)\n"
     "  --planner-config  reference planner config (default config/planner.yaml: 91 candidates)\n"
-    "  --deadline-ms     deadline of the request (default 2000)\n";
+    "  --deadline-ms     deadline of the request (default 2000)\n"
+    "  --relaxed  check against the backend's relaxed constraint (a learned model's fallback threshold)\n";
 
 constexpr CommandErrors kErrors{"curb check", kUsage};
 
@@ -25,7 +26,7 @@ constexpr CommandErrors kErrors{"curb check", kUsage};
 
 int RunCheck(const std::vector<std::string>& argv) {
   const std::vector<std::string> flags = WithDdsFlags({"data", "vehicle", "frame", "planner-config", "deadline-ms"});
-  const auto args = Args::Parse(argv, flags);
+  const auto args = Args::Parse(argv, flags, {"relaxed"});
   if (!args.ok()) return kErrors.Usage(args.status());
   const auto data = args->Required("data");
   if (!data.ok()) return kErrors.Usage(data.status());
@@ -56,7 +57,9 @@ int RunCheck(const std::vector<std::string>& argv) {
 
   auto client = ConnectFromArgs(*args, "curb_check");
   if (!client.ok()) return kErrors.Fail(client.status());
-  auto reply = (*client)->Check(*scene, trajectories, std::chrono::milliseconds(*deadline_ms));
+  CheckOptions options;
+  options.relaxed = args->Has("relaxed");
+  auto reply = (*client)->Check(*scene, trajectories, std::chrono::milliseconds(*deadline_ms), options);
   if (!reply.ok()) return kErrors.Fail(reply.status());
 
   // lateral: d(t) ("time") or, in the planner's low-speed mode, d of the arc length ("arc").

@@ -31,7 +31,7 @@ const std::vector<Command>& Commands() {
        "curb query --data FILE --vehicle ID --frame N --out MASK.png [--slice K] [--domain N] [--profile FILE]",
        RunQuery},
       {"check", "check the 91 planner candidates of a scene against the running curbd; print the verdicts",
-       "curb check --data FILE --vehicle ID --frame N [--domain N] [--profile FILE]", RunCheck},
+       "curb check --data FILE --vehicle ID --frame N [--relaxed] [--domain N] [--profile FILE]", RunCheck},
   };
   return commands;
 }

@@ -115,6 +115,11 @@ TEST_F(Cli, CheckPrintsOneVerdictPerCandidateAsTheLocalOracle) {
   int local_allowed = 0;
   for (const auto& v : *verdicts) local_allowed += v.is_valid;
   EXPECT_EQ(remote_allowed, local_allowed);
+  // The rule-based backend has no relaxed constraint: --relaxed gets the same verdicts.
+  const Output relaxed = RunCurb("check " + SceneFlags() + " --frame " + std::to_string(frame_) + " --relaxed");
+  ASSERT_EQ(relaxed.exit_code, 0) << relaxed.out << server_->Log();
+  ASSERT_TRUE(std::regex_search(relaxed.out, m, std::regex(R"((\d+) of 91 candidates allowed)"))) << relaxed.out;
+  EXPECT_EQ(std::stoi(m[1].str()), local_allowed);
 }
 
 TEST_F(Cli, QueryWritesTheMaskAsAPicture) {
