@@ -28,6 +28,12 @@ double Quantile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - frac) + v[i + 1] * frac : v[i];
 }
 
+double Mean(const std::vector<double>& v) {
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
+}
+
 // Appends the wall time of `reps` calls of f (after one warm-up call), seconds.
 template <typename F>
 void Times(int reps, std::vector<double>& out, F&& f) {
@@ -152,6 +158,31 @@ int main(int argc, char** argv) {
               ms(check_d, 0.5), ms(check_d, 0.99), ms(check_d_stop, 0.5), ms(check_d_stop, 0.99));
   std::printf("DrivableArea (dense, 11 slices incl. encoding and OOD score): p50 %.2f ms  p99 %.2f ms\n",
               ms(area, 0.5), ms(area, 0.99));
+
+  // FrenetPlanner::Plan with g: the relaxed fallback (a second, relaxed check when the strict
+  // one allows no candidate) against the paper's planner (one strict check), same scenes.
+  PlannerConfig paper_config = cfg->planner;
+  paper_config.relaxed_fallback = false;
+  auto paper = FrenetPlanner::Create(paper_config);
+  if (!paper.ok()) return 1;
+  std::vector<double> plan_relaxed, plan_paper;
+  int relaxed_checks = 0, planned = 0;
+  for (std::size_t i = 0; i < store->demos.size() && planned < 60; ++i) {
+    const Scene& scene = store->demos[i].scene;
+    const RoadModel& road = store->road(i);
+    auto first = planner->Plan(scene, road, **learned);
+    if (!first.ok()) continue;
+    ++planned;
+    relaxed_checks += first->relaxed_check;
+    Times(1, plan_relaxed, [&] { (void)planner->Plan(scene, road, **learned); });
+    Times(1, plan_paper, [&] { (void)paper->Plan(scene, road, **learned); });
+  }
+  std::printf("Plan with g over %d scenes of window 02 (%d needed the relaxed check): relaxed fallback p50 %.1f ms "
+              "p99 %.1f ms mean %.1f ms; the paper's planner (one strict check) p50 %.1f ms p99 %.1f ms mean %.1f ms; "
+              "mean ratio %.2fx\n",
+              planned, relaxed_checks, ms(plan_relaxed, 0.5), ms(plan_relaxed, 0.99), 1e3 * Mean(plan_relaxed),
+              ms(plan_paper, 0.5), ms(plan_paper, 0.99), 1e3 * Mean(plan_paper),
+              Mean(plan_paper) > 0 ? Mean(plan_relaxed) / Mean(plan_paper) : 0.0);
 
   std::vector<int> demos;
   for (int i = 0; i < scenes; ++i) demos.push_back(i);

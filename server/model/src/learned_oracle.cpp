@@ -95,6 +95,7 @@ class LearnedOracle final : public ConstraintOracle {
  private:
   const grid::GridConfig& cfg() const { return encoder_.config(); }
   int rows() const { return cfg().spec.rows; }
+  int cols() const { return cfg().spec.cols; }
   // The free-logit threshold a check compares against: the strict one, or the model's
   // fallback threshold when the check is relaxed.
   double Threshold(const CheckOptions& options) const {
@@ -102,7 +103,6 @@ class LearnedOracle final : public ConstraintOracle {
     if (variant_ == "learned") return options.relaxed ? md.fallback_free_logit_threshold : md.free_logit_threshold;
     return options.relaxed ? md.dense_fallback_free_logit_threshold : md.dense_free_logit_threshold;
   }
-  int cols() const { return cfg().spec.cols; }
 
   Result<std::vector<TrajectoryVerdict>> CheckLocked(const Scene& scene, const RoadModel& road,
                                                     const std::vector<Trajectory>& trajectories,
