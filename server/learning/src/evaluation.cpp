@@ -440,7 +440,10 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
         auto errors = ComputeDisplacementErrors(tr, demo.expert);
         const auto shown = errors.ok() ? std::optional(*errors) : std::nullopt;
         add_row(name, &outcome, &plan, shown);
-        if (strict_row) add_row(name + "_strict", plan.relaxed_check ? nullptr : &outcome, &plan, plan.relaxed_check ? std::nullopt : shown);
+        if (strict_row) {
+          add_row(name + "_strict", plan.relaxed_check ? nullptr : &outcome, &plan,
+                  plan.relaxed_check ? std::nullopt : shown);
+        }
       }
       auto errors = ComputeDisplacementErrors(demo.expert, demo.expert);
       add_row("human", &human, nullptr, errors.ok() ? std::optional(*errors) : std::nullopt);

@@ -871,7 +871,8 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
                                                    PlannerCalibrationSeed(cfg_.seed, dense), cfg_.planner.metrics));
   fallback = fb.threshold;
   AddFallbackCalibrationReports(name, fb, ck_.reports);
-  std::istringstream fb_table(ThresholdSweepMarkdown(name + " fallback (strict " + Fmt("%.2f", threshold) + ")", fb.rates));
+  std::istringstream fb_table(
+      ThresholdSweepMarkdown(name + " fallback (strict " + Fmt("%.2f", threshold) + ")", fb.rates));
   for (std::string line; std::getline(fb_table, line);) Log("[calibration] " + line);
   const ThresholdRates* fb_chosen = fb.chosen();
   Log(Fmt("[calibration] %s: fallback free-logit threshold %.3f (smallest off-road + no-solution %% of the planner "

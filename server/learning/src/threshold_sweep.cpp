@@ -281,17 +281,6 @@ Result<CalibrationResult> CalibrateFallbackThreshold(const FrenetPlanner& planne
   return result;
 }
 
-void AddFallbackCalibrationReports(const std::string& name, const CalibrationResult& calibration,
-                                   std::map<std::string, double>& reports) {
-  reports[name + "_fallback_free_logit_threshold"] = calibration.threshold;
-  reports[name + "_fallback_calibration_demos"] = calibration.used;
-  if (const ThresholdRates* chosen = calibration.chosen()) {
-    reports[name + "_fallback_calibration_collision_pct"] = chosen->summary.collision_pct;
-    reports[name + "_fallback_calibration_offroad_pct"] = chosen->summary.offroad_pct;
-    reports[name + "_fallback_calibration_no_solution_pct"] = chosen->summary.no_solution_pct;
-  }
-}
-
 void AddCalibrationReports(const std::string& name, const CalibrationResult& calibration,
                            std::map<std::string, double>& reports) {
   reports[name + "_free_logit_threshold"] = calibration.threshold;
@@ -301,6 +290,11 @@ void AddCalibrationReports(const std::string& name, const CalibrationResult& cal
     reports[name + "_calibration_offroad_pct"] = chosen->summary.offroad_pct;
     reports[name + "_calibration_no_solution_pct"] = chosen->summary.no_solution_pct;
   }
+}
+
+void AddFallbackCalibrationReports(const std::string& name, const CalibrationResult& calibration,
+                                   std::map<std::string, double>& reports) {
+  AddCalibrationReports(name + "_fallback", calibration, reports);
 }
 
 std::string ThresholdSweepMarkdown(const std::string& name, std::span<const ThresholdRates> rates) {

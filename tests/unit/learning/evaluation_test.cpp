@@ -319,6 +319,27 @@ TEST(EvaluationTest, VehicleBootstrapIntervals) {
   EXPECT_EQ(empty.collision.hi_pct, 0.0);
 }
 
+// The planner's rates over `instances` with `oracle`, planned one by one; adds to
+// `relaxed_solutions` (when given) the plans the relaxed check solved.
+EvalSummary Replanned(const FrenetPlanner& planner, ConstraintOracle& oracle,
+                      const std::vector<learning::SweepInstance>& instances, int* relaxed_solutions = nullptr) {
+  MetricsAccumulator acc;
+  for (const auto& in : instances) {
+    auto plan = planner.Plan(*in.scene, *in.road, oracle);
+    EXPECT_TRUE(plan.ok()) << plan.status().ToString();
+    if (!plan.ok()) continue;
+    if (relaxed_solutions) *relaxed_solutions += plan->relaxed_check && plan->has_solution;
+    if (!plan->has_solution) {
+      acc.AddNoSolution();
+      continue;
+    }
+    auto o = EvaluateOutcome(plan->chosen().trajectory, *in.scene, *in.road, MetricsConfig{});
+    EXPECT_TRUE(o.ok());
+    if (o.ok()) acc.AddSolved(*o, std::nullopt);
+  }
+  return acc.Summary();
+}
+
 // The sweep must give, at every threshold, exactly what the planner gets from a model whose
 // threshold is that value.
 TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
@@ -349,19 +370,7 @@ TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
     (*model)->metadata.fallback_free_logit_threshold = thresholds[k];  // no relaxation
     auto at = model::MakeLearnedOracle(*model, "learned", grid);
     ASSERT_TRUE(at.ok());
-    MetricsAccumulator acc;
-    for (const auto& in : instances) {
-      auto plan = planner->Plan(*in.scene, *in.road, **at);
-      ASSERT_TRUE(plan.ok()) << plan.status().ToString();
-      if (!plan->has_solution) {
-        acc.AddNoSolution();
-        continue;
-      }
-      auto o = EvaluateOutcome(plan->chosen().trajectory, *in.scene, *in.road, MetricsConfig{});
-      ASSERT_TRUE(o.ok());
-      acc.AddSolved(*o, std::nullopt);
-    }
-    const EvalSummary want = acc.Summary();
+    const EvalSummary want = Replanned(*planner, **at, instances);
     const EvalSummary& got = (*rates)[k].summary;
     EXPECT_EQ(got.n, want.n) << thresholds[k];
     EXPECT_EQ(got.num_no_solution, want.num_no_solution) << thresholds[k];
@@ -428,20 +437,7 @@ TEST(ThresholdSweepTest, EachFallbackThresholdMatchesPlanningWithTheRelaxedCheck
     (*model)->metadata.fallback_free_logit_threshold = fallbacks[k];
     auto at = model::MakeLearnedOracle(*model, "learned", grid);
     ASSERT_TRUE(at.ok());
-    MetricsAccumulator acc;
-    for (const auto& in : instances) {
-      auto plan = planner->Plan(*in.scene, *in.road, **at);
-      ASSERT_TRUE(plan.ok()) << plan.status().ToString();
-      relaxed_plans += plan->relaxed_check && plan->has_solution;
-      if (!plan->has_solution) {
-        acc.AddNoSolution();
-        continue;
-      }
-      auto o = EvaluateOutcome(plan->chosen().trajectory, *in.scene, *in.road, MetricsConfig{});
-      ASSERT_TRUE(o.ok());
-      acc.AddSolved(*o, std::nullopt);
-    }
-    const EvalSummary want = acc.Summary();
+    const EvalSummary want = Replanned(*planner, **at, instances, &relaxed_plans);
     const EvalSummary& got = (*rates)[k].summary;
     EXPECT_EQ(got.n, want.n) << fallbacks[k];
     EXPECT_EQ(got.num_no_solution, want.num_no_solution) << fallbacks[k];

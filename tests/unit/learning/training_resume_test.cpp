@@ -156,6 +156,8 @@ void ExpectSameModel(const std::string& a_dir, const std::string& b_dir, const T
   EXPECT_EQ(ma.ood_threshold, mb.ood_threshold);
   EXPECT_EQ(ma.free_logit_threshold, mb.free_logit_threshold);
   EXPECT_EQ(ma.dense_free_logit_threshold, mb.dense_free_logit_threshold);
+  EXPECT_EQ(ma.fallback_free_logit_threshold, mb.fallback_free_logit_threshold);
+  EXPECT_EQ(ma.dense_fallback_free_logit_threshold, mb.dense_fallback_free_logit_threshold);
   EXPECT_EQ(ma.weight_checksums, mb.weight_checksums);
   EXPECT_EQ(ma.data_fingerprint, mb.data_fingerprint);
   const std::set<std::string> wall_clock = {"train_wall_s_this_run",         "g_pairs_per_s",

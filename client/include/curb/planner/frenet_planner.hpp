@@ -165,10 +165,11 @@ class FrenetPlanner {
   /// Generates the candidates, asks `oracle` once (all candidates in one Check call, stop at
   /// the first violation), drops the disallowed ones and picks the cheapest (ties: lowest
   /// index). When none is allowed and relaxed_fallback is set, asks a second time with
-  /// CheckOptions::relaxed and picks the same way among the candidates allowed then. The oracle is asked about each candidate's future only (its points with t > 0):
-  /// the start point is the ego's current state, shared by every candidate and not the
-  /// planner's choice. The verdicts' first_violation_index still index the full candidate
-  /// trajectory. Errors of the oracle are returned as they are.
+  /// CheckOptions::relaxed and picks the same way among the candidates allowed then. The
+  /// oracle is asked about each candidate's future only (its points with t > 0): the start
+  /// point is the ego's current state, shared by every candidate and not the planner's
+  /// choice. The verdicts' first_violation_index still index the full candidate trajectory.
+  /// Errors of the oracle are returned as they are.
   Result<PlanResult> Plan(const Scene& scene, const RoadModel& road, ConstraintOracle& oracle) const;
 
  private:
