@@ -10,8 +10,10 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include <unistd.h>
 
@@ -340,35 +342,48 @@ EvalSummary Replanned(const FrenetPlanner& planner, ConstraintOracle& oracle,
   return acc.Summary();
 }
 
+// 16 demonstrations of window 27 (every 20th frame) and the shipped model, loaded afresh
+// for each test (the tests change its thresholds).
+class ThresholdSweepTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto loaded = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_27.csv");
+    ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+    rec.emplace(std::move(loaded).value());
+    DemonstrationConfig dc;
+    dc.frame_stride = 20;
+    demos = BuildDemonstrations(*rec, dc);
+    ASSERT_GE(demos.size(), 10u);
+    for (std::size_t i = 0; i < demos.size() && i < 16; ++i) instances.push_back({&demos[i].scene, &rec->road});
+    auto m = model::LoadModelDirectory(std::string(CURB_SOURCE_DIR) + "/models/default",
+                                       model::ExpectedInputsFor(grid));
+    ASSERT_TRUE(m.ok()) << m.status().ToString();
+    loaded_model = *m;
+  }
+  std::optional<Recording> rec;
+  std::vector<Demonstration> demos;
+  std::vector<learning::SweepInstance> instances;
+  const grid::GridConfig grid;
+  std::optional<std::shared_ptr<model::LearnedModel>> loaded_model;
+};
+
 // The sweep must give, at every threshold, exactly what the planner gets from a model whose
 // threshold is that value.
-TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
-  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
-  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_27.csv");
-  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
-  DemonstrationConfig dc;
-  dc.frame_stride = 20;
-  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
-  ASSERT_GE(demos.size(), 10u);
-  std::vector<learning::SweepInstance> instances;
-  for (std::size_t i = 0; i < demos.size() && i < 16; ++i) instances.push_back({&demos[i].scene, &rec->road});
-  const grid::GridConfig grid;
-  auto model = model::LoadModelDirectory(dir, model::ExpectedInputsFor(grid));
-  ASSERT_TRUE(model.ok()) << model.status().ToString();
+TEST_F(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
   auto planner = FrenetPlanner::Create(PlannerConfig{});
   ASSERT_TRUE(planner.ok());
   const std::vector<double> thresholds = {-3.0, 0.0, 2.0};
-  auto oracle = model::MakeLearnedOracle(*model, "learned", grid);
+  auto oracle = model::MakeLearnedOracle(*loaded_model, "learned", grid);
   ASSERT_TRUE(oracle.ok());
-  auto rates = learning::SweepFreeLogitThreshold(*planner, **oracle, (*model)->metadata.free_logit_threshold,
+  auto rates = learning::SweepFreeLogitThreshold(*planner, **oracle, (*loaded_model)->metadata.free_logit_threshold,
                                                  instances, thresholds, MetricsConfig{});
   ASSERT_TRUE(rates.ok()) << rates.status().ToString();
   ASSERT_EQ(rates->size(), 3u);
   int previous_no_solution = -1;
   for (std::size_t k = 0; k < thresholds.size(); ++k) {
-    (*model)->metadata.free_logit_threshold = thresholds[k];
-    (*model)->metadata.fallback_free_logit_threshold = thresholds[k];  // no relaxation
-    auto at = model::MakeLearnedOracle(*model, "learned", grid);
+    (*loaded_model)->metadata.free_logit_threshold = thresholds[k];
+    (*loaded_model)->metadata.fallback_free_logit_threshold = thresholds[k];  // no relaxation
+    auto at = model::MakeLearnedOracle(*loaded_model, "learned", grid);
     ASSERT_TRUE(at.ok());
     const EvalSummary want = Replanned(*planner, **at, instances);
     const EvalSummary& got = (*rates)[k].summary;
@@ -405,37 +420,25 @@ TEST(ThresholdSweepTest, EachThresholdMatchesPlanningWithThatThreshold) {
 
 // The fallback sweep must give, at every fallback threshold, exactly what the planner with
 // relaxed_fallback gets from a model with that strict and fallback threshold.
-TEST(ThresholdSweepTest, EachFallbackThresholdMatchesPlanningWithTheRelaxedCheck) {
-  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
-  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_27.csv");
-  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
-  DemonstrationConfig dc;
-  dc.frame_stride = 20;
-  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
-  ASSERT_GE(demos.size(), 10u);
-  std::vector<learning::SweepInstance> instances;
-  for (std::size_t i = 0; i < demos.size() && i < 16; ++i) instances.push_back({&demos[i].scene, &rec->road});
-  const grid::GridConfig grid;
-  auto model = model::LoadModelDirectory(dir, model::ExpectedInputsFor(grid));
-  ASSERT_TRUE(model.ok()) << model.status().ToString();
+TEST_F(ThresholdSweepTest, EachFallbackThresholdMatchesPlanningWithTheRelaxedCheck) {
   PlannerConfig pc;
   ASSERT_TRUE(pc.relaxed_fallback);
   auto planner = FrenetPlanner::Create(pc);
   ASSERT_TRUE(planner.ok());
   const double strict = 3.0;  // strict enough that some demonstrations need the relaxed check
   const std::vector<double> fallbacks = {-4.0, -1.0, 1.0, strict};
-  auto oracle = model::MakeLearnedOracle(*model, "learned", grid);
+  auto oracle = model::MakeLearnedOracle(*loaded_model, "learned", grid);
   ASSERT_TRUE(oracle.ok());
-  auto rates = learning::SweepFallbackThreshold(*planner, **oracle, (*model)->metadata.free_logit_threshold,
+  auto rates = learning::SweepFallbackThreshold(*planner, **oracle, (*loaded_model)->metadata.free_logit_threshold,
                                                 instances, strict, fallbacks, MetricsConfig{});
   ASSERT_TRUE(rates.ok()) << rates.status().ToString();
   ASSERT_EQ(rates->size(), fallbacks.size());
   int relaxed_plans = 0;
   int previous_no_solution = 0;
   for (std::size_t k = 0; k < fallbacks.size(); ++k) {
-    (*model)->metadata.free_logit_threshold = strict;
-    (*model)->metadata.fallback_free_logit_threshold = fallbacks[k];
-    auto at = model::MakeLearnedOracle(*model, "learned", grid);
+    (*loaded_model)->metadata.free_logit_threshold = strict;
+    (*loaded_model)->metadata.fallback_free_logit_threshold = fallbacks[k];
+    auto at = model::MakeLearnedOracle(*loaded_model, "learned", grid);
     ASSERT_TRUE(at.ok());
     const EvalSummary want = Replanned(*planner, **at, instances, &relaxed_plans);
     const EvalSummary& got = (*rates)[k].summary;
@@ -449,7 +452,7 @@ TEST(ThresholdSweepTest, EachFallbackThresholdMatchesPlanningWithTheRelaxedCheck
   EXPECT_GT(relaxed_plans, 0) << "no demonstration needed the relaxed check: the test proves nothing";
   // At the strict threshold itself the fallback sweep is the strict sweep.
   const std::vector<double> one = {strict};
-  auto strict_rates = learning::SweepFreeLogitThreshold(*planner, **oracle, (*model)->metadata.free_logit_threshold,
+  auto strict_rates = learning::SweepFreeLogitThreshold(*planner, **oracle, (*loaded_model)->metadata.free_logit_threshold,
                                                         instances, one, MetricsConfig{});
   ASSERT_TRUE(strict_rates.ok());
   EXPECT_EQ((*strict_rates)[0].summary.num_no_solution, rates->back().summary.num_no_solution);
@@ -464,7 +467,7 @@ TEST(ThresholdSweepTest, EachFallbackThresholdMatchesPlanningWithTheRelaxedCheck
 
 // BestFallbackThreshold: the fewest off-road + no-solution within the collision allowance over
 // the strict threshold's own rate; ties go to the higher threshold; nothing better: the strict one.
-TEST(ThresholdSweepTest, BestFallbackThresholdKeepsTheCollisionAllowance) {
+TEST(FallbackThresholdRuleTest, KeepsTheCollisionAllowance) {
   const auto rates_at = [](double t, double c, double o, double ns) {
     learning::ThresholdRates r;
     r.threshold = t;
