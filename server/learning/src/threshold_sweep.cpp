@@ -123,6 +123,28 @@ Result<std::vector<ThresholdRates>> SweepFallbackThreshold(const FrenetPlanner& 
   return out;
 }
 
+namespace {
+
+// Among the entries of `rates` with at most `cap` collisions and a threshold of at most
+// `max_threshold`, the threshold with the smallest off-road + no-solution percentage (ties:
+// the higher, the stricter); `none` when no entry qualifies.
+double LeastOffRoadAndNoSolution(std::span<const ThresholdRates> rates, double cap, double max_threshold,
+                                 double none) {
+  double best = std::numeric_limits<double>::infinity();
+  double threshold = none;
+  for (const ThresholdRates& r : rates) {
+    if (r.threshold > max_threshold + 1e-9 || r.summary.collision_pct > cap + 1e-12) continue;
+    const double cost = r.summary.offroad_pct + r.summary.no_solution_pct;
+    if (cost < best - 1e-12 || (std::abs(cost - best) <= 1e-12 && r.threshold > threshold)) {
+      best = cost;
+      threshold = r.threshold;
+    }
+  }
+  return threshold;
+}
+
+}  // namespace
+
 double BestThreshold(std::span<const ThresholdRates> rates, double max_collision_pct) {
   const bool any_safe = std::any_of(rates.begin(), rates.end(), [&](const ThresholdRates& r) {
     return r.summary.collision_pct <= max_collision_pct + 1e-12;
@@ -133,17 +155,7 @@ double BestThreshold(std::span<const ThresholdRates> rates, double max_collision
     cap = std::numeric_limits<double>::infinity();
     for (const ThresholdRates& r : rates) cap = std::min(cap, r.summary.collision_pct);
   }
-  double best = std::numeric_limits<double>::infinity();
-  double threshold = 0.0;
-  for (const ThresholdRates& r : rates) {
-    if (r.summary.collision_pct > cap + 1e-12) continue;
-    const double cost = r.summary.offroad_pct + r.summary.no_solution_pct;
-    if (cost < best - 1e-12 || (std::abs(cost - best) <= 1e-12 && r.threshold > threshold)) {
-      best = cost;
-      threshold = r.threshold;
-    }
-  }
-  return threshold;
+  return LeastOffRoadAndNoSolution(rates, cap, std::numeric_limits<double>::infinity(), 0.0);
 }
 
 double BestFallbackThreshold(std::span<const ThresholdRates> rates, double strict_threshold,
@@ -152,18 +164,8 @@ double BestFallbackThreshold(std::span<const ThresholdRates> rates, double stric
     return std::abs(r.threshold - strict_threshold) <= 1e-9;
   });
   if (strict == rates.end()) return strict_threshold;
-  const double cap = strict->summary.collision_pct + max_added_collision_pct;
-  double best = strict->summary.offroad_pct + strict->summary.no_solution_pct;
-  double threshold = strict_threshold;
-  for (const ThresholdRates& r : rates) {
-    if (r.threshold > strict_threshold + 1e-9 || r.summary.collision_pct > cap + 1e-12) continue;
-    const double cost = r.summary.offroad_pct + r.summary.no_solution_pct;
-    if (cost < best - 1e-12 || (std::abs(cost - best) <= 1e-12 && r.threshold > threshold)) {
-      best = cost;
-      threshold = r.threshold;
-    }
-  }
-  return threshold;
+  return LeastOffRoadAndNoSolution(rates, strict->summary.collision_pct + max_added_collision_pct, strict_threshold,
+                                   strict_threshold);
 }
 
 DemonstrationDataCheck CheckFromHumanOutcome(const TrajectoryOutcome& human) {
@@ -264,7 +266,9 @@ Result<CalibrationResult> CalibrateFallbackThreshold(const FrenetPlanner& planne
                                                      double strict_threshold, const CalibrationConfig& config,
                                                      std::uint64_t seed, const MetricsConfig& metrics) {
   CURB_RETURN_IF_ERROR(CheckSweepRange(config));
-  if (!std::isfinite(strict_threshold)) return InvalidArgumentError("fallback calibration: the strict threshold is not finite");
+  if (!std::isfinite(strict_threshold)) {
+    return InvalidArgumentError("fallback calibration: the strict threshold is not finite");
+  }
   if (!std::isfinite(config.fallback_max_added_collision_pct) || config.fallback_max_added_collision_pct < 0.0) {
     return InvalidArgumentError("fallback calibration: fallback_max_added_collision_pct must be finite and >= 0");
   }
