@@ -62,6 +62,12 @@ constraint:
   rate_tolerance_pct: 0.5
   label_tolerance: 0.2
   obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
+  # beyond the paper: one more per demonstration at the boundary of a collision, the ego's
+  # footprint overlapping a logged other's by 0.25-1.5 m behind, in front or beside it (the
+  # obvious pairs above are deep overlaps only); session 9, docs/learning.md
+  obvious_contact_per_demo: 1
+  contact_min_overlap_m: 0.25
+  contact_max_overlap_m: 1.5
   label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
   expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
   # beyond the paper: in a scene the density model finds rare as a whole (the expert pair scores

@@ -46,6 +46,9 @@ constraint:
   rate_tolerance_pct: 0.5
   label_tolerance: 0.2
   obvious_per_demo: 1
+  obvious_contact_per_demo: 1
+  contact_min_overlap_m: 0.25
+  contact_max_overlap_m: 1.5
   planner_free_share: 0.3
   planner_calibration_demos: 16
   planner_calibration_fallback: true

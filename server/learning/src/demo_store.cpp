@@ -145,6 +145,48 @@ std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::s
   return out;
 }
 
+std::vector<LabelledPair> ContactConstrainedPairs(const DemoStore& store, std::span<const int> demos, int per_demo,
+                                                  double min_overlap_m, double max_overlap_m,
+                                                  std::mt19937_64& rng) {
+  std::vector<LabelledPair> out;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int d : demos) {
+    const auto di = static_cast<std::size_t>(d);
+    const int slices = static_cast<int>(store.expert[di].size());
+    if (slices < 2) continue;
+    for (int j = 0; j < per_demo; ++j) {
+      const int k = 1 + static_cast<int>(unit(rng) * (slices - 1)) % (slices - 1);
+      const FrenetAgentState& ex = store.expert[di][static_cast<std::size_t>(k)];
+      std::vector<const FrenetAgentState*> near;
+      for (const auto& o : store.others[di][static_cast<std::size_t>(k)]) {
+        if (std::abs(o.s_m - ex.s_m) < 25.0 && std::abs(o.d_m - ex.d_m) < 7.0) near.push_back(&o);
+      }
+      if (near.empty()) continue;
+      const FrenetAgentState& o = *near[static_cast<std::size_t>(unit(rng) * near.size()) % near.size()];
+      const int side = static_cast<int>(unit(rng) * 4.0) % 4;  // behind, in front, right, left of o
+      const double overlap = min_overlap_m + (max_overlap_m - min_overlap_m) * unit(rng);
+      const double along = unit(rng) - 0.5;
+      LabelledPair p;
+      p.demo = d;
+      p.slice = k;
+      p.ego = ex;
+      p.free = false;
+      p.source = PairSource::kObvious;
+      if (side < 2) {
+        const double reach = 0.5 * (o.length_m + ex.length_m) - overlap;
+        p.ego.s_m = side == 0 ? o.s_m - reach : o.s_m + reach;
+        p.ego.d_m = o.d_m + along * 0.8 * o.width_m;
+      } else {
+        const double reach = 0.5 * (o.width_m + ex.width_m) - overlap;
+        p.ego.d_m = side == 2 ? o.d_m - reach : o.d_m + reach;
+        p.ego.s_m = o.s_m + along * 0.8 * o.length_m;
+      }
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
 bool TooCloseOthers(const DemoStore& store, int demo, int slice, double gap_m,
                     std::vector<FrenetAgentState>& out_others) {
   const auto di = static_cast<std::size_t>(demo);

@@ -488,11 +488,22 @@ Status Pipeline::RunAlgorithm1() {
   model_->metadata.ood_threshold = ck_.ood_threshold;
   if (ck_.step == 0) {
     g->InitialiseFrom(model_->density);
-    if (gc.obvious_per_demo > 0 && constrained_.empty()) {
+    const bool fresh = constrained_.empty();
+    if (gc.obvious_per_demo > 0 && fresh) {
       std::mt19937_64 rng(SeedFor(cfg_.seed, kPhaseConstraint, 999));
       constrained_ = ObviousConstrainedPairs(store_, train_demos_, gc.obvious_per_demo, rng);
       Log(Fmt("[alg1] beyond the paper: %zu obvious constrained pairs (ego on another vehicle / off the road)",
               constrained_.size()));
+    }
+    if (gc.obvious_contact_per_demo > 0 && fresh) {
+      std::mt19937_64 rng(SeedFor(cfg_.seed, kPhaseConstraint, 998));
+      const std::vector<LabelledPair> contact =
+          ContactConstrainedPairs(store_, train_demos_, gc.obvious_contact_per_demo, gc.contact_min_overlap_m,
+                                  gc.contact_max_overlap_m, rng);
+      constrained_.insert(constrained_.end(), contact.begin(), contact.end());
+      Log(Fmt("[alg1] beyond the paper: %zu contact constrained pairs (ego touching another vehicle, "
+              "overlap %.2f-%.2f m)",
+              contact.size(), gc.contact_min_overlap_m, gc.contact_max_overlap_m));
     }
   }
   optimizer_ = std::make_unique<torch::optim::Adam>(g->parameters(), torch::optim::AdamOptions(gc.learning_rate));

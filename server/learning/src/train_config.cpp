@@ -47,6 +47,9 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
     g.Get("rate_tolerance_pct", c.constraint.rate_tolerance_pct, 0.0, 100.0);
     g.Get("label_tolerance", c.constraint.label_tolerance, 0.0, 1000.0);
     g.Get("obvious_per_demo", c.constraint.obvious_per_demo, 0, 100);
+    g.Get("obvious_contact_per_demo", c.constraint.obvious_contact_per_demo, 0, 100);
+    g.Get("contact_min_overlap_m", c.constraint.contact_min_overlap_m, 0.0, 10.0);
+    g.Get("contact_max_overlap_m", c.constraint.contact_max_overlap_m, 0.0, 10.0);
     g.Get("label_metric_violations", c.constraint.label_metric_violations);
     g.Get("planner_free_share", c.constraint.planner_free_share, 0.0, 0.9);
     g.Get("expert_relative_margin", c.constraint.expert_relative_margin, 0.0, 10.0);
@@ -72,6 +75,9 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
   });
   if (c.constraint.min_iterations > c.constraint.max_iterations) {
     r.Fail("constraint", "min_iterations must not exceed max_iterations");
+  }
+  if (c.constraint.contact_min_overlap_m > c.constraint.contact_max_overlap_m) {
+    r.Fail("constraint", "contact_min_overlap_m must not exceed contact_max_overlap_m");
   }
   if (c.constraint.planner_calibration.min_logit > c.constraint.planner_calibration.max_logit) {
     r.Fail("constraint", "planner_calibration_min_logit must not exceed planner_calibration_max_logit");

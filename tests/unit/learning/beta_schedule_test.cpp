@@ -60,5 +60,22 @@ TEST(TrainConfigTest, UnknownAndOutOfRangeKeysNameTheKey) {
   EXPECT_NE(arch.status().message().find("divisible"), std::string::npos) << arch.status().message();
 }
 
+TEST(TrainConfigTest, ContactOverlapsMustBeOrdered) {
+  auto committed = LoadTrainConfig(std::string(CURB_SOURCE_DIR) + "/config/train.yaml");
+  ASSERT_TRUE(committed.ok()) << committed.status().ToString();
+  EXPECT_EQ(committed->constraint.obvious_contact_per_demo, 1);
+  EXPECT_DOUBLE_EQ(committed->constraint.contact_min_overlap_m, 0.25);
+  EXPECT_DOUBLE_EQ(committed->constraint.contact_max_overlap_m, 1.5);
+  auto swapped = ParseTrainConfig("constraint: {contact_min_overlap_m: 2.0, contact_max_overlap_m: 1.0}\n", "t.yaml");
+  ASSERT_FALSE(swapped.ok());
+  EXPECT_NE(swapped.status().message().find("contact_min_overlap_m must not exceed contact_max_overlap_m"),
+            std::string::npos)
+      << swapped.status().message();
+  auto negative = ParseTrainConfig("constraint: {obvious_contact_per_demo: -1}\n", "t.yaml");
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.status().message().find("constraint.obvious_contact_per_demo"), std::string::npos)
+      << negative.status().message();
+}
+
 }  // namespace
 }  // namespace curb::learning

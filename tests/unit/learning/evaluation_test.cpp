@@ -446,7 +446,9 @@ TEST_F(ThresholdSweepTest, EachFallbackThresholdMatchesPlanningWithTheRelaxedChe
     EXPECT_EQ(got.num_no_solution, want.num_no_solution) << fallbacks[k];
     EXPECT_EQ(got.num_collisions, want.num_collisions) << fallbacks[k];
     EXPECT_EQ(got.num_off_road, want.num_off_road) << fallbacks[k];
-    if (k > 0) EXPECT_GE(got.num_no_solution, previous_no_solution) << "a higher fallback never adds solutions";
+    if (k > 0) {
+      EXPECT_GE(got.num_no_solution, previous_no_solution) << "a higher fallback never adds solutions";
+    }
     previous_no_solution = got.num_no_solution;
   }
   EXPECT_GT(relaxed_plans, 0) << "no demonstration needed the relaxed check: the test proves nothing";

@@ -103,6 +103,50 @@ TEST_F(LearningRealDataTest, FewConstraintStepsSeparateExpertsFromObviousViolati
   EXPECT_GT(last.constrained_caught_rate, 0.8);
 }
 
+TEST_F(LearningRealDataTest, ContactPairsTouchALoggedOtherByTheStatedOverlap) {
+  std::vector<int> demos;
+  for (int i = 0; i < static_cast<int>(store_->demos.size()); ++i) demos.push_back(i);
+  std::mt19937_64 rng(5);
+  const std::vector<LabelledPair> pairs = ContactConstrainedPairs(*store_, demos, 3, 0.25, 1.5, rng);
+  ASSERT_GE(pairs.size(), demos.size());
+  std::set<int> sides;
+  for (const LabelledPair& p : pairs) {
+    EXPECT_FALSE(p.free);
+    ASSERT_GE(p.slice, 1);
+    const auto d = static_cast<std::size_t>(p.demo);
+    const FrenetAgentState& ex = store_->expert[d][static_cast<std::size_t>(p.slice)];
+    EXPECT_EQ(p.ego.vs_mps, ex.vs_mps);
+    EXPECT_EQ(p.ego.length_m, ex.length_m);
+    // Some logged other of that slice is touched: the footprints (along the road) overlap by
+    // 0.25-1.5 m across one side and reach into each other along the other axis.
+    bool touched = false;
+    for (const auto& o : store_->others[d][static_cast<std::size_t>(p.slice)]) {
+      const double ds = 0.5 * (o.length_m + p.ego.length_m) - std::abs(o.s_m - p.ego.s_m);
+      const double dd = 0.5 * (o.width_m + p.ego.width_m) - std::abs(o.d_m - p.ego.d_m);
+      const bool longitudinal = ds >= 0.25 - 1e-9 && ds <= 1.5 + 1e-9 && std::abs(o.d_m - p.ego.d_m) <= 0.4 * o.width_m + 1e-9;
+      const bool lateral = dd >= 0.25 - 1e-9 && dd <= 1.5 + 1e-9 && std::abs(o.s_m - p.ego.s_m) <= 0.4 * o.length_m + 1e-9;
+      if (longitudinal || lateral) {
+        touched = true;
+        sides.insert((longitudinal ? 0 : 2) + (longitudinal ? p.ego.s_m > o.s_m : p.ego.d_m > o.d_m));
+      }
+    }
+    EXPECT_TRUE(touched) << "demo " << p.demo << " slice " << p.slice;
+  }
+  EXPECT_EQ(sides.size(), 4u) << "behind, in front of, right and left of the other";
+  // In the grid the two footprints share cells (channel 0: others' occupancy, 4: the ego's).
+  const torch::Tensor x = Encode(pairs);
+  const torch::Tensor shared = (x.select(1, 0) > 0.5).logical_and(x.select(1, 4) > 0.5).flatten(1).any(1);
+  EXPECT_GE(shared.to(torch::kFloat).mean().item<double>(), 0.9);
+  // Seeded: the same stream gives the same pairs.
+  std::mt19937_64 again(5);
+  const std::vector<LabelledPair> repeat = ContactConstrainedPairs(*store_, demos, 3, 0.25, 1.5, again);
+  ASSERT_EQ(repeat.size(), pairs.size());
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    EXPECT_EQ(repeat[i].ego.s_m, pairs[i].ego.s_m);
+    EXPECT_EQ(repeat[i].ego.d_m, pairs[i].ego.d_m);
+  }
+}
+
 TEST_F(LearningRealDataTest, PlannerFreePairsJoinTheFreeSideOfTheClassifier) {
   std::vector<int> demos, later;
   for (int i = 0; i < 8; ++i) demos.push_back(i);

@@ -86,6 +86,17 @@ Status EncodeDenseSamples(const DemoStore& store, const grid::GridEncoder& encod
 std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::span<const int> demos, int per_demo,
                                                   std::mt19937_64& rng);
 
+/// Beyond the paper: `per_demo` constrained pairs per demonstration at the boundary of a
+/// collision, where ObviousConstrainedPairs (deep overlaps) says nothing: at a random slice
+/// 1..n-1, the ego (the expert's state, moved) just touching a logged other within 25 m / 7 m,
+/// its footprint overlapping that other's by `min_overlap_m`..`max_overlap_m` (uniform)
+/// behind, in front of, left or right of it (uniform), offset along the contact by at most
+/// 40 % of the other's extent. A demonstration without such an other at the drawn slice gives
+/// no pair. Seeded.
+std::vector<LabelledPair> ContactConstrainedPairs(const DemoStore& store, std::span<const int> demos, int per_demo,
+                                                  double min_overlap_m, double max_overlap_m,
+                                                  std::mt19937_64& rng);
+
 /// Figure 2's "too close" variant of an expert pair: the nearest other at that slice moved
 /// directly in front of the ego (same d) with `gap_m` between the ego's front and its rear.
 /// Returns false (and leaves `out_others` untouched) when there is no other at that slice.

@@ -64,6 +64,12 @@ struct ConstraintTrainConfig {
   /// Beyond the paper: add physically obvious constrained pairs (the ego placed onto another
   /// vehicle or beyond a road edge), this many per training demonstration (0 = off).
   int obvious_per_demo = 2;
+  /// Beyond the paper: constrained pairs at the boundary of a collision (the ego's footprint
+  /// overlapping a logged other's by contact_min_overlap_m..contact_max_overlap_m, see
+  /// ContactConstrainedPairs), this many per training demonstration (0 = off).
+  int obvious_contact_per_demo = 0;
+  double contact_min_overlap_m = 0.25;
+  double contact_max_overlap_m = 1.5;
   /// Beyond the paper: planner pairs that collide with a logged vehicle or leave the road
   /// (EvaluateOutcome at that slice) are labelled constrained whatever their density.
   bool label_metric_violations = true;
