@@ -16,10 +16,10 @@ dense: {in_channels: 4, rows: 32, cols: 128, channels: [16, 32, 32], context_lay
 thresholds:
   ood_score: 0.10092796415090576
   ood_quantile: 0.96999999999999997
-  free_logit: 1.75
-  dense_free_logit: 1.5
+  free_logit: -0.5
+  dense_free_logit: 0.5
   fallback_free_logit: -1.25
-  dense_fallback_free_logit: -1.25
+  dense_fallback_free_logit: -2
 data_fingerprint: 6bdb3642173c614b
 data_files:
   - {name: us101_crwin_02.csv, hash: 7b254ca079c4090a, size_bytes: 250245}
@@ -40,38 +40,38 @@ data_files:
   - {name: us101_crwin_25.csv, hash: 41c0920eaffec749, size_bytes: 175070}
   - {name: us101_crwin_26.csv, hash: 61963abe6eca384b, size_bytes: 136955}
   - {name: us101_crwin_28.csv, hash: 095bfd6ce52ac5c4, size_bytes: 156652}
-source_revision: 493b93e0b5f033478ddabfc3dde48cf11967ea71
-created_utc: 2026-12-13T04:06:27Z
+source_revision: cf30c58eb41c70bfbf38925d38bde52d15ece73e
+created_utc: 2026-12-17T21:37:43Z
 weight_checksums:
-  dense.pt: eaff2b9683c2fac3
-  g.pt: 037b36e958653360
+  dense.pt: 2542d159cc309085
+  g.pt: 809be52ab9be8a1c
   vae.pt: 7236b0f056cc94c6
 reports:
-  alg1_constrained_labels: 4520
+  alg1_constrained_labels: 6397
   alg1_converged: 0
   alg1_iterations: 6
   alg1_last_collision_pct: 0
-  alg1_last_no_solution_pct: 3.6000000000000001
-  alg1_last_offroad_pct: 1.6000000000000001
+  alg1_last_no_solution_pct: 2
+  alg1_last_offroad_pct: 3.2000000000000002
   alg1_planner_free_labels: 0
   dense_agreement_pairs: 18168
-  dense_agreement_pct: 78.054821664464995
-  dense_calibration_collision_pct: 0.33333333333333331
+  dense_agreement_pct: 74.653236459709376
+  dense_calibration_collision_pct: 0.16666666666666666
   dense_calibration_demos: 600
-  dense_calibration_no_solution_pct: 4.166666666666667
-  dense_calibration_offroad_pct: 1.3333333333333333
-  dense_check_ms_median: 9.4511095000000012
-  dense_check_ms_p99: 12.270714589999997
-  dense_drivable_area_ms_median: 9.5281005000000007
-  dense_drivable_area_ms_p99: 16.303807949999985
-  dense_fallback_calibration_collision_pct: 0.83333333333333337
+  dense_calibration_no_solution_pct: 5.5
+  dense_calibration_offroad_pct: 1.1666666666666667
+  dense_check_ms_median: 8.90883
+  dense_check_ms_p99: 12.865708409999989
+  dense_drivable_area_ms_median: 9.1416915000000003
+  dense_drivable_area_ms_p99: 15.778861269999993
+  dense_fallback_calibration_collision_pct: 0.5
   dense_fallback_calibration_demos: 600
-  dense_fallback_calibration_no_solution_pct: 0.16666666666666666
-  dense_fallback_calibration_offroad_pct: 1.1666666666666667
-  dense_fallback_free_logit_threshold: -1.25
-  dense_free_logit_threshold: 1.5
-  dense_validation_expert_free_pct: 95.36666666666666
-  dense_validation_expert_free_pct_at_0: 95.36666666666666
+  dense_fallback_calibration_no_solution_pct: 0
+  dense_fallback_calibration_offroad_pct: 1
+  dense_fallback_free_logit_threshold: -2
+  dense_free_logit_threshold: 0.5
+  dense_validation_expert_free_pct: 93.88333333333334
+  dense_validation_expert_free_pct_at_0: 93.88333333333334
   figure2_expert_above_p_th_pct: 3.7000000000000002
   figure2_expert_score_median: 0.062213925644755363
   figure2_samples: 2000
@@ -80,20 +80,20 @@ reports:
   figure2_too_close_score_median: 0.11780785024166107
   g_calibration_collision_pct: 0.16666666666666666
   g_calibration_demos: 600
-  g_calibration_no_solution_pct: 6
-  g_calibration_offroad_pct: 0.33333333333333331
-  g_fallback_calibration_collision_pct: 0
+  g_calibration_no_solution_pct: 0.66666666666666663
+  g_calibration_offroad_pct: 0.83333333333333337
+  g_fallback_calibration_collision_pct: 0.16666666666666666
   g_fallback_calibration_demos: 600
   g_fallback_calibration_no_solution_pct: 0
   g_fallback_calibration_offroad_pct: 0
   g_fallback_free_logit_threshold: -1.25
-  g_free_logit_threshold: 1.75
-  g_pairs_per_s: 18609.793016224372
-  g_validation_expert_free_pct: 96.666666666666671
-  g_validation_expert_free_pct_at_0: 96.666666666666671
+  g_free_logit_threshold: -0.5
+  g_pairs_per_s: 17943.199976373424
+  g_validation_expert_free_pct: 97.233333333333334
+  g_validation_expert_free_pct_at_0: 97.233333333333334
   ood_threshold: 0.10092796415090576
   train_demos: 1817
-  train_wall_s_this_run: 520.44930669999997
+  train_wall_s_this_run: 526.12141256699999
   vae_validation_rmse: 0.07770730322226882
   validation_demos: 1073
   validation_expert_score_median: 0.062328703701496124
@@ -162,6 +162,12 @@ training_config: |
     rate_tolerance_pct: 0.5
     label_tolerance: 0.2
     obvious_per_demo: 2         # beyond the paper: ego on another vehicle / off the road
+    # beyond the paper: one more per demonstration at the boundary of a collision, the ego's
+    # footprint overlapping a logged other's by 0.25-1.5 m behind, in front or beside it (the
+    # obvious pairs above are deep overlaps only); session 9, docs/learning.md
+    obvious_contact_per_demo: 1
+    contact_min_overlap_m: 0.25
+    contact_max_overlap_m: 1.5
     label_metric_violations: true  # beyond the paper: planner pairs that collide / leave the road -> constrained
     expert_free_quantile: 0.0      # 0: free-logit threshold 0 (0.003 was tried: threshold -5.1, 6.6% collisions on the validation windows)
     # beyond the paper: in a scene the density model finds rare as a whole (the expert pair scores

@@ -113,7 +113,9 @@ TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
       for (size_t k = 0; k < strict_all->size(); ++k) {
         const TrajectoryVerdict& a = (*strict_all)[k];
         const TrajectoryVerdict& b = (*relaxed_all)[k];
-        if (a.is_valid) EXPECT_TRUE(b.is_valid) << what << " candidate " << k;
+        if (a.is_valid) {
+          EXPECT_TRUE(b.is_valid) << what << " candidate " << k;
+        }
         if (a.reason == ViolationReason::kLearnedConstraint || a.reason == ViolationReason::kNone) {
           EXPECT_NEAR(b.margin, a.margin + shift, 1e-9 * (1.0 + std::abs(a.margin))) << what << " candidate " << k;
           if (b.reason == ViolationReason::kLearnedConstraint || b.reason == ViolationReason::kNone) {

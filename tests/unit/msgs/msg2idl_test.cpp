@@ -113,7 +113,9 @@ TEST(Msg2Idl, GeneratedCurbMsgsMatchTheirSources) {
       std::smatch m;
       if (!std::regex_match(line, m, field)) continue;
       ++fields;
-      const std::string decl = " " + m[3].str() + ";";
+      std::string decl = m[3].str();
+      decl.insert(decl.begin(), ' ');
+      decl.push_back(';');
       const size_t at = idl.find(decl, pos);
       ASSERT_NE(at, std::string::npos) << name << ": field " << m[3] << " missing or out of order";
       pos = at;
