@@ -8,6 +8,29 @@
 #include "curb/model/learned_oracle.hpp"
 
 namespace curb::learning {
+namespace {
+
+// A random slice 1..slices-1 of a demonstration's future (slices >= 2; t_0 is the expert's
+// own state, the same for every candidate).
+int RandomFutureSlice(int slices, std::uniform_real_distribution<double>& unit, std::mt19937_64& rng) {
+  return 1 + static_cast<int>(unit(rng) * (slices - 1)) % (slices - 1);
+}
+
+// One of the logged others of demonstration `di` at slice `k` within 25 m along and 7 m
+// across the expert there, drawn uniformly; nullptr (and no draw) when there is none.
+const FrenetAgentState* RandomOtherNearExpert(const DemoStore& store, std::size_t di, int k,
+                                              std::uniform_real_distribution<double>& unit,
+                                              std::mt19937_64& rng) {
+  const FrenetAgentState& ex = store.expert[di][static_cast<std::size_t>(k)];
+  std::vector<const FrenetAgentState*> near;
+  for (const auto& o : store.others[di][static_cast<std::size_t>(k)]) {
+    if (std::abs(o.s_m - ex.s_m) < 25.0 && std::abs(o.d_m - ex.d_m) < 7.0) near.push_back(&o);
+  }
+  if (near.empty()) return nullptr;
+  return near[static_cast<std::size_t>(unit(rng) * near.size()) % near.size()];
+}
+
+}  // namespace
 
 std::vector<std::string> DemoStore::WindowNames() const {
   std::vector<std::string> names;
@@ -113,7 +136,7 @@ std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::s
     if (slices < 2) continue;
     const RoadModel& road = store.road(di);
     for (int j = 0; j < per_demo; ++j) {
-      const int k = 1 + static_cast<int>(unit(rng) * (slices - 1)) % (slices - 1);
+      const int k = RandomFutureSlice(slices, unit, rng);
       const FrenetAgentState& ex = store.expert[di][static_cast<std::size_t>(k)];
       LabelledPair p;
       p.demo = d;
@@ -123,14 +146,9 @@ std::vector<LabelledPair> ObviousConstrainedPairs(const DemoStore& store, std::s
       p.source = PairSource::kObvious;
       bool placed = false;
       if (j % 2 == 0) {
-        std::vector<const FrenetAgentState*> near;
-        for (const auto& o : store.others[di][static_cast<std::size_t>(k)]) {
-          if (std::abs(o.s_m - ex.s_m) < 25.0 && std::abs(o.d_m - ex.d_m) < 7.0) near.push_back(&o);
-        }
-        if (!near.empty()) {
-          const FrenetAgentState& o = *near[static_cast<std::size_t>(unit(rng) * near.size()) % near.size()];
-          p.ego.s_m = o.s_m + (unit(rng) - 0.5) * 0.8 * o.length_m;
-          p.ego.d_m = o.d_m + (unit(rng) - 0.5) * 0.8 * o.width_m;
+        if (const FrenetAgentState* o = RandomOtherNearExpert(store, di, k, unit, rng)) {
+          p.ego.s_m = o->s_m + (unit(rng) - 0.5) * 0.8 * o->length_m;
+          p.ego.d_m = o->d_m + (unit(rng) - 0.5) * 0.8 * o->width_m;
           placed = true;
         }
       }
@@ -155,14 +173,11 @@ std::vector<LabelledPair> ContactConstrainedPairs(const DemoStore& store, std::s
     const int slices = static_cast<int>(store.expert[di].size());
     if (slices < 2) continue;
     for (int j = 0; j < per_demo; ++j) {
-      const int k = 1 + static_cast<int>(unit(rng) * (slices - 1)) % (slices - 1);
+      const int k = RandomFutureSlice(slices, unit, rng);
       const FrenetAgentState& ex = store.expert[di][static_cast<std::size_t>(k)];
-      std::vector<const FrenetAgentState*> near;
-      for (const auto& o : store.others[di][static_cast<std::size_t>(k)]) {
-        if (std::abs(o.s_m - ex.s_m) < 25.0 && std::abs(o.d_m - ex.d_m) < 7.0) near.push_back(&o);
-      }
-      if (near.empty()) continue;
-      const FrenetAgentState& o = *near[static_cast<std::size_t>(unit(rng) * near.size()) % near.size()];
+      const FrenetAgentState* near = RandomOtherNearExpert(store, di, k, unit, rng);
+      if (near == nullptr) continue;
+      const FrenetAgentState& o = *near;
       const int side = static_cast<int>(unit(rng) * 4.0) % 4;  // behind, in front, right, left of o
       const double overlap = min_overlap_m + (max_overlap_m - min_overlap_m) * unit(rng);
       const double along = unit(rng) - 0.5;
