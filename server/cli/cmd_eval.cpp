@@ -132,17 +132,20 @@ int RunEval(const std::vector<std::string>& argv) {
 }
 
 int RunPool(const std::vector<std::string>& argv) {
-  auto args = Args::Parse(argv, {"details", "json"});
+  auto args = Args::Parse(argv, {"details", "json", "baseline"});
   if (!args.ok()) {
     std::fprintf(stderr, "curb pool: %s\n", args.status().ToString().c_str());
     return 2;
   }
   auto json = args->Required("json");
   const std::vector<std::string> details = args->List("details");
+  const std::vector<std::string> baseline = args->List("baseline");
   if (!json.ok() || details.empty()) {
-    std::fprintf(stderr, "curb pool: usage: curb pool --details CSV... --json OUT\n"
+    std::fprintf(stderr, "curb pool: usage: curb pool --details CSV... --json OUT [--baseline CSV...]\n"
                          "  pools the --details CSVs of several curb eval runs (each demonstration once) into one\n"
-                         "  report: the same three tables and JSON as curb eval, planning times left out\n");
+                         "  report: the same three tables and JSON as curb eval, planning times left out; with\n"
+                         "  --baseline, the details CSVs of another run over the same data, also the run's rates\n"
+                         "  minus the baseline's on the consistent demonstrations, with paired bootstrap intervals\n");
     return 2;
   }
   auto report = learning::PoolEvalDetails(details);
@@ -152,7 +155,15 @@ int RunPool(const std::vector<std::string>& argv) {
   }
   std::printf("\npooled %zu evaluations; windows:%s; %d demonstrations\n", details.size(), WindowList(*report).c_str(),
               report->demonstrations);
-  return PrintTablesAndWriteJson(*report, *json, "curb pool");
+  if (const int rc = PrintTablesAndWriteJson(*report, *json, "curb pool"); rc != 0 || baseline.empty()) return rc;
+  auto differences = learning::ComparePooledRuns(details, baseline);
+  if (!differences.ok()) {
+    std::fprintf(stderr, "curb pool: --baseline: %s\n", differences.status().ToString().c_str());
+    return 1;
+  }
+  std::printf("\nagainst the baseline (%zu details CSVs), consistent demonstrations:\n\n%s", baseline.size(),
+              learning::MethodDifferencesMarkdown(*differences).c_str());
+  return 0;
 }
 
 int RunCalibrate(const std::vector<std::string>& argv) {

@@ -13,6 +13,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <vector>
 
 #include <unistd.h>
@@ -150,24 +151,31 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
 // `curb pool`: the details CSVs of two evaluations (windows 05 and 27, 20 demonstrations each)
 // read back give the same tables as the runs themselves, pooled their counts add up, and bad
 // input (the same file twice, a malformed field, another header) is an error naming where.
+// RunEvaluation of the shipped model on 20 demonstrations of window `window` (every 7th
+// frame), its details CSV written to `details_csv_path`.
+Result<learning::EvalReport> EvaluateTwentyDemos(const std::string& window, const std::string& details_csv_path) {
+  learning::EvalOptions options;
+  options.model_dir = std::string(CURB_SOURCE_DIR) + "/models/default";
+  options.data_paths = {std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_" + window + ".csv"};
+  options.frame_stride = 7;
+  options.max_demos = 20;
+  options.details_csv_path = details_csv_path;
+  options.log = [](const std::string&) {};
+  return learning::RunEvaluation(options);
+}
+
 TEST(EvaluationTest, PoolingDetailsCsvsAddsUpTheRuns) {
   const auto tmp = std::filesystem::temp_directory_path();
   std::vector<std::string> paths;
   std::vector<learning::EvalReport> reports;
   for (const char* window : {"05", "27"}) {
-    learning::EvalOptions options;
-    options.model_dir = std::string(CURB_SOURCE_DIR) + "/models/default";
-    options.data_paths = {std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_" + window + ".csv"};
-    options.frame_stride = 7;
-    options.max_demos = 20;
-    options.details_csv_path = (tmp / ("curb_pool_test_" + std::string(window) + ".csv")).string();
-    options.log = [](const std::string&) {};
-    auto report = learning::RunEvaluation(options);
+    const std::string path = (tmp / ("curb_pool_test_" + std::string(window) + ".csv")).string();
+    auto report = EvaluateTwentyDemos(window, path);
     ASSERT_TRUE(report.ok()) << report.status().ToString();
-    paths.push_back(options.details_csv_path);
+    paths.push_back(path);
     reports.push_back(*report);
     // One file read back: the run's own tables.
-    auto alone = learning::PoolEvalDetails(std::vector<std::string>{options.details_csv_path});
+    auto alone = learning::PoolEvalDetails(std::vector<std::string>{path});
     ASSERT_TRUE(alone.ok()) << alone.status().ToString();
     ASSERT_EQ(alone->methods_consistent.size(), report->methods_consistent.size());
     for (std::size_t m = 0; m < report->methods_consistent.size(); ++m) {
@@ -238,6 +246,89 @@ TEST(EvaluationTest, PoolingDetailsCsvsAddsUpTheRuns) {
             StatusCode::kNotFound);
   std::remove(bad.c_str());
   for (const auto& p : paths) std::remove(p.c_str());
+}
+
+// `curb pool --baseline`: a real run of window 05 against itself differs by nothing; against
+// the same rows with one more collision of g in one consistent demonstration, g's collision
+// difference is exactly minus one demonstration's share, with an interval of that sign, and
+// every other rate unchanged; against another window's run it names a demonstration.
+TEST(EvaluationTest, PairedComparisonOfTwoRunsOverTheSameDemonstrations) {
+  const auto tmp = std::filesystem::temp_directory_path();
+  const auto run_window = [&](const char* window) {
+    const std::string path = (tmp / ("curb_paired_test_" + std::string(window) + ".csv")).string();
+    auto report = EvaluateTwentyDemos(window, path);
+    EXPECT_TRUE(report.ok()) << report.status().ToString();
+    return path;
+  };
+  const std::string run = run_window("05");
+  const std::vector<std::string> runs{run};
+  auto pooled = learning::PoolEvalDetails(runs);
+  ASSERT_TRUE(pooled.ok()) << pooled.status().ToString();
+  const auto* consistent_g = learning::FindMethod(pooled->methods_consistent, "learned");
+  ASSERT_NE(consistent_g, nullptr);
+  ASSERT_GT(consistent_g->summary.n, 0);
+
+  auto same = learning::ComparePooledRuns(runs, runs);
+  ASSERT_TRUE(same.ok()) << same.status().ToString();
+  ASSERT_FALSE(same->empty());
+  EXPECT_EQ(same->front().name, "learned") << "the run's order";
+  for (const learning::MethodDifference& d : *same) {
+    EXPECT_EQ(d.n, consistent_g->summary.n) << d.name;
+    EXPECT_EQ(d.vehicles, consistent_g->vehicles) << d.name;
+    for (double v : {d.collision_pts, d.off_road_pts, d.no_solution_pts, d.sum_pts, d.collision.lo_pct,
+                     d.collision.hi_pct, d.sum.lo_pct, d.sum.hi_pct}) {
+      EXPECT_EQ(v, 0.0) << d.name;
+    }
+  }
+
+  // The baseline: the same rows, one consistent demonstration's clean g plan made a collision.
+  auto rows = learning::ReadEvalDetails(run);
+  ASSERT_TRUE(rows.ok()) << rows.status().ToString();
+  std::set<std::tuple<std::string, std::int64_t, int>> consistent;
+  for (const auto& r : *rows) {
+    if (r.method == "human" && !r.start_off_road && !r.start_collision && r.solved && !r.off_road && !r.collision) {
+      consistent.emplace(r.window, r.ego_id, r.frame);
+    }
+  }
+  bool changed = false;
+  for (auto& r : *rows) {
+    if (!changed && r.method == "learned" && r.solved && !r.collision && !r.off_road &&
+        consistent.count({r.window, r.ego_id, r.frame})) {
+      r.collision = true;
+      changed = true;
+    }
+  }
+  ASSERT_TRUE(changed) << "no clean plan of g in a consistent demonstration of window 05";
+  const std::string baseline = (tmp / "curb_paired_test_baseline.csv").string();
+  {
+    std::ofstream out(baseline);
+    learning::WriteEvalDetails(*rows, out);
+  }
+  auto differ = learning::ComparePooledRuns(runs, std::vector<std::string>{baseline});
+  ASSERT_TRUE(differ.ok()) << differ.status().ToString();
+  for (const learning::MethodDifference& d : *differ) {
+    if (d.name == "learned") {
+      const double share = -100.0 / d.n;
+      EXPECT_DOUBLE_EQ(d.collision_pts, share);
+      EXPECT_DOUBLE_EQ(d.sum_pts, share);
+      EXPECT_LE(d.collision.lo_pct, share);
+      EXPECT_LE(d.collision.hi_pct, 0.0);
+      EXPECT_EQ(d.off_road_pts, 0.0);
+      EXPECT_EQ(d.no_solution_pts, 0.0);
+    } else {
+      EXPECT_EQ(d.sum_pts, 0.0) << d.name;
+      EXPECT_EQ(d.sum.lo_pct, 0.0) << d.name;
+    }
+  }
+  EXPECT_NE(learning::MethodDifferencesMarkdown(*differ).find("| learned | "), std::string::npos);
+
+  const std::string other = run_window("27");
+  auto mismatch = learning::ComparePooledRuns(runs, std::vector<std::string>{other});
+  ASSERT_FALSE(mismatch.ok());
+  EXPECT_EQ(mismatch.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(mismatch.status().message().find("not in the baseline"), std::string::npos)
+      << mismatch.status().ToString();
+  for (const auto& p : {run, baseline, other}) std::remove(p.c_str());
 }
 
 // The bootstrap over vehicles on hand-made counts: identical vehicles give a zero-width

@@ -177,6 +177,38 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
 /// intervals do not depend on the order of the files.
 Result<EvalReport> PoolEvalDetails(std::span<const std::string> paths);
 
+/// A method's rates in a run minus its rates in a baseline over the same consistent
+/// demonstrations (for example two cross-validations of two training configurations), in
+/// percentage points, with the 95 % intervals of a paired bootstrap over vehicles: each drawn
+/// vehicle brings its demonstrations of both runs, so the interval is that of the difference,
+/// not of either run.
+struct MethodDifference {
+  std::string name;
+  int n = 0;         ///< Consistent demonstrations (the same in both runs).
+  int vehicles = 0;
+  double collision_pts = 0.0;
+  double off_road_pts = 0.0;
+  double no_solution_pts = 0.0;
+  double sum_pts = 0.0;  ///< Of the three.
+  RateInterval collision;
+  RateInterval off_road;
+  RateInterval no_solution;
+  RateInterval sum;
+};
+
+/// `curb pool --baseline`: the rows of `run_paths` and of `baseline_paths` (each set read and
+/// checked as PoolEvalDetails does) compared on their consistent demonstrations, for every
+/// method of the run that the baseline has too ("human" aside), in the run's order; bootstrap
+/// with kEvalBootstrapResamples and kEvalBootstrapSeed, vehicles in (window, ego id) order.
+/// kInvalidArgument naming a demonstration when the two sets' consistent demonstrations
+/// differ (they must be the same data, cut the same way), or naming a method that one run
+/// lacks for a consistent demonstration.
+Result<std::vector<MethodDifference>> ComparePooledRuns(std::span<const std::string> run_paths,
+                                                        std::span<const std::string> baseline_paths);
+
+/// The paired differences as a markdown table.
+std::string MethodDifferencesMarkdown(std::span<const MethodDifference> differences);
+
 /// The row of method `name` in `methods` (one of EvalReport's tables), nullptr when absent.
 const MethodResult* FindMethod(const std::vector<MethodResult>& methods, const std::string& name);
 
