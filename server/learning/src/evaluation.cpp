@@ -207,6 +207,16 @@ Result<std::vector<EvalRow>> ReadEvalDetails(const std::string& path) {
   return rows;
 }
 
+namespace {
+
+// A demonstration is consistent when its human row starts valid (on the road, no overlap) and
+// its logged future is clean as well (EvalReport::methods_consistent).
+bool HumanRowIsConsistent(const EvalRow& human) {
+  return !human.start_off_road && !human.start_collision && human.solved && !human.off_road && !human.collision;
+}
+
+}  // namespace
+
 Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<std::string, double>& seconds) {
   EvalReport report;
   std::vector<std::string> methods;  // in order of first appearance, "human" last
@@ -256,7 +266,7 @@ Result<EvalReport> ReportFromRows(std::span<const EvalRow> rows, const std::map<
       report.future_off_road += human->off_road ? 1 : 0;
       report.future_collision += human->collision ? 1 : 0;
     }
-    const bool consistent = valid_start && human->solved && !human->off_road && !human->collision;
+    const bool consistent = HumanRowIsConsistent(*human);
     const std::size_t vehicle = vehicle_index.at(std::make_pair(first.window, first.ego_id));
     bool clean_candidate = false;  // the hindsight row solved it without a failure
     for (std::size_t i = begin; i < end; ++i) {
@@ -646,9 +656,7 @@ Result<ConsistentRun> ReadConsistentOutcomes(std::span<const std::string> paths)
   CURB_RETURN_IF_ERROR(ReportFromRows(rows, {}).status());  // the checks of curb pool
   std::set<std::tuple<std::string, std::int64_t, int>> consistent;
   for (const EvalRow& r : rows) {
-    if (r.method == "human" && !r.start_off_road && !r.start_collision && r.solved && !r.off_road && !r.collision) {
-      consistent.emplace(r.window, r.ego_id, r.frame);
-    }
+    if (r.method == "human" && HumanRowIsConsistent(r)) consistent.emplace(r.window, r.ego_id, r.frame);
   }
   ConsistentRun out;
   for (const EvalRow& r : rows) {
