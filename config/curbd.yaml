@@ -31,6 +31,8 @@ inline_max_compute_s: 0.015
 log_level: info
 
 # Incoming message limits: larger messages are answered RESOURCE_EXHAUSTED naming the field.
+# Checked on the raw sample before anything is allocated for it (max_sample_bytes: its
+# serialized size; a check of 91 candidates x 51 poses is ~220 KB).
 limits:
   max_objects: 256
   max_trajectory_points: 512
@@ -40,3 +42,4 @@ limits:
   max_string_length: 256
   max_grid_cells: 1048576
   max_slices: 64
+  max_sample_bytes: 16777216

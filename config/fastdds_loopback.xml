@@ -38,6 +38,9 @@
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
           <discovery_config>
+            <!-- A participant that stops announcing itself (a killed curbd) is removed after 1 s:
+                 its clients then answer UNAVAILABLE at once instead of waiting out deadlines. -->
+            <leaseDuration><sec>1</sec><nanosec>0</nanosec></leaseDuration>
             <leaseAnnouncement><sec>0</sec><nanosec>200000000</nanosec></leaseAnnouncement>
             <initialAnnouncements><count>10</count><period><nanosec>50000000</nanosec></period></initialAnnouncements>
           </discovery_config>

@@ -25,6 +25,14 @@
           <transport_id>curb_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <!-- A participant that stops announcing itself (a killed curbd) is removed after 1 s:
+                 its clients then answer UNAVAILABLE at once instead of waiting out deadlines. -->
+            <leaseDuration><sec>1</sec><nanosec>0</nanosec></leaseDuration>
+            <leaseAnnouncement><sec>0</sec><nanosec>200000000</nanosec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
       </rtps>
     </participant>
 

@@ -115,6 +115,8 @@ curb_add_library(NAME msgs SOURCES
   src/convert.cpp
   src/wire.cpp
   src/participant.cpp
+  src/cdr_preflight.cpp
+  src/sample_decoder.cpp
   $<TARGET_OBJECTS:curb_msgs_types>)
 target_include_directories(curb_msgs PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

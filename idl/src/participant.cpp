@@ -5,12 +5,14 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fstream>
 #include <set>
 
+#include "curb/msgs/sample_decoder.hpp"
 #include "curb_msgs/msg/DrivableAreaPubSubTypes.h"
 #include "curb_msgs/msg/HealthPubSubTypes.h"
 #include "curb_msgs/msg/ScenePubSubTypes.h"
@@ -23,24 +25,70 @@ namespace fdds = eprosima::fastdds::dds;
 
 namespace {
 
-fdds::TypeSupport MakeType(Endpoint endpoint) {
+// The rejection of the last sample this thread's take decoded (Fast DDS deserializes inside
+// take_next_sample, on the calling thread).
+struct ThreadRejection {
+  bool pending = false;
+  SampleRejection rejection;
+};
+ThreadRejection& LastRejection() {
+  thread_local ThreadRejection r;
+  return r;
+}
+
+// The generated type support with its deserializer replaced by DecodeSample: the generated one
+// lets fastcdr's exceptions escape into the reader's thread (aborting the process). A sample
+// that fails is reported as deserialized (a default-constructed value), with the rejection left
+// for TakeNextSample on this thread: Fast DDS would otherwise drop it without its SampleInfo, and
+// a request could not be answered with the reason.
+template <typename Generated>
+class GuardedType final : public Generated {
+ public:
+  GuardedType(Endpoint endpoint, const WireLimits* limits, std::atomic<std::uint64_t>* rejected)
+      : endpoint_(endpoint), limits_(limits), rejected_(rejected) {}
+
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    PreflightInfo info;
+    Status status = DecodeSample(endpoint_, payload->data, payload->length, *limits_, data, &info);
+    if (status.ok()) return true;
+    rejected_->fetch_add(1);
+    ThreadRejection& last = LastRejection();
+    last.pending = true;
+    last.rejection.status = std::move(status);
+    last.rejection.request_id = std::move(info.request_id);
+    return true;
+  }
+
+ private:
+  Endpoint endpoint_;
+  const WireLimits* limits_;
+  std::atomic<std::uint64_t>* rejected_;
+};
+
+fdds::TypeSupport MakeType(Endpoint endpoint, const WireLimits* limits, std::atomic<std::uint64_t>* rejected) {
   switch (endpoint) {
     case Endpoint::kScene:
-      return fdds::TypeSupport(new curb_msgs::msg::dds_::Scene_PubSubType());
+      return fdds::TypeSupport(new GuardedType<curb_msgs::msg::dds_::Scene_PubSubType>(endpoint, limits, rejected));
     case Endpoint::kDrivableArea:
-      return fdds::TypeSupport(new curb_msgs::msg::dds_::DrivableArea_PubSubType());
+      return fdds::TypeSupport(
+          new GuardedType<curb_msgs::msg::dds_::DrivableArea_PubSubType>(endpoint, limits, rejected));
     case Endpoint::kDrivableAreaGrid:
-      return fdds::TypeSupport(new nav_msgs::msg::dds_::OccupancyGrid_PubSubType());
+      return fdds::TypeSupport(
+          new GuardedType<nav_msgs::msg::dds_::OccupancyGrid_PubSubType>(endpoint, limits, rejected));
     case Endpoint::kHealth:
-      return fdds::TypeSupport(new curb_msgs::msg::dds_::Health_PubSubType());
+      return fdds::TypeSupport(new GuardedType<curb_msgs::msg::dds_::Health_PubSubType>(endpoint, limits, rejected));
     case Endpoint::kCheckRequest:
-      return fdds::TypeSupport(new curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType());
+      return fdds::TypeSupport(
+          new GuardedType<curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType>(endpoint, limits, rejected));
     case Endpoint::kCheckReply:
-      return fdds::TypeSupport(new curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType());
+      return fdds::TypeSupport(
+          new GuardedType<curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType>(endpoint, limits, rejected));
     case Endpoint::kGetAreaRequest:
-      return fdds::TypeSupport(new curb_msgs::srv::dds_::GetDrivableArea_Request_PubSubType());
+      return fdds::TypeSupport(
+          new GuardedType<curb_msgs::srv::dds_::GetDrivableArea_Request_PubSubType>(endpoint, limits, rejected));
     case Endpoint::kGetAreaReply:
-      return fdds::TypeSupport(new curb_msgs::srv::dds_::GetDrivableArea_Response_PubSubType());
+      return fdds::TypeSupport(
+          new GuardedType<curb_msgs::srv::dds_::GetDrivableArea_Response_PubSubType>(endpoint, limits, rejected));
   }
   return fdds::TypeSupport();
 }
@@ -91,6 +139,7 @@ Result<std::unique_ptr<Participant>> Participant::Create(const ParticipantOption
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
   std::unique_ptr<Participant> p(new Participant());
   p->domain_id_ = options.domain_id;
+  p->limits_ = options.limits;
   if (!options.profile_file.empty()) {
     CURB_RETURN_IF_ERROR(LoadProfilesOnce(options.profile_file));
     if (factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
@@ -123,7 +172,7 @@ Result<fdds::Topic*> Participant::TopicFor(Endpoint endpoint) {
   auto it = topics_.find(endpoint);
   if (it != topics_.end()) return it->second;
   const EndpointInfo& info = Info(endpoint);
-  fdds::TypeSupport type = MakeType(endpoint);
+  fdds::TypeSupport type = MakeType(endpoint, &limits_, &samples_rejected_);
   if (type.get_type_name() != info.type_name) {
     return InternalError(std::string("generated type name '") + type.get_type_name() + "' differs from '" +
                          info.type_name + "'");
@@ -189,6 +238,16 @@ void Participant::Delete(fdds::DataReader* reader) {
   std::lock_guard<std::mutex> lock(mu_);
   reader->set_listener(nullptr);
   subscriber_->delete_datareader(reader);
+}
+
+TakeResult TakeNextSample(fdds::DataReader* reader, void* data, fdds::SampleInfo* info, SampleRejection* rejection) {
+  ThreadRejection& last = LastRejection();
+  last.pending = false;
+  if (reader->take_next_sample(data, info) != ReturnCode_t::RETCODE_OK) return TakeResult::kNone;
+  if (!last.pending) return TakeResult::kSample;
+  last.pending = false;
+  *rejection = std::move(last.rejection);
+  return TakeResult::kRejected;
 }
 
 }  // namespace curb::msgs

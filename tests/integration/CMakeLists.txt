@@ -10,6 +10,11 @@ curb_add_gtest(NAME curb_integration_service SOURCES service_test.cpp
                LIBS curb_test_support curb::client curb::planner LABELS integration)
 add_dependencies(curb_integration_service curbd)
 
+# Malformed bytes from a raw writer on every topic curbd and the client read.
+curb_add_gtest(NAME curb_integration_hostile SOURCES hostile_input_test.cpp
+               LIBS curb_test_support curb::client curb::msgs curb::planner LABELS integration)
+add_dependencies(curb_integration_hostile curbd)
+
 # find_package(curb) from an install prefix: a separate planner project built and run against the
 # installed curbd (needs the whole tree built, as after deploy/build.sh).
 add_test(NAME curb_integration_install

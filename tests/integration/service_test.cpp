@@ -278,7 +278,7 @@ TEST_F(Service, DeadlinesAndStatusCodes) {
   std::vector<Trajectory> many;
   while (many.size() < 1100) many.insert(many.end(), c.candidates.begin(), c.candidates.end());
   r = client_->Check(c.scene, many, 5s);
-  EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted) << "curbd log:\n" << server_->Log();
   EXPECT_NE(r.status().message().find("candidates"), std::string::npos) << r.status().message();
 
   // The server is still fine afterwards.

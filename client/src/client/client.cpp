@@ -6,10 +6,13 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/topic/TopicDescription.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
 #include <map>
 #include <mutex>
+#include <cstdio>
 #include <optional>
+#include <sstream>
 #include <thread>
 #include <unistd.h>
 
@@ -32,13 +35,61 @@ using AreaResponse = curb_msgs::srv::dds_::GetDrivableArea_Response_;
 
 namespace {
 
+// One stderr line per dropped sample, at most one per second per process: a planner must
+// notice a misbehaving participant without its log being flooded by it.
+void LogRejected(fdds::DataReader* reader, const fdds::SampleInfo& info, const Status& status) {
+  static std::mutex mu;
+  static SteadyClock::time_point next;
+  static std::uint64_t unlogged = 0;
+  const auto now = SteadyClock::now();
+  std::uint64_t suppressed = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    if (now < next) {
+      ++unlogged;
+      return;
+    }
+    next = now + std::chrono::seconds(1);
+    suppressed = unlogged;
+    unlogged = 0;
+  }
+  std::ostringstream os;
+  os << "curb::client: " << reader->get_topicdescription()->get_name() << ": dropped a sample from "
+     << info.sample_identity.writer_guid() << ": " << status.ToString();
+  if (suppressed > 0) os << " (" << suppressed << " more since the last line)";
+  std::fprintf(stderr, "%s\n", os.str().c_str());
+}
+
+// Takes the next sample that decodes (rejected ones are logged, counted by the participant and
+// skipped); false when the reader holds no more.
+bool TakeDecoded(fdds::DataReader* reader, void* data, fdds::SampleInfo* info) {
+  for (;;) {
+    msgs::SampleRejection rejection;
+    switch (msgs::TakeNextSample(reader, data, info, &rejection)) {
+      case msgs::TakeResult::kNone:
+        return false;
+      case msgs::TakeResult::kSample:
+        return true;
+      case msgs::TakeResult::kRejected:
+        LogRejected(reader, *info, rejection.status);
+        break;
+    }
+  }
+}
+
 class ReaderListener : public fdds::DataReaderListener {
  public:
-  explicit ReaderListener(std::function<void(fdds::DataReader*)> fn) : fn_(std::move(fn)) {}
+  /// `on_unmatched` (may be empty) runs when the reader's last matched writer goes away.
+  explicit ReaderListener(std::function<void(fdds::DataReader*)> fn, std::function<void()> on_unmatched = {})
+      : fn_(std::move(fn)), on_unmatched_(std::move(on_unmatched)) {}
   void on_data_available(fdds::DataReader* reader) override { fn_(reader); }
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& status) override {
+    if (status.current_count == 0 && status.current_count_change < 0 && on_unmatched_) on_unmatched_();
+  }
 
  private:
   std::function<void(fdds::DataReader*)> fn_;
+  std::function<void()> on_unmatched_;
 };
 
 // Dispatches replies of one service to the pending requests of this client, matched through
@@ -53,7 +104,7 @@ class Requester {
             const char* service)
       : participant_(participant), request_ep_(request_ep), reply_ep_(reply_ep), decode_(std::move(decode)),
         service_(service),
-        listener_([this](fdds::DataReader* r) { OnReplies(r); }) {}
+        listener_([this](fdds::DataReader* r) { OnReplies(r); }, [this] { OnServerLost(); }) {}
 
   ~Requester() { Close(); }
 
@@ -76,6 +127,24 @@ class Requester {
     }
     for (auto& [id, p] : left) p.promise.set_value(AbortedError(std::string(service_) + ": the client was closed"));
   }
+
+  // The last server's reply writer went away (curbd stopped, or its lease expired after a
+  // crash): the pending requests will get no reply, so they fail now with kUnavailable.
+  void OnServerLost() {
+    std::map<rtps::SampleIdentity, Pending> left;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      left.swap(pending_);
+    }
+    for (auto& [id, p] : left) {
+      p.promise.set_value(UnavailableError(std::string(service_) + ": curbd went away on domain " +
+                                           std::to_string(participant_->domain_id()) +
+                                           " before it replied"));
+    }
+  }
+
+  // Replies that matched no pending request (another client's, or one whose caller gave up).
+  std::uint64_t unmatched_replies() const { return unmatched_replies_.load(); }
 
   bool Matched() const {
     if (writer_ == nullptr || reader_ == nullptr) return false;
@@ -146,13 +215,16 @@ class Requester {
     for (;;) {
       Response response;
       fdds::SampleInfo info;
-      if (reader->take_next_sample(&response, &info) != ReturnCode_t::RETCODE_OK) return;
+      if (!TakeDecoded(reader, &response, &info)) return;
       if (!info.valid_data) continue;
       std::optional<Pending> p;
       {
         std::lock_guard<std::mutex> lock(mu_);
         auto it = pending_.find(info.related_sample_identity);
-        if (it == pending_.end()) continue;  // another client's reply, or one we gave up on
+        if (it == pending_.end()) {  // another client's reply, or one we gave up on: never returned
+          ++unmatched_replies_;
+          continue;
+        }
         p.emplace(std::move(it->second));
         pending_.erase(it);
       }
@@ -174,6 +246,7 @@ class Requester {
   fdds::DataReader* reader_ = nullptr;
   std::mutex mu_;
   std::map<rtps::SampleIdentity, Pending> pending_;
+  std::atomic<std::uint64_t> unmatched_replies_{0};
 };
 
 template <typename T>
@@ -268,7 +341,7 @@ struct Client::Impl {
     for (;;) {
       msgs::wire::DrivableArea wire;
       fdds::SampleInfo info;
-      if (reader->take_next_sample(&wire, &info) != ReturnCode_t::RETCODE_OK) return;
+      if (!TakeDecoded(reader, &wire, &info)) return;
       if (!info.valid_data) continue;
       DrivableMask mask;
       if (!msgs::FromWire(wire, limits, "drivable_area", &mask).ok()) continue;
@@ -281,7 +354,7 @@ struct Client::Impl {
     for (;;) {
       msgs::wire::Health w;
       fdds::SampleInfo info;
-      if (reader->take_next_sample(&w, &info) != ReturnCode_t::RETCODE_OK) return;
+      if (!TakeDecoded(reader, &w, &info)) return;
       if (!info.valid_data) continue;
       ServiceHealth h;
       if (!msgs::FromWire(w, limits, "health", &h).ok()) continue;
@@ -303,11 +376,13 @@ Result<std::unique_ptr<Client>> Client::Create(const ClientOptions& options) {
   s.options = options;
   s.limits.max_grid_cells = options.max_grid_cells;
   s.limits.max_slices = options.max_slices;
+  s.limits.max_sample_bytes = options.max_sample_bytes;
   msgs::ParticipantOptions po;
   po.domain_id = options.domain_id;
   po.profile_file = options.profile_file;
   po.participant_profile = options.participant_profile;
   po.name = options.name;
+  po.limits = s.limits;
   CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(po));
   const msgs::WireLimits limits = s.limits;
   s.check = std::make_unique<Requester<CheckRequest, CheckResponse, CheckReply>>(
@@ -477,6 +552,12 @@ Result<int> Client::SubscribeDrivableArea(std::function<void(const DrivableMask&
 void Client::Unsubscribe(int subscription_id) {
   std::lock_guard<std::mutex> lock(impl_->sub_mu);
   impl_->callbacks.erase(subscription_id);
+}
+
+std::uint64_t Client::samples_rejected() const { return impl_->participant->samples_rejected(); }
+
+std::uint64_t Client::unmatched_replies() const {
+  return impl_->check->unmatched_replies() + impl_->area->unmatched_replies();
 }
 
 Result<ServiceHealth> Client::GetHealth(std::chrono::nanoseconds timeout) {

@@ -38,6 +38,11 @@ uint64 requests_rejected
 # to a worker; curbd's inline_max_compute_s) since start. Included in requests_ok / _failed.
 uint64 requests_inline
 
+# Samples received on any of curbd's topics (scenes, requests) that could not be decoded:
+# malformed CDR, counts or strings beyond curbd's limits, oversized samples. Dropped (a request
+# is answered with the reason when its sample identity is known) since start.
+uint64 samples_rejected
+
 # Service requests waiting for a worker now.
 uint32 queue_depth
 

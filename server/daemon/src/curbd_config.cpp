@@ -39,6 +39,9 @@ void Read(ConfigReader& r, CurbdConfig& c) {
     l.Get("max_string_length", m.max_string_length, 1, 65536);
     l.Get("max_grid_cells", m.max_grid_cells, 1, 1 << 26);
     l.Get("max_slices", m.max_slices, 1, 1000);
+    int max_sample_bytes = static_cast<int>(m.max_sample_bytes);
+    l.Get("max_sample_bytes", max_sample_bytes, 4096, 1 << 30);
+    m.max_sample_bytes = max_sample_bytes;
   });
 }
 

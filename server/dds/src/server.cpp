@@ -8,6 +8,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/topic/TopicDescription.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
 #include <fastdds/rtps/common/InstanceHandle.h>
 #include <map>
@@ -128,6 +129,10 @@ struct DdsServer::Impl {
 
   std::atomic<std::uint64_t> scenes_received{0}, scenes_dropped{0}, areas_published{0};
   std::atomic<std::uint64_t> requests_ok{0}, requests_failed{0}, requests_rejected{0}, requests_inline{0};
+  // Rate limit of the rejected-sample warnings.
+  std::mutex reject_log_mu;
+  Clock::time_point next_reject_log;
+  std::uint64_t rejects_unlogged = 0;
 
   // One-slot scene mailbox.
   std::mutex scene_mu;
@@ -151,12 +156,16 @@ struct DdsServer::Impl {
     return FromWireTime(t);
   }
 
+  // Writes a reply once the requester's reply reader is matched, waiting up to
+  // reply_match_timeout_s for it (no wait when `wait_for_reader` is false: the reply to a sample
+  // that could not be decoded must not stall the reader's thread).
   template <typename Response>
   void SendReply(fdds::DataWriter* writer, std::mutex& mu, ReplyMatchTracker& tracker, Response& response,
-                 const rtps::SampleIdentity& request_id, const char* service) {
-    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double>(options.reply_match_timeout_s));
+                 const rtps::SampleIdentity& request_id, const char* service, bool wait_for_reader) {
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                                          wait_for_reader ? options.reply_match_timeout_s : 0.0));
     if (!tracker.WaitFor(request_id.writer_guid().guidPrefix, until)) {
+      if (!wait_for_reader) return;
       LogWarning(kComponent, std::string(service) + ": requester " + GuidText(request_id.writer_guid()) +
                                  " has no matched reply reader; the reply may be lost");
     }
@@ -171,11 +180,13 @@ struct DdsServer::Impl {
 
   // The reply of either service, on that service's reply topic.
   template <typename Response>
-  void Reply(Response& response, const rtps::SampleIdentity& request_id) {
+  void Reply(Response& response, const rtps::SampleIdentity& request_id, bool wait_for_reader = true) {
     if constexpr (std::is_same_v<Response, CheckResponse>) {
-      SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, response, request_id, "check_trajectories");
+      SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, response, request_id, "check_trajectories",
+                wait_for_reader);
     } else {
-      SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, response, request_id, "get_drivable_area");
+      SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, response, request_id, "get_drivable_area",
+                wait_for_reader);
     }
   }
 
@@ -234,18 +245,19 @@ struct DdsServer::Impl {
   }
 
   // Replies `status` (not OK) to a request that was not processed, and logs it (a warning with
-  // `warn`, else info).
+  // `warn`, else info). `decoded`: false for a sample that could not be decoded (logged by
+  // LogRejected; replied only when the requester's reply reader is already matched).
   template <typename Response>
   void ReplyFailure(const std::string& request_id, const Status& status, const rtps::SampleIdentity& id,
-                    bool warn = false) {
+                    bool warn = false, bool decoded = true) {
     constexpr const char* kService =
         std::is_same_v<Response, CheckResponse> ? "check_trajectories " : "get_drivable_area ";
     Response resp;
     resp.request_id(request_id);
     msgs::ToWire(status, &resp.status());
     Count(status);
-    (warn ? LogWarning : LogInfo)(kComponent, kService + request_id + ": " + status.ToString());
-    Reply(resp, id);
+    if (decoded) (warn ? LogWarning : LogInfo)(kComponent, kService + request_id + ": " + status.ToString());
+    Reply(resp, id, /*wait_for_reader=*/decoded);
   }
 
   // Answers a prepared check with `oracle` (owned by the calling thread for the call).
@@ -350,15 +362,56 @@ struct DdsServer::Impl {
     Request* req = &buffers[0];
     Request* next = &buffers[1];
     fdds::SampleInfo info;
-    if (reader->take_next_sample(req, &info) != ReturnCode_t::RETCODE_OK) return;
+    if (!TakeRequest<Response>(reader, req, &info)) return;
     for (;;) {
       fdds::SampleInfo next_info;
-      const bool more = reader->take_next_sample(next, &next_info) == ReturnCode_t::RETCODE_OK;
+      const bool more = TakeRequest<Response>(reader, next, &next_info);
       Dispatch<Request, Response>(*req, info, /*last=*/!more);
       if (!more) return;
       std::swap(req, next);
       info = next_info;
     }
+  }
+
+  // Takes the next decodable request; one that cannot be decoded is answered with the reason
+  // (its sample identity is known even when its bytes are not), counted and skipped. False when
+  // the reader holds no more.
+  template <typename Response, typename Request>
+  bool TakeRequest(fdds::DataReader* reader, Request* req, fdds::SampleInfo* info) {
+    for (;;) {
+      msgs::SampleRejection rejection;
+      switch (msgs::TakeNextSample(reader, req, info, &rejection)) {
+        case msgs::TakeResult::kNone:
+          return false;
+        case msgs::TakeResult::kSample:
+          return true;
+        case msgs::TakeResult::kRejected:
+          LogRejected(reader, *info, rejection.status);
+          ReplyFailure<Response>(rejection.request_id, rejection.status, info->sample_identity, false,
+                                 /*decoded=*/false);
+          break;
+      }
+    }
+  }
+
+  // One warning line per rejected sample, at most one per second; the others are counted in the
+  // next line and in health (samples_rejected).
+  void LogRejected(fdds::DataReader* reader, const fdds::SampleInfo& info, const Status& status) {
+    const auto now = Clock::now();
+    std::uint64_t suppressed = 0;
+    {
+      std::lock_guard<std::mutex> lock(reject_log_mu);
+      if (now < next_reject_log) {
+        ++rejects_unlogged;
+        return;
+      }
+      next_reject_log = now + std::chrono::seconds(1);
+      suppressed = rejects_unlogged;
+      rejects_unlogged = 0;
+    }
+    LogWarning(kComponent, reader->get_topicdescription()->get_name() + ": dropped a sample from " +
+                               GuidText(info.sample_identity.writer_guid()) + ": " + status.ToString() +
+                               (suppressed > 0 ? " (" + std::to_string(suppressed) + " more since the last line)" : ""));
   }
 
   // Answers a handshake at once, a cheap last request inline, and queues the others (answering
@@ -408,7 +461,13 @@ struct DdsServer::Impl {
     for (;;) {
       auto scene = std::make_unique<msgs::wire::Scene>();
       fdds::SampleInfo info;
-      if (reader->take_next_sample(scene.get(), &info) != ReturnCode_t::RETCODE_OK) return;
+      msgs::SampleRejection rejection;
+      const msgs::TakeResult taken = msgs::TakeNextSample(reader, scene.get(), &info, &rejection);
+      if (taken == msgs::TakeResult::kNone) return;
+      if (taken == msgs::TakeResult::kRejected) {
+        LogRejected(reader, info, rejection.status);
+        continue;
+      }
       if (!info.valid_data) continue;
       ++scenes_received;
       {
@@ -476,6 +535,7 @@ struct DdsServer::Impl {
     h.requests_failed = requests_failed.load();
     h.requests_rejected = requests_rejected.load();
     h.requests_inline = requests_inline.load();
+    h.samples_rejected = participant ? participant->samples_rejected() : 0;
     h.queue_depth = static_cast<std::uint32_t>(pool->depth());
     h.queue_capacity = static_cast<std::uint32_t>(pool->capacity());
     const auto now = Clock::now();
@@ -525,7 +585,9 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   s.request_oracles = std::move(request_oracles);
   s.scene_oracle = std::move(scene_oracle);
   if (options.inline_max_compute_s > 0.0) s.inline_oracle = std::move(inline_oracle);
-  CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(options.participant));
+  msgs::ParticipantOptions participant_options = options.participant;
+  participant_options.limits = options.limits;
+  CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(participant_options));
   s.pool = std::make_unique<WorkerPool>(options.worker_threads, static_cast<std::size_t>(options.queue_capacity),
                                         options.oracle_thread_init);
   using msgs::Endpoint;

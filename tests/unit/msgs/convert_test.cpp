@@ -284,6 +284,7 @@ TEST(Convert, HealthRoundTripsThroughCdrAndChecksFields) {
   h.requests_failed = 6;
   h.requests_rejected = 2;
   h.requests_inline = 5;
+  h.samples_rejected = 6;
   h.queue_depth = 3;
   h.queue_capacity = 64;
   h.uptime_s = 42.25;
@@ -304,6 +305,7 @@ TEST(Convert, HealthRoundTripsThroughCdrAndChecksFields) {
   EXPECT_EQ(out.requests_failed, 6u);
   EXPECT_EQ(out.requests_rejected, 2u);
   EXPECT_EQ(out.requests_inline, 5u);
+  EXPECT_EQ(out.samples_rejected, 6u);
   EXPECT_EQ(out.queue_depth, 3u);
   EXPECT_EQ(out.queue_capacity, 64u);
   EXPECT_DOUBLE_EQ(out.uptime_s, 42.25);

@@ -40,6 +40,9 @@ struct ClientOptions {
   /// Size limits applied to the messages the client receives.
   int max_grid_cells = 1 << 20;
   int max_slices = 64;
+  /// Largest sample accepted on any topic the client reads, bytes (a drivable area of 11
+  /// slices of 32 x 128 cells is ~45 KB).
+  std::int64_t max_sample_bytes = 16 << 20;
 };
 
 /// The answer of check_trajectories.
@@ -99,6 +102,15 @@ class Client {
   /// The latest health report of curbd (rt/curb/health), waiting up to `timeout` for one;
   /// kUnavailable if none. Reports that fail validation (unknown state, ...) are ignored.
   Result<ServiceHealth> GetHealth(std::chrono::nanoseconds timeout);
+
+  /// Samples received on the client's topics (replies, drivable areas, health) that could not be
+  /// decoded (malformed, beyond the limits) and were dropped; each is also logged on stderr, at
+  /// most one line per second.
+  std::uint64_t samples_rejected() const;
+  /// Replies received that answered no pending call of this client: replies to another client
+  /// of the same participant's topics, or late replies to calls that already returned
+  /// kDeadlineExceeded (e.g. from a curbd that was frozen). Dropped, never returned to a caller.
+  std::uint64_t unmatched_replies() const;
 
   struct Impl;
 

@@ -26,6 +26,8 @@ struct ServiceHealth {
   std::uint64_t requests_rejected = 0;  ///< Requests rejected because the queue was full.
   /// Requests answered on the receiving thread instead of a worker (also counted as ok/failed).
   std::uint64_t requests_inline = 0;
+  /// Received samples (scenes, requests) that could not be decoded and were dropped.
+  std::uint64_t samples_rejected = 0;
   std::uint32_t queue_depth = 0;        ///< Requests waiting for a worker at the time of the snapshot.
   std::uint32_t queue_capacity = 0;     ///< Bound of the request queue.
   double uptime_s = 0.0;  ///< Seconds since the server became active.

@@ -14,6 +14,7 @@
 #include "curb/core/scene.hpp"
 #include "curb/core/service_health.hpp"
 #include "curb/core/status.hpp"
+#include "curb/msgs/wire_limits.hpp"
 #include "curb/planner/constraint_oracle.hpp"
 #include "curb_msgs/msg/DrivableArea.h"
 #include "curb_msgs/msg/Health.h"
@@ -39,19 +40,6 @@ using Verdict = curb_msgs::msg::dds_::Verdict_;
 using Health = curb_msgs::msg::dds_::Health_;
 using OccupancyGrid = nav_msgs::msg::dds_::OccupancyGrid_;
 }  // namespace wire
-
-/// Size limits of incoming messages (curbd reads them from its config, the client from
-/// ClientOptions). A message beyond a limit is rejected with kResourceExhausted.
-struct WireLimits {
-  int max_objects = 256;                ///< Scene.objects.
-  int max_trajectory_points = 512;      ///< Points of one candidate or predicted path.
-  int max_candidates = 1024;            ///< CheckTrajectories candidates.
-  int max_polyline_points = 20000;      ///< Points of one reference line, marking or edge.
-  int max_markings = 64;                ///< RoadGeometry.markings.
-  int max_string_length = 256;          ///< frame_id, request_id.
-  int max_grid_cells = 1 << 20;         ///< rows * cols of a drivable area.
-  int max_slices = 64;                  ///< DrivableArea.slices.
-};
 
 /// Seconds (may be negative) <-> builtin_interfaces/Time (sec, nanosec in 0..999999999).
 wire::Time TimeToWire(double t_s);

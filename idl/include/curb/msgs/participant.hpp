@@ -1,8 +1,12 @@
 // A DDS participant configured the Curb way: an optional Fast DDS XML profile file (transports,
 // discovery, endpoint QoS), a domain id that overrides the profile's, one publisher, one
-// subscriber, and one topic per Curb endpoint (types registered on first use).
+// subscriber, and one topic per Curb endpoint (types registered on first use). Its type supports
+// decode every received sample through DecodeSample (curb/msgs/sample_decoder.hpp): a sample that
+// fails is never handed over as data; TakeNextSample reports it and samples_rejected() counts it.
 #pragma once
 
+#include <atomic>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -10,6 +14,7 @@
 
 #include "curb/core/status.hpp"
 #include "curb/msgs/wire.hpp"
+#include "curb/msgs/wire_limits.hpp"
 
 namespace eprosima::fastdds::dds {
 class DomainParticipant;
@@ -20,6 +25,7 @@ class DataWriter;
 class DataReader;
 class DataWriterListener;
 class DataReaderListener;
+struct SampleInfo;
 }  // namespace eprosima::fastdds::dds
 
 namespace curb::msgs {
@@ -33,6 +39,21 @@ struct ParticipantOptions {
   /// Participant profile within the file; ignored when profile_file is "".
   std::string participant_profile = kParticipantProfile;
   std::string name = "curb";       ///< Participant name seen by discovery tools.
+  /// Limits every received sample is decoded under (sample size, counts, strings).
+  WireLimits limits;
+};
+
+/// What TakeNextSample found.
+enum class TakeResult {
+  kNone,      ///< The reader holds no more samples.
+  kSample,    ///< A sample (check SampleInfo::valid_data) was taken into the data object.
+  kRejected,  ///< A sample was taken but could not be decoded: see the SampleRejection.
+};
+
+/// Why a received sample was dropped.
+struct SampleRejection {
+  Status status;           ///< kInvalidArgument / kResourceExhausted naming the field or cause.
+  std::string request_id;  ///< The request_id of a request, when the preflight read it.
 };
 
 /// Owns a DomainParticipant and every entity created through it. Thread-safe.
@@ -61,6 +82,8 @@ class Participant {
 
   /// The domain id in use.
   int domain_id() const { return domain_id_; }
+  /// Samples received by any reader of this participant that could not be decoded.
+  std::uint64_t samples_rejected() const { return samples_rejected_.load(); }
 
  private:
   Participant() = default;
@@ -68,11 +91,20 @@ class Participant {
 
   std::mutex mu_;
   int domain_id_ = 0;
+  WireLimits limits_;
+  std::atomic<std::uint64_t> samples_rejected_{0};
   bool use_profiles_ = false;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<Endpoint, eprosima::fastdds::dds::Topic*> topics_;
 };
+
+/// Takes the next sample of `reader` (created by a Participant) into `data`, an object of the
+/// endpoint's generated type. kRejected: the sample was removed from the reader but could not be
+/// decoded; `data` is default-constructed, `info` describes the sample (its writer in
+/// info->sample_identity), `rejection` says why. Never throws.
+TakeResult TakeNextSample(eprosima::fastdds::dds::DataReader* reader, void* data,
+                          eprosima::fastdds::dds::SampleInfo* info, SampleRejection* rejection);
 
 }  // namespace curb::msgs
