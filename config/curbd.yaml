@@ -20,7 +20,8 @@ queue_capacity: 64
 default_deadline_s: 1.0
 # Period of rt/curb/health, s.
 health_period_s: 1.0
-# How long a reply waits for the requester's reply reader to be discovered, s.
+# How long a reply waits for the requester's reply reader to be discovered, s (deferred: no
+# thread waits; a reply whose reader does not match in time is dropped and counted in health).
 reply_match_timeout_s: 1.0
 # A request of a service (check or area) whose recent compute time is at most this is answered
 # on the DDS thread that received it when no other request waits behind it, saving the hand-off to a worker (0.1-0.2 ms); it delays messages arriving

@@ -230,8 +230,8 @@ class Walker {
     CURB_RETURN_IF_ERROR(U8(p.Child("state")));
     CURB_RETURN_IF_ERROR(String(p.Child("backend"), limits_.max_string_length));
     CURB_RETURN_IF_ERROR(String(p.Child("model"), limits_.max_string_length));
-    // scenes_received .. requests_inline, samples_rejected: 8 uint64.
-    CURB_RETURN_IF_ERROR(Skip(64, 8, p.Child("scenes_received")));
+    // scenes_received .. requests_inline, samples_rejected, replies_dropped: 9 uint64.
+    CURB_RETURN_IF_ERROR(Skip(72, 8, p.Child("scenes_received")));
     CURB_RETURN_IF_ERROR(Skip(4, 4, p.Child("queue_depth")));
     CURB_RETURN_IF_ERROR(Skip(4, 4, p.Child("queue_capacity")));
     return F64(p.Child("uptime_s"));

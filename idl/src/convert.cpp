@@ -330,6 +330,7 @@ void ToWire(const ServiceHealth& health, wire::Health* out) {
   out->requests_rejected(health.requests_rejected);
   out->requests_inline(health.requests_inline);
   out->samples_rejected(health.samples_rejected);
+  out->replies_dropped(health.replies_dropped);
   out->queue_depth(health.queue_depth);
   out->queue_capacity(health.queue_capacity);
   out->uptime_s(health.uptime_s);
@@ -357,6 +358,7 @@ Status FromWire(const wire::Health& in, const WireLimits& limits, const std::str
   out->requests_rejected = in.requests_rejected();
   out->requests_inline = in.requests_inline();
   out->samples_rejected = in.samples_rejected();
+  out->replies_dropped = in.replies_dropped();
   out->queue_depth = in.queue_depth();
   out->queue_capacity = in.queue_capacity();
   out->uptime_s = in.uptime_s();

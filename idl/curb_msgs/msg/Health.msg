@@ -43,6 +43,10 @@ uint64 requests_inline
 # is answered with the reason when its sample identity is known) since start.
 uint64 samples_rejected
 
+# Replies curbd dropped because the requester's reply reader did not match within
+# reply_match_timeout_s (a requester that never reads its replies, or one that went away).
+uint64 replies_dropped
+
 # Service requests waiting for a worker now.
 uint32 queue_depth
 

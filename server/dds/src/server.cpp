@@ -11,6 +11,7 @@
 #include <fastdds/dds/topic/TopicDescription.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
 #include <fastdds/rtps/common/InstanceHandle.h>
+#include <list>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -55,32 +56,72 @@ double MillisSince(Clock::time_point t) {
 
 // Tracks which remote readers (by participant GUID prefix) a reply writer has matched, so that a
 // reply is written only once the requester's reply reader will receive it (as rmw_fastrtps does).
+// A reply whose reader is not matched yet is deferred, not waited for: it is written from the
+// discovery thread when that reader matches, or dropped when its time runs out, so that no
+// request thread ever blocks on a requester (one that never reads its replies stalls nobody).
 class ReplyMatchTracker : public fdds::DataWriterListener {
  public:
+  /// What became of a reply.
+  enum class Outcome { kSent, kDeferred, kRefused };
+  /// Deferred replies kept at most (beyond, a reply to an unmatched reader is refused).
+  static constexpr std::size_t kMaxDeferred = 256;
+
   void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& status) override {
-    rtps::GUID_t guid = rtps::iHandle2GUID(status.last_subscription_handle);
+    const rtps::GUID_t guid = rtps::iHandle2GUID(status.last_subscription_handle);
+    std::vector<std::function<void()>> ready;
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (status.current_count_change > 0) {
         ++matched_[guid.guidPrefix];
+        for (auto it = deferred_.begin(); it != deferred_.end();) {
+          if (it->prefix == guid.guidPrefix) {
+            ready.push_back(std::move(it->send));
+            it = deferred_.erase(it);
+          } else {
+            ++it;
+          }
+        }
       } else if (status.current_count_change < 0) {
         auto it = matched_.find(guid.guidPrefix);
         if (it != matched_.end() && --it->second <= 0) matched_.erase(it);
       }
     }
-    cv_.notify_all();
+    for (auto& send : ready) send();
   }
 
-  // True when a reader of the participant `prefix` is matched, waiting until `until` at most.
-  bool WaitFor(const rtps::GuidPrefix_t& prefix, Clock::time_point until) {
-    std::unique_lock<std::mutex> lock(mu_);
-    return cv_.wait_until(lock, until, [&] { return matched_.count(prefix) > 0; });
+  // Runs `send` now when a reader of the participant `prefix` is matched; otherwise keeps it
+  // until one matches or `until` passes (`defer` false: refuses it at once).
+  Outcome SendOrDefer(const rtps::GuidPrefix_t& prefix, Clock::time_point until, bool defer,
+                      std::function<void()> send) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (matched_.count(prefix) == 0) {
+        if (!defer || deferred_.size() >= kMaxDeferred) return Outcome::kRefused;
+        deferred_.push_back({prefix, until, std::move(send)});
+        return Outcome::kDeferred;
+      }
+    }
+    send();
+    return Outcome::kSent;
+  }
+
+  // Drops the deferred replies whose time has passed; returns how many.
+  std::size_t Expire(Clock::time_point now) {
+    std::lock_guard<std::mutex> lock(mu_);
+    const std::size_t before = deferred_.size();
+    deferred_.remove_if([now](const Deferred& d) { return d.until <= now; });
+    return before - deferred_.size();
   }
 
  private:
+  struct Deferred {
+    rtps::GuidPrefix_t prefix;
+    Clock::time_point until;
+    std::function<void()> send;
+  };
   std::mutex mu_;
-  std::condition_variable cv_;
   std::map<rtps::GuidPrefix_t, int> matched_;
+  std::list<Deferred> deferred_;
 };
 
 // Forwards on_data_available to a function.
@@ -129,6 +170,7 @@ struct DdsServer::Impl {
 
   std::atomic<std::uint64_t> scenes_received{0}, scenes_dropped{0}, areas_published{0};
   std::atomic<std::uint64_t> requests_ok{0}, requests_failed{0}, requests_rejected{0}, requests_inline{0};
+  std::atomic<std::uint64_t> replies_dropped{0};  // their requester's reply reader never matched
   // Rate limit of the rejected-sample warnings.
   std::mutex reject_log_mu;
   Clock::time_point next_reject_log;
@@ -156,37 +198,47 @@ struct DdsServer::Impl {
     return FromWireTime(t);
   }
 
-  // Writes a reply once the requester's reply reader is matched, waiting up to
-  // reply_match_timeout_s for it (no wait when `wait_for_reader` is false: the reply to a sample
-  // that could not be decoded must not stall the reader's thread).
+  // Writes a reply once the requester's reply reader is matched: now, or (deferred) when it
+  // matches within reply_match_timeout_s, else never (logged). `defer` false: only now (the reply
+  // to a sample that could not be decoded).
   template <typename Response>
   void SendReply(fdds::DataWriter* writer, std::mutex& mu, ReplyMatchTracker& tracker, Response& response,
-                 const rtps::SampleIdentity& request_id, const char* service, bool wait_for_reader) {
-    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                                          wait_for_reader ? options.reply_match_timeout_s : 0.0));
-    if (!tracker.WaitFor(request_id.writer_guid().guidPrefix, until)) {
-      if (!wait_for_reader) return;
-      LogWarning(kComponent, std::string(service) + ": requester " + GuidText(request_id.writer_guid()) +
-                                 " has no matched reply reader; the reply may be lost");
+                 const rtps::SampleIdentity& request_id, const char* service, bool defer) {
+    if (const std::size_t expired = tracker.Expire(Clock::now()); expired > 0) {
+      replies_dropped += expired;
+      LogWarning(kComponent, std::string(service) + ": dropped " + std::to_string(expired) +
+                                 " replies whose requester's reply reader never matched");
     }
-    rtps::WriteParams wp;
-    wp.related_sample_identity(request_id);
-    std::lock_guard<std::mutex> lock(mu);
-    if (!writer->write(&response, wp)) {
-      LogError(kComponent, std::string(service) + ": writing the reply to " + GuidText(request_id.writer_guid()) +
-                               " failed");
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(options.reply_match_timeout_s));
+    auto reply = std::make_shared<Response>(std::move(response));
+    const auto outcome =
+        tracker.SendOrDefer(request_id.writer_guid().guidPrefix, until, defer, [writer, &mu, reply, request_id, service] {
+          rtps::WriteParams wp;
+          wp.related_sample_identity(request_id);
+          std::lock_guard<std::mutex> lock(mu);
+          if (!writer->write(reply.get(), wp)) {
+            LogError(kComponent, std::string(service) + ": writing the reply to " +
+                                     GuidText(request_id.writer_guid()) + " failed");
+          }
+        });
+    if (outcome == ReplyMatchTracker::Outcome::kRefused && defer) {
+      ++replies_dropped;
+      LogWarning(kComponent, std::string(service) + ": " + std::to_string(ReplyMatchTracker::kMaxDeferred) +
+                                 " replies already wait for their readers; dropped the reply to " +
+                                 GuidText(request_id.writer_guid()));
     }
   }
 
   // The reply of either service, on that service's reply topic.
   template <typename Response>
-  void Reply(Response& response, const rtps::SampleIdentity& request_id, bool wait_for_reader = true) {
+  void Reply(Response& response, const rtps::SampleIdentity& request_id, bool defer = true) {
     if constexpr (std::is_same_v<Response, CheckResponse>) {
       SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, response, request_id, "check_trajectories",
-                wait_for_reader);
+                defer);
     } else {
       SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, response, request_id, "get_drivable_area",
-                wait_for_reader);
+                defer);
     }
   }
 
@@ -257,7 +309,7 @@ struct DdsServer::Impl {
     msgs::ToWire(status, &resp.status());
     Count(status);
     if (decoded) (warn ? LogWarning : LogInfo)(kComponent, kService + request_id + ": " + status.ToString());
-    Reply(resp, id, /*wait_for_reader=*/decoded);
+    Reply(resp, id, /*defer=*/decoded);
   }
 
   // Answers a prepared check with `oracle` (owned by the calling thread for the call).
@@ -536,6 +588,7 @@ struct DdsServer::Impl {
     h.requests_rejected = requests_rejected.load();
     h.requests_inline = requests_inline.load();
     h.samples_rejected = participant ? participant->samples_rejected() : 0;
+    h.replies_dropped = replies_dropped.load();
     h.queue_depth = static_cast<std::uint32_t>(pool->depth());
     h.queue_capacity = static_cast<std::uint32_t>(pool->capacity());
     const auto now = Clock::now();

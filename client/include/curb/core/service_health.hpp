@@ -28,6 +28,8 @@ struct ServiceHealth {
   std::uint64_t requests_inline = 0;
   /// Received samples (scenes, requests) that could not be decoded and were dropped.
   std::uint64_t samples_rejected = 0;
+  /// Replies dropped because the requester's reply reader never matched (reply_match_timeout_s).
+  std::uint64_t replies_dropped = 0;
   std::uint32_t queue_depth = 0;        ///< Requests waiting for a worker at the time of the snapshot.
   std::uint32_t queue_capacity = 0;     ///< Bound of the request queue.
   double uptime_s = 0.0;  ///< Seconds since the server became active.

@@ -25,7 +25,7 @@ struct CurbdConfig {
   int queue_capacity = 64;          ///< Waiting requests, 1..100000.
   double default_deadline_s = 1.0;  ///< For requests without a deadline, 0.001..3600.
   double health_period_s = 1.0;     ///< Health publication period, 0.01..3600.
-  double reply_match_timeout_s = 1.0;  ///< Wait for a requester's reply reader, 0..60.
+  double reply_match_timeout_s = 1.0;  ///< How long a reply is kept for a requester's reply reader to match, 0..60.
   /// Requests of a service whose recent compute time is at most this are answered on the
   /// receiving DDS thread when no other request waits (dds::ServerOptions::inline_max_compute_s),
   /// 0..1 s; 0 = never.
