@@ -1,8 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Fast DDS profile for TESTS, benchmarks and the quickstart: every byte stays on this machine.
-     Transports: shared memory + UDPv4 restricted to 127.0.0.1 (no builtin transports), discovery by
-     unicast to the initial peer 127.0.0.1 only (no multicast locators), user data over shared
-     memory between Fast DDS participants (UDPv4 127.0.0.1 for others, e.g. Cyclone DDS).
+     Transport: UDPv4 restricted to 127.0.0.1 only (no builtin transports, no shared memory: after
+     a peer is killed with SIGKILL, Fast DDS 2.9's shared-memory transport may never deliver to the
+     restarted peer again, see docs/service.md "Fast DDS profiles"), discovery by unicast to the
+     initial peer 127.0.0.1 only (no multicast locators).
      Endpoint QoS profiles (<name>_writer / <name>_reader) equal the defaults in idl/src/wire.cpp. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -13,26 +14,16 @@
         <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
         <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
-      <transport_descriptor>
-        <transport_id>curb_shm</transport_id>
-        <type>SHM</type>
-        <!-- A check request of 91 candidates x 51 poses is ~220 KB: the default 512 KB segment
-             would hold only two samples in flight. -->
-        <segment_size>8388608</segment_size>
-      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="curb_participant">
       <rtps>
         <userTransports>
-          <transport_id>curb_shm</transport_id>
           <transport_id>curb_loopback_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
-        <!-- No defaultUnicastLocatorList: Fast DDS then gives user data one locator per transport,
-             a shared-memory port (used between participants on this host) and UDPv4 on the
-             whitelisted 127.0.0.1. Listing a UDP locator here would send all user data over UDP
-             and never use shared memory. -->
+        <!-- No defaultUnicastLocatorList: user data gets the transport's locator on the
+             whitelisted 127.0.0.1. -->
         <builtin>
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>

@@ -1,6 +1,8 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Fast DDS profile for deployments: shared memory within a host (8 MB segments) and UDPv4 on
-     every interface and SPDP multicast discovery, like ROS 2's default. Add
+<!-- Fast DDS profile for deployments: UDPv4 on every interface and SPDP multicast discovery, like
+     ROS 2's default, without shared memory (after a peer is killed with SIGKILL, Fast DDS 2.9's
+     shared-memory transport may never deliver to the restarted peer again: a planner must get its
+     curbd back after a crash; see docs/service.md "Fast DDS profiles"). Add
      <interfaceWhiteList> or initial peers here to confine it to a vehicle network.
      Endpoint QoS profiles (<name>_writer / <name>_reader) equal the defaults in idl/src/wire.cpp. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
@@ -10,18 +12,11 @@
         <transport_id>curb_udp</transport_id>
         <type>UDPv4</type>
       </transport_descriptor>
-      <transport_descriptor>
-        <transport_id>curb_shm</transport_id>
-        <type>SHM</type>
-        <!-- A check request of 91 candidates x 51 poses is ~220 KB. -->
-        <segment_size>8388608</segment_size>
-      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="curb_participant">
       <rtps>
         <userTransports>
-          <transport_id>curb_shm</transport_id>
           <transport_id>curb_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

@@ -1,4 +1,4 @@
-// curbd service benchmark on loopback (config/fastdds_loopback.xml: SHM + UDPv4 on 127.0.0.1).
+// curbd service benchmark on loopback (config/fastdds_loopback.xml: UDPv4 on 127.0.0.1).
 // Starts curbd once per backend and measures, in one run:
 //  1. a raw Fast DDS ping-pong with exactly the service's bytes, topics, types, QoS and
 //     transports: the real check request (91 candidates x 11 poses) written on
@@ -842,7 +842,7 @@ int main(int argc, char** argv) {
   }
   const std::string load_end = LoadAverage();
 
-  std::printf("curbd service benchmark: loopback profile (SHM 8 MB segments + UDPv4 127.0.0.1), %zu real NGSIM "
+  std::printf("curbd service benchmark: loopback profile (UDPv4 127.0.0.1), %zu real NGSIM "
               "scenes, load average %s at start, %s at end\n",
               cases->size(), load_start.c_str(), load_end.c_str());
   std::printf("check request: %d candidates x %zu poses = %zu bytes serialized; reply %zu bytes\n"
@@ -931,7 +931,7 @@ int main(int argc, char** argv) {
 
   if (!json.empty()) {
     std::ofstream j(json);
-    j << "{\n  \"profile\": \"config/fastdds_loopback.xml (SHM + UDPv4 127.0.0.1)\",\n"
+    j << "{\n  \"profile\": \"config/fastdds_loopback.xml (UDPv4 127.0.0.1)\",\n"
       << "  \"load_average_start\": " << JsonString(load_start) << ",\n  \"load_average_end\": "
       << JsonString(load_end) << ",\n  \"scenes\": " << cases->size() << ",\n  \"request_bytes\": " << request_bytes
       << ",\n  \"reply_bytes\": " << reply_bytes << ",\n"

@@ -15,6 +15,12 @@ curb_add_gtest(NAME curb_integration_hostile SOURCES hostile_input_test.cpp
                LIBS curb_test_support curb::client curb::msgs curb::planner LABELS integration)
 add_dependencies(curb_integration_hostile curbd)
 
+# Faults with real processes: SIGKILL/SIGSTOP of curbd under load, killed clients, a requester
+# that never reads, start-up faults.
+curb_add_gtest(NAME curb_integration_faults SOURCES fault_test.cpp
+               LIBS curb_test_support curb::client curb::msgs curb::planner LABELS integration)
+add_dependencies(curb_integration_faults curbd curb)
+
 # find_package(curb) from an install prefix: a separate planner project built and run against the
 # installed curbd (needs the whole tree built, as after deploy/build.sh).
 add_test(NAME curb_integration_install
@@ -28,3 +34,4 @@ add_dependencies(curb_integration_cli curbd curb)
 curb_add_gtest(NAME curb_integration_learned SOURCES learned_service_test.cpp
                LIBS curb_test_support curb::client curb::model LABELS integration)
 add_dependencies(curb_integration_learned curbd curb)
+

@@ -2,11 +2,15 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
+#include <linux/close_range.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -51,27 +55,37 @@ Result<CurbdProcess> CurbdProcess::Start(int domain, const std::string& config_p
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, p.log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addchdir_np(&actions, CURB_SOURCE_DIR);
-  // The child must not inherit a blocked or ignored SIGTERM from the test runner.
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  sigset_t none;
-  sigemptyset(&none);
-  posix_spawnattr_setsigmask(&attr, &none);
-  sigset_t defaults;
-  sigemptyset(&defaults);
-  sigaddset(&defaults, SIGTERM);
-  sigaddset(&defaults, SIGINT);
-  posix_spawnattr_setsigdefault(&attr, &defaults);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
-  const int rc = posix_spawn(&p.pid_, argv[0], &actions, &attr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  posix_spawnattr_destroy(&attr);
-  if (rc != 0) return InternalError("cannot spawn " + args[0] + ": " + std::strerror(rc));
+  // fork + exec rather than posix_spawn, for PR_SET_PDEATHSIG: a curbd never outlives the test
+  // process that started it (a test that crashes would otherwise leave it serving its domain to
+  // the next run). Between fork and exec only async-signal-safe calls.
+  const pid_t parent = getpid();
+  const int log_fd = open(p.log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (log_fd < 0) return InternalError("cannot open " + p.log_path_ + ": " + std::strerror(errno));
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(log_fd);
+    return InternalError(std::string("cannot fork: ") + std::strerror(errno));
+  }
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);  // the parent died before prctl
+    sigset_t none;
+    sigemptyset(&none);
+    sigprocmask(SIG_SETMASK, &none, nullptr);
+    signal(SIGTERM, SIG_DFL);
+    signal(SIGINT, SIG_DFL);
+    dup2(log_fd, STDERR_FILENO);
+    const int null_fd = open("/dev/null", O_WRONLY);
+    if (null_fd >= 0) dup2(null_fd, STDOUT_FILENO);
+    if (chdir(CURB_SOURCE_DIR) != 0) _exit(127);
+    // Nothing of the test process's DDS participants (sockets, shared-memory ports) leaks into
+    // curbd: it must start like a process of its own.
+    close_range(3, ~0U, 0);
+    execve(argv[0], argv.data(), environ);
+    _exit(127);
+  }
+  close(log_fd);
+  p.pid_ = pid;
   return p;
 }
 

@@ -7,13 +7,7 @@
 
 #include <atomic>
 #include <cstring>
-#include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
-#include <fastdds/dds/publisher/Publisher.hpp>
-#include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/dds/topic/TopicDataType.hpp>
-#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
 #include <fstream>
 #include <map>
@@ -31,94 +25,16 @@
 #include "curb_msgs/srv/CheckTrajectoriesPubSubTypes.h"
 #include "curb_msgs/srv/GetDrivableAreaPubSubTypes.h"
 #include "curbd_process.hpp"
+#include "raw_writer.hpp"
 
 namespace curb {
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
 using namespace std::chrono_literals;
-using Bytes = std::vector<std::uint8_t>;
-
-// A type support that puts whatever bytes it is given on the wire, under another type's name.
-class RawBytesType : public fdds::TopicDataType {
- public:
-  explicit RawBytesType(const std::string& type_name) {
-    setName(type_name.c_str());
-    m_typeSize = 1 << 20;
-    m_isGetKeyDefined = false;
-  }
-  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
-    const auto* bytes = static_cast<Bytes*>(data);
-    if (bytes->size() > payload->max_size) return false;
-    std::memcpy(payload->data, bytes->data(), bytes->size());
-    payload->length = static_cast<std::uint32_t>(bytes->size());
-    return true;
-  }
-  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
-  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
-    return [data] { return static_cast<std::uint32_t>(static_cast<Bytes*>(data)->size()); };
-  }
-  void* createData() override { return new Bytes(); }
-  void deleteData(void* data) override { delete static_cast<Bytes*>(data); }
-  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
-};
-
-// One participant with a raw writer per topic (reliable, transient local: it matches every
-// reader of Curb's QoS).
-class RawWriters {
- public:
-  explicit RawWriters(int domain) {
-    auto* factory = fdds::DomainParticipantFactory::get_instance();
-    factory->load_XML_profiles_file(testing::LoopbackProfile());
-    fdds::DomainParticipantQos qos;
-    factory->get_participant_qos_from_profile("curb_participant", qos);
-    qos.name("hostile_raw_writer");
-    participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain), qos);
-    if (participant_ != nullptr) publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  }
-  ~RawWriters() {
-    if (participant_ == nullptr) return;
-    participant_->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
-  }
-  bool ok() const { return publisher_ != nullptr; }
-
-  fdds::DataWriter* Writer(const std::string& topic_name, const std::string& type_name) {
-    auto it = writers_.find(topic_name);
-    if (it != writers_.end()) return it->second;
-    fdds::TypeSupport type(new RawBytesType(type_name));
-    type->auto_fill_type_information(false);
-    type->auto_fill_type_object(false);
-    if (participant_->register_type(type) != ReturnCode_t::RETCODE_OK) return nullptr;
-    fdds::Topic* topic = participant_->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
-    if (topic == nullptr) return nullptr;
-    fdds::DataWriterQos wq = publisher_->get_default_datawriter_qos();
-    wq.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-    wq.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-    wq.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
-    wq.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
-    wq.data_sharing().off();
-    fdds::DataWriter* w = publisher_->create_datawriter(topic, wq);
-    writers_[topic_name] = w;
-    return w;
-  }
-
- private:
-  fdds::DomainParticipant* participant_ = nullptr;
-  fdds::Publisher* publisher_ = nullptr;
-  std::map<std::string, fdds::DataWriter*> writers_;
-};
-
-bool WaitMatched(fdds::DataWriter* w, int readers, std::chrono::milliseconds timeout) {
-  const auto until = std::chrono::steady_clock::now() + timeout;
-  fdds::PublicationMatchedStatus s;
-  while (std::chrono::steady_clock::now() < until) {
-    w->get_publication_matched_status(s);
-    if (s.current_count >= readers) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return false;
-}
+using testing::Bytes;
+using testing::RawWriters;
+using testing::WaitMatched;
 
 template <typename PubSubType, typename T>
 Bytes Serialize(const T& value) {

@@ -230,14 +230,15 @@ TEST_F(Service, GetDrivableAreaEqualsInProcess) {
 // curbd listens on a shared-memory port (a /dev/shm/fastrtps_port* segment it maps), and a
 // check still works. (An explicit UDP defaultUnicastLocatorList in the profile would leave
 // curbd with no shared-memory port at all.)
-TEST_F(Service, LoopbackProfileCarriesUserDataOverSharedMemory) {
+TEST_F(Service, LoopbackProfileCarriesUserDataOverUdpLoopbackOnly) {
   StartServer(127);
   auto reply = client_->Check(Cases()[0].scene, Cases()[0].candidates, 2s);
   ASSERT_TRUE(reply.ok()) << reply.status().ToString();
+  // No shared-memory port (docs/service.md: it does not survive a SIGKILLed peer).
   std::ifstream maps("/proc/" + std::to_string(server_->pid()) + "/maps");
   ASSERT_TRUE(maps.good());
   const std::string text((std::istreambuf_iterator<char>(maps)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("/dev/shm/fastrtps_port"), std::string::npos) << "curbd maps no shared-memory port:\n" << text;
+  EXPECT_EQ(text.find("/dev/shm/fastrtps_port"), std::string::npos) << "curbd maps a shared-memory port:\n" << text;
 }
 
 TEST_F(Service, DeadlinesAndStatusCodes) {

@@ -589,8 +589,8 @@ struct DdsServer::Impl {
     h.requests_inline = requests_inline.load();
     h.samples_rejected = participant ? participant->samples_rejected() : 0;
     h.replies_dropped = replies_dropped.load();
-    h.queue_depth = static_cast<std::uint32_t>(pool->depth());
-    h.queue_capacity = static_cast<std::uint32_t>(pool->capacity());
+    h.queue_depth = pool ? static_cast<std::uint32_t>(pool->depth()) : 0;
+    h.queue_capacity = pool ? static_cast<std::uint32_t>(pool->capacity()) : 0;
     const auto now = Clock::now();
     h.uptime_s = std::chrono::duration<double>(now - started).count();
     h.stamp_s = std::chrono::duration<double>(now.time_since_epoch()).count();
@@ -674,12 +674,14 @@ DdsServer::~DdsServer() { Stop(); }
 void DdsServer::Stop() {
   if (!impl_ || impl_->stopped.exchange(true)) return;
   Impl& s = *impl_;
+  // Create may have failed before the participant (a bad profile) or the pool existed.
+  if (!s.participant) return;
   // No more callbacks: delete the readers first.
   s.participant->Delete(s.scene_reader);
   s.participant->Delete(s.check_reader);
   s.participant->Delete(s.area_reader);
   s.scene_reader = s.check_reader = s.area_reader = nullptr;
-  s.pool->Shutdown();  // answers what is queued
+  if (s.pool) s.pool->Shutdown();  // answers what is queued
   {
     std::lock_guard<std::mutex> lock(s.scene_mu);
     s.stopping = true;

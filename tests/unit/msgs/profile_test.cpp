@@ -39,20 +39,13 @@ bool AllLoopback(const eprosima::fastrtps::rtps::LocatorList_t& list) {
 TEST(Profiles, LoopbackProfileStaysOnThisHost) {
   const fdds::DomainParticipantQos qos = LoadParticipant("config/fastdds_loopback.xml");
   EXPECT_FALSE(qos.transport().use_builtin_transports);
-  ASSERT_EQ(qos.transport().user_transports.size(), 2u);
-  bool udp = false;
-  bool shm = false;
-  for (const auto& t : qos.transport().user_transports) {
-    if (auto u = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t)) {
-      udp = true;
-      EXPECT_EQ(u->interfaceWhiteList, std::vector<std::string>{"127.0.0.1"});
-    } else if (auto s = std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) {
-      shm = true;
-      EXPECT_GE(s->segment_size(), 4u << 20);
-    }
-  }
-  EXPECT_TRUE(udp);
-  EXPECT_TRUE(shm);
+  // UDPv4 on 127.0.0.1 alone: no shared memory (it does not survive a SIGKILLed peer, see
+  // docs/service.md), no builtin transports.
+  ASSERT_EQ(qos.transport().user_transports.size(), 1u);
+  auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(
+      qos.transport().user_transports.front());
+  ASSERT_NE(udp, nullptr);
+  EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{"127.0.0.1"});
   const auto& b = qos.wire_protocol().builtin;
   EXPECT_TRUE(b.metatrafficMulticastLocatorList.empty());
   EXPECT_FALSE(b.metatrafficUnicastLocatorList.empty());
@@ -60,8 +53,7 @@ TEST(Profiles, LoopbackProfileStaysOnThisHost) {
   ASSERT_FALSE(b.initialPeersList.empty());
   EXPECT_TRUE(AllLoopback(b.initialPeersList));
   EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
-  // User data locators come from the transports (a shared-memory port, UDPv4 on the whitelisted
-  // 127.0.0.1): an explicit list would replace them and take shared memory out of use.
+  // User data locators come from the transport (UDPv4 on the whitelisted 127.0.0.1).
   EXPECT_TRUE(qos.wire_protocol().default_unicast_locator_list.empty());
 }
 
