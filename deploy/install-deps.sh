@@ -15,6 +15,7 @@ PACKAGES=(
   cyclonedds-dev cyclonedds-tools
   libsystemd-dev
   iproute2
+  openssl
 )
 
 missing=()

@@ -35,3 +35,11 @@ curb_add_gtest(NAME curb_integration_learned SOURCES learned_service_test.cpp
                LIBS curb_test_support curb::client curb::model LABELS integration)
 add_dependencies(curb_integration_learned curbd curb)
 
+# DDS Security (docs/security.md): the PKI of deploy/security/make-pki.sh (made into build/pki/ by
+# the test itself) and config/fastdds_secure_loopback.xml; authorised, read-only, plain, intruder
+# and rogue participants; a capture of lo (AF_PACKET, CAP_NET_RAW) and the cost of security.
+# ctest -R Secur
+curb_add_gtest(NAME curb_integration_security SOURCES security_test.cpp
+               LIBS curb_test_support curb::client curb::msgs curb::planner tinyxml2::tinyxml2
+               LABELS integration)
+add_dependencies(curb_integration_security curbd)
