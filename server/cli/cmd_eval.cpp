@@ -5,6 +5,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "dds_options.hpp"
+#include "curb/core/atomic_file.hpp"
 #include "curb/learning/evaluation.hpp"
 
 namespace curb::cli {
@@ -27,10 +28,8 @@ int PrintTablesAndWriteJson(const learning::EvalReport& report, const std::strin
               report.future_off_road, report.future_collision, learning::EvalConsistentMarkdown(report).c_str());
   const std::string avoidable = learning::EvalAvoidableMarkdown(report);
   if (!avoidable.empty()) std::printf("\n%s", avoidable.c_str());
-  std::ofstream f(json_path);
-  f << learning::EvalJson(report);
-  if (!f) {
-    std::fprintf(stderr, "%s: %s: cannot write\n", who, json_path.c_str());
+  if (const Status written = WriteFileAtomically(json_path, learning::EvalJson(report)); !written.ok()) {
+    std::fprintf(stderr, "%s: %s\n", who, written.ToString().c_str());
     return 1;
   }
   return 0;

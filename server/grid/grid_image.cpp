@@ -1,5 +1,7 @@
 #include "curb/grid/grid_image.hpp"
 
+#include "curb/core/atomic_file.hpp"
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -106,13 +108,15 @@ Status WritePng(const cv::Mat& image, const std::string& path) {
   if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
     return InvalidArgumentError("PNG " + path + ": image must be 8-bit with 1 or 3 channels (convert floats first)");
   }
-  bool written = false;
+  std::vector<std::uint8_t> png;
   try {
-    written = cv::imwrite(path, image);
+    if (!cv::imencode(".png", image, png)) return InternalError("PNG " + path + ": cannot encode the image");
   } catch (const cv::Exception& e) {
-    return NotFoundError("PNG " + path + ": cannot write: " + e.what());
+    return InternalError("PNG " + path + ": cannot encode the image: " + e.what());
   }
-  if (!written) return NotFoundError("PNG " + path + ": cannot write (missing directory or no permission?)");
+  // Whole or not at all (curb/core/atomic_file.hpp).
+  const Status written = WriteFileAtomically(path, std::string(png.begin(), png.end()));
+  if (!written.ok()) return NotFoundError("PNG " + path + ": cannot write: " + written.message());
   return Status::Ok();
 }
 

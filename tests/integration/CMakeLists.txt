@@ -21,6 +21,11 @@ curb_add_gtest(NAME curb_integration_faults SOURCES fault_test.cpp
                LIBS curb_test_support curb::client curb::msgs curb::planner LABELS integration)
 add_dependencies(curb_integration_faults curbd curb)
 
+# Atomic writes: curb calibrate killed at many moments, the model directory loaded afterwards.
+curb_add_gtest(NAME curb_integration_atomic SOURCES atomic_write_test.cpp
+               LIBS curb::model LABELS integration)
+add_dependencies(curb_integration_atomic curb)
+
 # find_package(curb) from an install prefix: a separate planner project built and run against the
 # installed curbd (needs the whole tree built, as after deploy/build.sh).
 add_test(NAME curb_integration_install

@@ -1,5 +1,7 @@
 #include "curb/learning/evaluation.hpp"
 
+#include "curb/core/atomic_file.hpp"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -372,11 +374,12 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
 
   DemonstrationConfig dc = MakeDemonstrationConfig(train);
   dc.frame_stride = options.frame_stride;
-  // Opened first, so that an unwritable path fails before the run, not after it.
-  std::ofstream details;
+  // Its directory is tried first, so that an unwritable path fails before the run, not after it;
+  // the CSV itself is written at the end, atomically (a killed run leaves the old file or none).
   if (!options.details_csv_path.empty()) {
-    details.open(options.details_csv_path);
-    if (!details) return InvalidArgumentError(options.details_csv_path + ": cannot write the details CSV");
+    const std::string probe = TemporaryPathFor(options.details_csv_path);
+    if (!std::ofstream(probe)) return InvalidArgumentError(options.details_csv_path + ": cannot write the details CSV");
+    std::remove(probe.c_str());
   }
   std::vector<EvalRow> rows;
   std::map<std::string, double> seconds;
@@ -477,10 +480,10 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
       }
     }
   }
-  if (details.is_open()) {
+  if (!options.details_csv_path.empty()) {
+    std::ostringstream details;
     WriteEvalDetails(rows, details);
-    details.flush();
-    if (!details) return DataLossError(options.details_csv_path + ": writing the details CSV failed");
+    CURB_RETURN_IF_ERROR(WriteFileAtomically(options.details_csv_path, details.str()));
   }
   CURB_ASSIGN_OR_RETURN(EvalReport report, ReportFromRows(rows, seconds));
   report.windows = windows;

@@ -1,5 +1,7 @@
 #include "curb/learning/pipeline.hpp"
 
+#include "curb/core/atomic_file.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -1080,10 +1082,8 @@ Result<TrainSummary> Pipeline::Run() {
   model_->metadata.reports = ck_.reports;
   CURB_RETURN_IF_ERROR(model::SaveModelDirectory(opt_.out_dir, *model_));
   Log(Fmt("[done] model written to %s in %s (this run)", opt_.out_dir.c_str(), Hms(summary.wall_s).c_str()));
-  {
-    std::ofstream f(fs::path(opt_.out_dir) / "training_log.txt");
-    f << "# train windows:" << tw << "\n# validation windows:" << vw << "\n" << log_lines_;
-  }
+  CURB_RETURN_IF_ERROR(WriteFileAtomically((fs::path(opt_.out_dir) / "training_log.txt").string(),
+                                           "# train windows:" + tw + "\n# validation windows:" + vw + "\n" + log_lines_));
   std::error_code ec;
   fs::remove_all(CheckpointDir(), ec);
   return summary;

@@ -1,5 +1,7 @@
 #include "curb/model/model_metadata.hpp"
 
+#include "curb/core/atomic_file.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <chrono>
@@ -222,18 +224,10 @@ Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
   if (!out.good()) return InternalError("model.yaml: emitter error: " + out.GetLastError());
 
   const std::filesystem::path path = std::filesystem::path(dir) / kMetadataFile;
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) return DataLossError(tmp.string() + ": cannot open for writing");
-    f << "# Curb model directory metadata (see server/model/include/curb/model/model_metadata.hpp)\n";
-    f << out.c_str() << "\n";
-    if (!f) return DataLossError(tmp.string() + ": write failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return DataLossError(path.string() + ": cannot rename into place: " + ec.message());
-  return Status::Ok();
+  return WriteFileAtomically(path.string(),
+                             std::string("# Curb model directory metadata (see "
+                                         "server/model/include/curb/model/model_metadata.hpp)\n") +
+                                 out.c_str() + "\n");
 }
 
 Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
@@ -266,7 +260,12 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
       "source_revision", "created_utc", "weight_checksums", "reports",   "training_config",
       "recalibration"};
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
+    // A mapping or list as a key has no string: as<std::string>() would throw.
+    if (!kv.first.IsScalar()) {
+      r.Fail("(line " + std::to_string(kv.first.Mark().line + 1) + ")", "a key must be a plain scalar");
+      continue;
+    }
+    const std::string key = kv.first.Scalar();
     if (std::find(kKnown.begin(), kKnown.end(), key) == kKnown.end()) r.Fail(key, "unknown key");
   }
   if (const YAML::Node g = r.Node("grid")) {
@@ -341,7 +340,15 @@ Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
   r.Scalar("created_utc", md.created_utc, false);
   if (const YAML::Node w = r.Node("weight_checksums")) {
     try {
-      for (const auto& kv : w) md.weight_checksums[kv.first.as<std::string>()] = kv.second.as<std::string>();
+      for (const auto& kv : w) {
+        // Only the three weight files: any other name would be opened by VerifyWeightChecksums
+        // (e.g. /dev/zero, which never ends, or a path outside the model directory).
+        const std::string file = kv.first.as<std::string>();
+        if (file != kVaeWeightsFile && file != kConstraintWeightsFile && file != kDenseWeightsFile) {
+          r.Fail("weight_checksums", "unknown weight file '" + file.substr(0, 64) + "' (expected vae.pt, g.pt, dense.pt)");
+        }
+        md.weight_checksums[file] = kv.second.as<std::string>();
+      }
     } catch (const YAML::Exception&) {
       r.Fail("weight_checksums", "expected a mapping of file name to hash");
     }

@@ -1,5 +1,7 @@
 #include "curb/model/networks.hpp"
 
+#include "curb/core/atomic_file.hpp"
+
 #include <dlfcn.h>
 #include <filesystem>
 
@@ -236,15 +238,18 @@ Result<std::shared_ptr<LearnedModel>> CreateModel(const ModelMetadata& metadata)
   return model;
 }
 
+// Written to a temporary file and renamed into place (curb/core/atomic_file.hpp).
 Status SaveModule(torch::nn::Module& module, const std::string& path) {
-  try {
-    torch::serialize::OutputArchive archive;
-    module.save(archive);
-    archive.save_to(path);
-  } catch (const c10::Error& e) {
-    return DataLossError(path + ": cannot save weights: " + e.what_without_backtrace());
-  }
-  return Status::Ok();
+  return ReplaceFileAtomically(path, [&](const std::string& tmp) -> Status {
+    try {
+      torch::serialize::OutputArchive archive;
+      module.save(archive);
+      archive.save_to(tmp);
+    } catch (const c10::Error& e) {
+      return DataLossError(path + ": cannot save weights: " + e.what_without_backtrace());
+    }
+    return Status::Ok();
+  });
 }
 
 Status LoadModule(torch::nn::Module& module, const std::string& path) {

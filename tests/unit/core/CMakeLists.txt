@@ -1,2 +1,2 @@
-curb_add_gtest(NAME curb_unit_core SOURCES status_test.cpp config_reader_test.cpp geometry_test.cpp
+curb_add_gtest(NAME curb_unit_core SOURCES status_test.cpp config_reader_test.cpp geometry_test.cpp atomic_file_test.cpp
                LIBS curb::core LABELS unit)
