@@ -9,7 +9,9 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/dds/topic/TopicDescription.hpp>
 #include <fstream>
+#include <sstream>
 #include <set>
 
 #include "curb/msgs/sample_decoder.hpp"
@@ -238,6 +240,26 @@ void Participant::Delete(fdds::DataReader* reader) {
   std::lock_guard<std::mutex> lock(mu_);
   reader->set_listener(nullptr);
   subscriber_->delete_datareader(reader);
+}
+
+std::string RejectionLog::Line(fdds::DataReader* reader, const fdds::SampleInfo& info, const Status& status) {
+  const auto now = std::chrono::steady_clock::now();
+  std::uint64_t suppressed = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (now < next_) {
+      ++unlogged_;
+      return "";
+    }
+    next_ = now + std::chrono::seconds(1);
+    suppressed = unlogged_;
+    unlogged_ = 0;
+  }
+  std::ostringstream os;
+  os << reader->get_topicdescription()->get_name() << ": dropped a sample from " << info.sample_identity.writer_guid()
+     << ": " << status.ToString();
+  if (suppressed > 0) os << " (" << suppressed << " more since the last line)";
+  return os.str();
 }
 
 TakeResult TakeNextSample(fdds::DataReader* reader, void* data, fdds::SampleInfo* info, SampleRejection* rejection) {

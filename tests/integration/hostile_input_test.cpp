@@ -36,14 +36,6 @@ using testing::Bytes;
 using testing::RawWriters;
 using testing::WaitMatched;
 
-template <typename PubSubType, typename T>
-Bytes Serialize(const T& value) {
-  PubSubType type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(const_cast<T*>(&value))());
-  EXPECT_TRUE(type.serialize(const_cast<T*>(&value), &payload));
-  return Bytes(payload.data, payload.data + payload.length);
-}
-
 // Malformed variants of a real serialized sample, deterministic (seeded).
 std::vector<Bytes> Malformed(const Bytes& real, std::uint32_t seed) {
   std::vector<Bytes> out;
@@ -134,17 +126,17 @@ TEST(HostileInput, MalformedSamplesOnEveryTopicAreDroppedAndCounted) {
     bool read_by_curbd;
   };
   const std::vector<Target> targets = {
-      {msgs::Endpoint::kScene, Serialize<curb_msgs::msg::dds_::Scene_PubSubType>(scene), true},
-      {msgs::Endpoint::kCheckRequest, Serialize<curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType>(check), true},
+      {msgs::Endpoint::kScene, testing::SerializeSample<curb_msgs::msg::dds_::Scene_PubSubType>(scene), true},
+      {msgs::Endpoint::kCheckRequest, testing::SerializeSample<curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType>(check), true},
       {msgs::Endpoint::kGetAreaRequest,
-       Serialize<curb_msgs::srv::dds_::GetDrivableArea_Request_PubSubType>(area_request), true},
+       testing::SerializeSample<curb_msgs::srv::dds_::GetDrivableArea_Request_PubSubType>(area_request), true},
       {msgs::Endpoint::kCheckReply,
-       Serialize<curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType>(check_reply), false},
+       testing::SerializeSample<curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType>(check_reply), false},
       {msgs::Endpoint::kGetAreaReply,
-       Serialize<curb_msgs::srv::dds_::GetDrivableArea_Response_PubSubType>(area_reply), false},
-      {msgs::Endpoint::kDrivableArea, Serialize<curb_msgs::msg::dds_::DrivableArea_PubSubType>(area_reply.area()),
+       testing::SerializeSample<curb_msgs::srv::dds_::GetDrivableArea_Response_PubSubType>(area_reply), false},
+      {msgs::Endpoint::kDrivableArea, testing::SerializeSample<curb_msgs::msg::dds_::DrivableArea_PubSubType>(area_reply.area()),
        false},
-      {msgs::Endpoint::kHealth, Serialize<curb_msgs::msg::dds_::Health_PubSubType>(health), false},
+      {msgs::Endpoint::kHealth, testing::SerializeSample<curb_msgs::msg::dds_::Health_PubSubType>(health), false},
   };
 
   const long hwm_before = VmHwmKiB(server->pid());

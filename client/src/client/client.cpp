@@ -6,13 +6,11 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fastdds/dds/topic/TopicDescription.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
 #include <map>
 #include <mutex>
 #include <cstdio>
 #include <optional>
-#include <sstream>
 #include <thread>
 #include <unistd.h>
 
@@ -38,26 +36,9 @@ namespace {
 // One stderr line per dropped sample, at most one per second per process: a planner must
 // notice a misbehaving participant without its log being flooded by it.
 void LogRejected(fdds::DataReader* reader, const fdds::SampleInfo& info, const Status& status) {
-  static std::mutex mu;
-  static SteadyClock::time_point next;
-  static std::uint64_t unlogged = 0;
-  const auto now = SteadyClock::now();
-  std::uint64_t suppressed = 0;
-  {
-    std::lock_guard<std::mutex> lock(mu);
-    if (now < next) {
-      ++unlogged;
-      return;
-    }
-    next = now + std::chrono::seconds(1);
-    suppressed = unlogged;
-    unlogged = 0;
-  }
-  std::ostringstream os;
-  os << "curb::client: " << reader->get_topicdescription()->get_name() << ": dropped a sample from "
-     << info.sample_identity.writer_guid() << ": " << status.ToString();
-  if (suppressed > 0) os << " (" << suppressed << " more since the last line)";
-  std::fprintf(stderr, "%s\n", os.str().c_str());
+  static msgs::RejectionLog log;
+  const std::string line = log.Line(reader, info, status);
+  if (!line.empty()) std::fprintf(stderr, "curb::client: %s\n", line.c_str());
 }
 
 // Takes the next sample that decodes (rejected ones are logged, counted by the participant and

@@ -8,7 +8,6 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fastdds/dds/topic/TopicDescription.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
 #include <fastdds/rtps/common/InstanceHandle.h>
 #include <list>
@@ -171,10 +170,7 @@ struct DdsServer::Impl {
   std::atomic<std::uint64_t> scenes_received{0}, scenes_dropped{0}, areas_published{0};
   std::atomic<std::uint64_t> requests_ok{0}, requests_failed{0}, requests_rejected{0}, requests_inline{0};
   std::atomic<std::uint64_t> replies_dropped{0};  // their requester's reply reader never matched
-  // Rate limit of the rejected-sample warnings.
-  std::mutex reject_log_mu;
-  Clock::time_point next_reject_log;
-  std::uint64_t rejects_unlogged = 0;
+  msgs::RejectionLog reject_log;  // rate limit of the rejected-sample warnings
 
   // One-slot scene mailbox.
   std::mutex scene_mu;
@@ -449,21 +445,8 @@ struct DdsServer::Impl {
   // One warning line per rejected sample, at most one per second; the others are counted in the
   // next line and in health (samples_rejected).
   void LogRejected(fdds::DataReader* reader, const fdds::SampleInfo& info, const Status& status) {
-    const auto now = Clock::now();
-    std::uint64_t suppressed = 0;
-    {
-      std::lock_guard<std::mutex> lock(reject_log_mu);
-      if (now < next_reject_log) {
-        ++rejects_unlogged;
-        return;
-      }
-      next_reject_log = now + std::chrono::seconds(1);
-      suppressed = rejects_unlogged;
-      rejects_unlogged = 0;
-    }
-    LogWarning(kComponent, reader->get_topicdescription()->get_name() + ": dropped a sample from " +
-                               GuidText(info.sample_identity.writer_guid()) + ": " + status.ToString() +
-                               (suppressed > 0 ? " (" + std::to_string(suppressed) + " more since the last line)" : ""));
+    const std::string line = reject_log.Line(reader, info, status);
+    if (!line.empty()) LogWarning(kComponent, line);
   }
 
   // Answers a handshake at once, a cheap last request inline, and queues the others (answering

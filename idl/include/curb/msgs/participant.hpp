@@ -6,6 +6,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -98,6 +99,22 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<Endpoint, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+/// The rate limit of the log lines about rejected samples (curbd's and the client's): at most one
+/// line a second; a line says how many rejections went unlogged since the previous one.
+/// Thread-safe.
+class RejectionLog {
+ public:
+  /// The line for a sample rejected on `reader` ("<topic>: dropped a sample from <writer GUID>:
+  /// <status> (N more since the last line)"), or "" when a line was given less than a second ago.
+  std::string Line(eprosima::fastdds::dds::DataReader* reader, const eprosima::fastdds::dds::SampleInfo& info,
+                   const Status& status);
+
+ private:
+  std::mutex mu_;
+  std::chrono::steady_clock::time_point next_{};
+  std::uint64_t unlogged_ = 0;
 };
 
 /// Takes the next sample of `reader` (created by a Participant) into `data`, an object of the
