@@ -711,14 +711,26 @@ TEST_F(Security, TheMonitorReadsMasksGridsAndHealthButCanWriteNothing) {
       EXPECT_EQ(w.status().code(), StatusCode::kUnavailable);
     }
   }
-  // curb::client::Client creates its request and scene writers up front: with the monitor's
-  // permissions it cannot be created at all (a read-only client needs a code change, see
-  // docs/security.md).
+  // A curb::client::Client with the monitor's permissions: only as a read-only client (a full
+  // one creates request and scene writers up front, which the permissions refuse).
   auto as_client = MakeClient(171, kSecureLoopback, kMonitorRole);
   ASSERT_FALSE(as_client.ok());
   EXPECT_EQ(as_client.status().code(), StatusCode::kUnavailable);
   EXPECT_NE(as_client.status().message().find("rq/curb/check_trajectoriesRequest"), std::string::npos)
       << as_client.status().ToString();
+  client::ClientOptions ro;
+  ro.domain_id = 171;
+  ro.profile_file = kSecureLoopback;
+  ro.participant_profile = kMonitorRole;
+  ro.name = "security_test_read_only_monitor";
+  ro.read_only = true;
+  auto read_only = client::Client::Create(ro);
+  ASSERT_TRUE(read_only.ok()) << read_only.status().ToString();
+  std::atomic<int> ro_masks{0};
+  ASSERT_TRUE((*read_only)->SubscribeDrivableArea([&ro_masks](const DrivableMask&) { ++ro_masks; }).ok());
+  EXPECT_EQ((*read_only)->Check(Cases()[0].scene, Cases()[0].candidates, 200ms).status().code(),
+            StatusCode::kFailedPrecondition);
+  EXPECT_EQ((*read_only)->PublishScene(Cases()[0].scene).code(), StatusCode::kFailedPrecondition);
 
   // Once authenticated (its first health report), the planner's scenes reach the monitor as
   // masks and grids.
@@ -739,6 +751,11 @@ TEST_F(Security, TheMonitorReadsMasksGridsAndHealthButCanWriteNothing) {
   ASSERT_TRUE(m.last_health().has_value());
   EXPECT_EQ(m.last_health()->state, ServiceHealth::State::kActive);
   EXPECT_EQ(m.last_health()->backend, "rule_based");
+  // The read-only client got the same masks and reads health.
+  EXPECT_GE(ro_masks.load(), 6);
+  auto ro_health = (*read_only)->GetHealth(5s);
+  ASSERT_TRUE(ro_health.ok()) << ro_health.status().ToString();
+  EXPECT_EQ(ro_health->backend, "rule_based");
 }
 
 // Phase 1: eavesdroppers on every curb topic while the planner works (the plain one may read

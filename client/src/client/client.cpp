@@ -394,9 +394,11 @@ Result<std::unique_ptr<Client>> Client::Create(const ClientOptions& options) {
         return mask;
       },
       "get_drivable_area");
-  CURB_RETURN_IF_ERROR(s.check->Open());
-  CURB_RETURN_IF_ERROR(s.area->Open());
-  CURB_ASSIGN_OR_RETURN(s.scene_writer, s.participant->CreateWriter(msgs::Endpoint::kScene));
+  if (!options.read_only) {
+    CURB_RETURN_IF_ERROR(s.check->Open());
+    CURB_RETURN_IF_ERROR(s.area->Open());
+    CURB_ASSIGN_OR_RETURN(s.scene_writer, s.participant->CreateWriter(msgs::Endpoint::kScene));
+  }
   Impl* impl = &s;
   s.health_listener = std::make_unique<ReaderListener>([impl](fdds::DataReader* r) { impl->OnHealth(r); });
   CURB_ASSIGN_OR_RETURN(s.health_reader,
@@ -423,7 +425,14 @@ Client::~Client() {
   s.participant.reset();
 }
 
+namespace {
+Status ReadOnlyError(const char* what) {
+  return FailedPreconditionError(std::string(what) + ": this client is read-only (ClientOptions::read_only)");
+}
+}  // namespace
+
 Status Client::WaitForServer(std::chrono::nanoseconds timeout) {
+  if (impl_->options.read_only) return ReadOnlyError("WaitForServer");
   const auto until = SteadyClock::now() + timeout;
   const auto unavailable = [&] {
     return UnavailableError("no curbd server answered on domain " + std::to_string(impl_->options.domain_id) +
@@ -458,6 +467,7 @@ Status Client::WaitForServer(std::chrono::nanoseconds timeout) {
 
 std::future<Result<CheckReply>> Client::CheckAsync(const Scene& scene, const std::vector<Trajectory>& candidates,
                                                    std::chrono::nanoseconds timeout, const CheckOptions& options) {
+  if (impl_->options.read_only) return Ready<CheckReply>(ReadOnlyError("check_trajectories"));
   // Written (serialized) before Send returns: one per thread, reused, its vectors keep their
   // capacity from one request to the next.
   thread_local CheckRequest req;
@@ -481,6 +491,7 @@ Result<CheckReply> Client::Check(const Scene& scene, const std::vector<Trajector
 }
 
 std::future<Result<DrivableMask>> Client::GetDrivableAreaAsync(const Scene& scene, std::chrono::nanoseconds timeout) {
+  if (impl_->options.read_only) return Ready<DrivableMask>(ReadOnlyError("get_drivable_area"));
   thread_local AreaRequest req;  // as in CheckAsync
   req.request_id(impl_->NextId());
   msgs::ToWire(scene, &req.scene());
@@ -498,6 +509,7 @@ Result<DrivableMask> Client::GetDrivableArea(const Scene& scene, std::chrono::na
 }
 
 Status Client::PublishScene(const Scene& scene) {
+  if (impl_->options.read_only) return ReadOnlyError("rt/curb/scene");
   msgs::wire::Scene wire;
   msgs::ToWire(scene, &wire);
   std::lock_guard<std::mutex> lock(impl_->scene_mu);

@@ -40,6 +40,11 @@ struct ClientOptions {
   /// Size limits applied to the messages the client receives.
   int max_grid_cells = 1 << 20;
   int max_slices = 64;
+  /// A monitor: only the readers (drivable areas, health) are created, no request or scene
+  /// writer, so that a participant whose DDS Security permissions allow reading alone
+  /// (docs/security.md, the monitor role) can be a Client. Check, GetDrivableArea,
+  /// WaitForServer and PublishScene then return kFailedPrecondition.
+  bool read_only = false;
   /// Largest sample accepted on any topic the client reads, bytes (a drivable area of 11
   /// slices of 32 x 128 cells is ~45 KB).
   std::int64_t max_sample_bytes = 16 << 20;
