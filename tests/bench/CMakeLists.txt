@@ -23,3 +23,9 @@ add_dependencies(curb_bench_service curbd)
 
 # Learned models: g / dense inference (network only and through the oracles), VAE training speed.
 curb_add_bench(NAME curb_bench_learning SOURCES learning_bench.cpp LIBS curb::learning curb::model)
+
+# curbd under load (32 clients back to back: admitted latency, shedding, deadlines, RSS, health
+# counters), a soak (--soak-minutes), and the cost of DDS Security on vs off (GitHub issue 15).
+curb_add_bench(NAME curb_bench_load SOURCES load_bench.cpp load_bench_support.cpp load_bench_parts.cpp
+               LIBS curb_test_support curb::client curb::daemon)
+add_dependencies(curb_bench_load curbd)
