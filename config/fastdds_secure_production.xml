@@ -26,6 +26,12 @@
       <transport_descriptor>
         <transport_id>curb_udp</transport_id>
         <type>UDPv4</type>
+        <!-- 4 MiB socket buffers (the kernel's default is 208 KiB; Linux caps both at
+             net.core.rmem_max / wmem_max): with the default, curbd's receive socket overflowed
+             under 8 clients and each lost datagram waited for the next heartbeat (p99 104 ms
+             against 17 ms with 4 MiB; curb_bench_load, docs/reliability.md). -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 
