@@ -16,6 +16,7 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 
 option(CURB_BUILD_TESTS "Build the tests and benchmarks" ON)
 option(CURB_BUILD_SERVER "Build the server side (grids, model, learning, curbd, curb CLI)" ON)
+option(CURB_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang; see deploy/fuzz.sh)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -51,6 +52,9 @@ if(CURB_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+if(CURB_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Installable package: find_package(curb) + target_link_libraries(planner PRIVATE curb::client)

@@ -16,6 +16,7 @@ PACKAGES=(
   libsystemd-dev
   iproute2
   openssl
+  clang libclang-rt-14-dev llvm
 )
 
 missing=()

@@ -195,7 +195,12 @@ Status ConfigReader::Finish() {
     }
   }
   for (const auto& entry : impl_->node) {
-    const std::string key = entry.first.as<std::string>();
+    // A mapping or list as a key (`{a: 1}: 2`) has no string: as<std::string>() would throw.
+    if (!entry.first.IsScalar()) {
+      return InvalidArgumentError(impl_->origin + ": " + impl_->prefix + "(line " +
+                                  std::to_string(entry.first.Mark().line + 1) + "): a key must be a plain scalar");
+    }
+    const std::string key = entry.first.Scalar();
     if (impl_->consumed.count(key) == 0) {
       std::string known;
       for (const auto& k : impl_->consumed) known += (known.empty() ? "" : ", ") + k;

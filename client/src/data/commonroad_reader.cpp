@@ -363,6 +363,19 @@ Result<Recording> ParseCommonRoadXml(const std::string& content, const std::stri
       l.lane_id = n;
     }
   }
+  // Every bound within RoadModel's limit before the per-metre work below (densifying the bounds,
+  // the edges' envelope), which a huge coordinate would otherwise make endless.
+  for (const auto& [id, l] : lanelets) {
+    for (const Polyline* b : {&l.left, &l.right}) {
+      double len = 0.0;
+      for (std::size_t i = 1; i < b->size(); ++i) len += ((*b)[i] - (*b)[i - 1]).norm();
+      if (!(len <= kMaxPolylineLengthM)) {
+        return InvalidArgumentError(path + ":" + std::to_string(l.line) + ": lanelet " + std::to_string(id) +
+                                    ": a bound is longer than " + std::to_string(static_cast<int>(kMaxPolylineLengthM)) +
+                                    " m");
+      }
+    }
+  }
   // Reference line: the longest chain of lane-1 left bounds.
   std::vector<std::int64_t> ref_chain;
   double ref_len = -1.0;
@@ -380,6 +393,10 @@ Result<Recording> ParseCommonRoadXml(const std::string& content, const std::stri
   std::vector<const Polyline*> ref_parts;
   for (std::int64_t id : ref_chain) ref_parts.push_back(&lanelets.at(id).left);
   const Polyline ref_line = Concatenate(ref_parts);
+  if (!(ref_len <= kMaxPolylineLengthM)) {
+    return InvalidArgumentError(path + ": reference line (left bound of lane 1) is longer than " +
+                                std::to_string(static_cast<int>(kMaxPolylineLengthM)) + " m");
+  }
   auto ref = ReferencePath::Create(ref_line);
   if (!ref.ok()) return ref.status().WithContext(path + ": reference line (left bound of lane 1)");
   const ReferencePath& ref_path = *ref;

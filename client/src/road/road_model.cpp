@@ -11,10 +11,18 @@ constexpr double kDensifyStep = 1.0;
 constexpr double kResampleStep = 1.0;
 
 Status CheckFinite(const Polyline& line, const std::string& what) {
+  double length_m = 0.0;
   for (std::size_t i = 0; i < line.size(); ++i) {
     if (!std::isfinite(line[i].x()) || !std::isfinite(line[i].y())) {
       return InvalidArgumentError("RoadModel: " + what + " point " + std::to_string(i) + " is not finite");
     }
+    if (i > 0) length_m += (line[i] - line[i - 1]).norm();
+  }
+  // ToFrenetPolyline cuts every segment into kDensifyStep pieces: a scene from the wire with a
+  // 1e146 m segment asked for more pieces than an int holds, one of 1e9 m for a billion.
+  if (!(length_m <= kMaxPolylineLengthM)) {
+    return InvalidArgumentError("RoadModel: " + what + " is longer than " +
+                                std::to_string(static_cast<int>(kMaxPolylineLengthM)) + " m");
   }
   return Status::Ok();
 }

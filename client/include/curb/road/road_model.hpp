@@ -39,6 +39,11 @@ struct FrenetLane {
   double s_end_m = 0.0;       ///< Last s covered by the lane.
 };
 
+/// Longest polyline (reference line, marking, edge, lane bound or centre) RoadModel::Create and
+/// the CommonRoad reader accept, metres: polylines are densified and resampled every metre, so
+/// this bounds their work for any input (scenes come from the network).
+inline constexpr double kMaxPolylineLengthM = 10'000.0;
+
 /// A road with a Frenet frame. Immutable once created; cheap queries in Frenet; safe to
 /// query from several threads.
 class RoadModel {
@@ -51,7 +56,8 @@ class RoadModel {
   /// Builds the model from the Cartesian geometry. `geometry.reference_line_m` defines the
   /// Frenet frame; markings and edges are resampled in Frenet (every 1 m) for fast queries.
   /// Errors (kInvalidArgument) name the element: a bad reference line, a marking or edge or
-  /// lane bound with NaN/inf points, a lane without both bounds.
+  /// lane bound with NaN/inf points or longer than kMaxPolylineLengthM, a lane without both
+  /// bounds.
   static Result<RoadModel> Create(RoadGeometry geometry, std::vector<Lane> lanes = {});
 
   const ReferencePath& reference() const { return reference_; }

@@ -1,0 +1,46 @@
+# curbd: the constraint server (docs/service.md has the full reference).
+# Relative paths are relative to curbd's working directory (the repository root).
+
+# Constraint backend: rule_based | learned | learned_dense.
+backend: rule_based
+# Model directory of the learned backends (written by `curb train`).
+model_dir: models/default
+# Config of the rule_based backend.
+rule_based_config: config/rule_based.yaml
+
+# DDS domain (overridden by --domain) and Fast DDS XML profile file (overridden by --profile).
+domain_id: 0
+fastdds_profile_file: config/fastdds_production.xml
+
+# Request workers (each owns one backend instance) and the bound of the request queue:
+# a request arriving at a full queue is answered RESOURCE_EXHAUSTED.
+worker_threads: 2
+queue_capacity: 64
+# Deadline of requests that carry none (deadline 0), s.
+default_deadline_s: 1.0
+# Period of rt/curb/health, s.
+health_period_s: 1.0
+# How long a reply waits for the requester's reply reader to be discovered, s (deferred: no
+# thread waits; a reply whose reader does not match in time is dropped and counted in health).
+reply_match_timeout_s: 1.0
+# A request of a service (check or area) whose recent compute time is at most this is answered
+# on the DDS thread that received it when no other request waits behind it, saving the hand-off to a worker (0.1-0.2 ms); it delays messages arriving
+# meanwhile by at most that time. 15 ms: rule_based (0.3 ms) and learned_dense (7 ms) checks
+# inline when idle, learned g (30 ms) always on the workers. 0 = always the workers. s.
+inline_max_compute_s: 0.015
+# debug | info | warning | error
+log_level: info
+
+# Incoming message limits: larger messages are answered RESOURCE_EXHAUSTED naming the field.
+# Checked on the raw sample before anything is allocated for it (max_sample_bytes: its
+# serialized size; a check of 91 candidates x 51 poses is ~220 KB).
+limits:
+  max_objects: 256
+  max_trajectory_points: 512
+  max_candidates: 1024
+  max_polyline_points: 20000
+  max_markings: 64
+  max_string_length: 256
+  max_grid_cells: 1048576
+  max_slices: 64
+  max_sample_bytes: 16777216

@@ -1,0 +1,10 @@
+rows: 32
+cols: 128
+resolution_m: 0.5
+vs_scale_mps: 30
+vd_scale_mps: 5
+road_edge_value: 1
+divider_value: 0.5
+num_slices: 11
+slice_dt_s: 0.5
+max_extrapolation_s: 0.5

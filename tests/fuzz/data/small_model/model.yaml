@@ -1,0 +1,36 @@
+# Curb model directory metadata (see server/model/include/curb/model/model_metadata.hpp)
+format_version: 3
+grid: {rows: 32, cols: 128, resolution_m: 0.5}
+channels: [others_occupancy, others_vs, others_vd, lane_markings, ego_occupancy, ego_vs, ego_vd]
+normalisation:
+  divider_value: 0.5
+  max_extrapolation_s: 0.5
+  road_edge_value: 1
+  vd_scale_mps: 5
+  vs_scale_mps: 30
+horizon_s: 5
+slice_dt_s: 0.5
+vae: {in_channels: 7, rows: 32, cols: 128, patch: 4, channels: [8, 16], latent_dim: 8, score_centre_weight: 0, score_sigma_rows: 6, score_sigma_cols: 16}
+classifier: {hidden: [8]}
+dense: {in_channels: 4, rows: 32, cols: 128, channels: [8, 8], context_layers: 1, full_channels: 16, vs_bins_mps: [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], vd_bins_mps: [-2, -1, 0, 1, 2]}
+thresholds:
+  ood_score: 0.050000000000000003
+  ood_quantile: 0.94999999999999996
+  free_logit: 0
+  dense_free_logit: 0
+  fallback_free_logit: 0
+  dense_fallback_free_logit: 0
+data_fingerprint: 0123456789abcdef
+data_files:
+  []
+source_revision: test
+created_utc: 2026-12-18T10:15:41Z
+weight_checksums:
+  dense.pt: 07f6116961a7c0eb
+  g.pt: 2e46ca33a7f0f30d
+  vae.pt: dd98c92c29a5678c
+reports:
+  {}
+training_config: |
+  seed: 1
+

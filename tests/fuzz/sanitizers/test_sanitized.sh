@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# deploy/test.sh --sanitize [CTEST ARGS...]: every unit and integration test built with
+# AddressSanitizer + UndefinedBehaviorSanitizer (GCC, -O1 -g, assertions on) into build-asan/
+# (CURB_ASAN_BUILD_DIR), then run by CTest. Curb's code, curbd and the curb tool are
+# instrumented; the Debian libraries (libtorch, Fast DDS, OpenCV, yaml-cpp) are not.
+#
+# Sanitizer settings (environment, also while gtest_discover_tests lists the tests at build time):
+#   ASAN_OPTIONS  detect_leaks=1, abort_on_error=1 (a report fails the test), strict_init_order,
+#                 detect_stack_use_after_return=0 (the default; libtorch's threads are not
+#                 instrumented); suppressions for third-party code only in lsan.supp beside this.
+#   UBSAN_OPTIONS halt_on_error=1 print_stacktrace=1 (UBSan reports are fatal: -fno-sanitize-recover).
+# Excluded: curb_integration_install (builds a separate planner project against the installed,
+# instrumented libraries without the sanitizer runtime: not a test of Curb's code).
+set -euo pipefail
+cd "$(dirname "$0")/../../.."
+BUILD_DIR="${CURB_ASAN_BUILD_DIR:-build-asan}"
+JOBS="${CURB_JOBS:-2}"
+SUPP="$PWD/tests/fuzz/sanitizers"
+./deploy/install-deps.sh
+export CCACHE_BASEDIR="$PWD"
+export CCACHE_NOHASHDIR=1
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_init_order=1:check_initialization_order=1:symbolize=1}"
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$SUPP/lsan.supp:print_suppressions=0}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1:suppressions=$SUPP/ubsan.supp}"
+start=$(date +%s)
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined"
+cmake --build "$BUILD_DIR" -j"$JOBS"
+built=$(date +%s)
+echo "test_sanitized: build took $(( built - start )) s"
+rc=0
+ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 -E '^curb_integration_install$' "$@" || rc=$?
+echo "test_sanitized: tests took $(( $(date +%s) - built )) s (exit $rc)"
+exit "$rc"
