@@ -265,6 +265,23 @@ TEST(Faults, KilledAndRestartedTenTimesWithoutAHungCallOrAWrongReply) {
   EXPECT_EQ(server->Stop(SIGTERM), 0) << server->Log();
 }
 
+// True once every thread of `pid` is stopped (state T in /proc/PID/task/*/stat).
+bool WaitStopped(pid_t pid, std::chrono::milliseconds timeout) {
+  const auto until = Steady::now() + timeout;
+  while (Steady::now() < until) {
+    bool all = true;
+    for (const auto& t : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
+      std::ifstream in(t.path() / "stat");
+      std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      const auto close = stat.rfind(')');
+      if (close == std::string::npos || close + 2 >= stat.size() || stat[close + 2] != 'T') all = false;
+    }
+    if (all) return true;
+    std::this_thread::sleep_for(1ms);
+  }
+  return false;
+}
+
 TEST(Faults, AFrozenServerTimesOutCleanlyAndItsBacklogIsNeverReturned) {
   constexpr int kDomain = 152;
   const auto timeout = 200ms;
@@ -279,6 +296,8 @@ TEST(Faults, AFrozenServerTimesOutCleanlyAndItsBacklogIsNeverReturned) {
   }
   const std::uint64_t unmatched_before = client->unmatched_replies();
   ASSERT_EQ(kill(server->pid(), SIGSTOP), 0);
+  // kill() returns before every thread of curbd has stopped: wait for the state T.
+  ASSERT_TRUE(WaitStopped(server->pid(), 2s)) << "curbd did not stop";
   // Frozen for 0.7 s, longer than the deadlines and shorter than the participant lease (1 s; a
   // freeze beyond the lease is a documented limitation, docs/service.md): every call ends by its
   // deadline plus the grace with DEADLINE_EXCEEDED.
