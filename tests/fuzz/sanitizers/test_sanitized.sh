@@ -11,6 +11,9 @@
 #   UBSAN_OPTIONS halt_on_error=1 print_stacktrace=1 (UBSan reports are fatal: -fno-sanitize-recover).
 # Excluded: curb_integration_install (builds a separate planner project against the installed,
 # instrumented libraries without the sanitizer runtime: not a test of Curb's code).
+# CdrPreflight.BogusCountsAllocateNothing bounds the peak RSS growth of 14,572 decodes by 64 MiB;
+# ASan's quarantine (256 MiB of freed memory held back to catch use-after-free) alone exceeds
+# that (measured: +564 MiB): it runs again afterwards with quarantine_size_mb=0.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 BUILD_DIR="${CURB_ASAN_BUILD_DIR:-build-asan}"
@@ -31,6 +34,9 @@ cmake --build "$BUILD_DIR" -j"$JOBS"
 built=$(date +%s)
 echo "test_sanitized: build took $(( built - start )) s"
 rc=0
-ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 -E '^curb_integration_install$' "$@" || rc=$?
+ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 \
+  -E '^(curb_integration_install|CdrPreflight\.BogusCountsAllocateNothing)$' "$@" || rc=$?
+ASAN_OPTIONS="$ASAN_OPTIONS:quarantine_size_mb=0:thread_local_quarantine_size_kb=0" \
+  ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 -R '^CdrPreflight\.BogusCountsAllocateNothing$' || rc=1
 echo "test_sanitized: tests took $(( $(date +%s) - built )) s (exit $rc)"
 exit "$rc"
