@@ -22,7 +22,10 @@ SUPP="$PWD/tests/fuzz/sanitizers"
 ./deploy/install-deps.sh
 export CCACHE_BASEDIR="$PWD"
 export CCACHE_NOHASHDIR=1
-export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_init_order=1:check_initialization_order=1:symbolize=1}"
+# new_delete_type_mismatch=0: Fast DDS 2.9 (Debian's, not instrumented) deletes a 64-byte object
+# as a 56-byte one in RTPSReader::~RTPSReader (every DataReader deletion: every integration test);
+# ASan has no per-library suppression for that check, so it is off for the whole run.
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_init_order=1:check_initialization_order=1:symbolize=1:new_delete_type_mismatch=0}"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$SUPP/lsan.supp:print_suppressions=0}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1:suppressions=$SUPP/ubsan.supp}"
 start=$(date +%s)
