@@ -272,4 +272,20 @@ TakeResult TakeNextSample(fdds::DataReader* reader, void* data, fdds::SampleInfo
   return TakeResult::kRejected;
 }
 
+bool TakeNextDecoded(fdds::DataReader* reader, void* data, fdds::SampleInfo* info,
+                     const std::function<void(const SampleRejection&)>& on_rejected) {
+  for (;;) {
+    SampleRejection rejection;
+    switch (TakeNextSample(reader, data, info, &rejection)) {
+      case TakeResult::kNone:
+        return false;
+      case TakeResult::kSample:
+        return true;
+      case TakeResult::kRejected:
+        on_rejected(rejection);
+        break;
+    }
+  }
+}
+
 }  // namespace curb::msgs

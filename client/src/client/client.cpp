@@ -44,18 +44,9 @@ void LogRejected(fdds::DataReader* reader, const fdds::SampleInfo& info, const S
 // Takes the next sample that decodes (rejected ones are logged, counted by the participant and
 // skipped); false when the reader holds no more.
 bool TakeDecoded(fdds::DataReader* reader, void* data, fdds::SampleInfo* info) {
-  for (;;) {
-    msgs::SampleRejection rejection;
-    switch (msgs::TakeNextSample(reader, data, info, &rejection)) {
-      case msgs::TakeResult::kNone:
-        return false;
-      case msgs::TakeResult::kSample:
-        return true;
-      case msgs::TakeResult::kRejected:
-        LogRejected(reader, *info, rejection.status);
-        break;
-    }
-  }
+  return msgs::TakeNextDecoded(reader, data, info, [&](const msgs::SampleRejection& rejection) {
+    LogRejected(reader, *info, rejection.status);
+  });
 }
 
 class ReaderListener : public fdds::DataReaderListener {

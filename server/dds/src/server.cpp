@@ -426,20 +426,10 @@ struct DdsServer::Impl {
   // the reader holds no more.
   template <typename Response, typename Request>
   bool TakeRequest(fdds::DataReader* reader, Request* req, fdds::SampleInfo* info) {
-    for (;;) {
-      msgs::SampleRejection rejection;
-      switch (msgs::TakeNextSample(reader, req, info, &rejection)) {
-        case msgs::TakeResult::kNone:
-          return false;
-        case msgs::TakeResult::kSample:
-          return true;
-        case msgs::TakeResult::kRejected:
-          LogRejected(reader, *info, rejection.status);
-          ReplyFailure<Response>(rejection.request_id, rejection.status, info->sample_identity, false,
-                                 /*decoded=*/false);
-          break;
-      }
-    }
+    return msgs::TakeNextDecoded(reader, req, info, [&](const msgs::SampleRejection& rejection) {
+      LogRejected(reader, *info, rejection.status);
+      ReplyFailure<Response>(rejection.request_id, rejection.status, info->sample_identity, false, /*decoded=*/false);
+    });
   }
 
   // One warning line per rejected sample, at most one per second; the others are counted in the
@@ -496,13 +486,10 @@ struct DdsServer::Impl {
     for (;;) {
       auto scene = std::make_unique<msgs::wire::Scene>();
       fdds::SampleInfo info;
-      msgs::SampleRejection rejection;
-      const msgs::TakeResult taken = msgs::TakeNextSample(reader, scene.get(), &info, &rejection);
-      if (taken == msgs::TakeResult::kNone) return;
-      if (taken == msgs::TakeResult::kRejected) {
+      const bool taken = msgs::TakeNextDecoded(reader, scene.get(), &info, [&](const msgs::SampleRejection& rejection) {
         LogRejected(reader, info, rejection.status);
-        continue;
-      }
+      });
+      if (!taken) return;
       if (!info.valid_data) continue;
       ++scenes_received;
       {

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -123,5 +124,10 @@ class RejectionLog {
 /// info->sample_identity), `rejection` says why. Never throws.
 TakeResult TakeNextSample(eprosima::fastdds::dds::DataReader* reader, void* data,
                           eprosima::fastdds::dds::SampleInfo* info, SampleRejection* rejection);
+
+/// Takes samples of `reader` into `data` until one decodes (true) or none is left (false);
+/// `on_rejected` runs for each sample that could not be decoded (`info` describes it).
+bool TakeNextDecoded(eprosima::fastdds::dds::DataReader* reader, void* data, eprosima::fastdds::dds::SampleInfo* info,
+                     const std::function<void(const SampleRejection&)>& on_rejected);
 
 }  // namespace curb::msgs
