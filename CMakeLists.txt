@@ -59,7 +59,6 @@ endif()
 
 # Installable package: find_package(curb) + target_link_libraries(planner PRIVATE curb::client)
 include(CMakePackageConfigHelpers)
-install(DIRECTORY client/include/curb DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT curbTargets NAMESPACE curb:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curb)
 configure_package_config_file(cmake/curbConfig.cmake.in ${PROJECT_BINARY_DIR}/curbConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curb)

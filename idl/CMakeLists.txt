@@ -109,16 +109,15 @@ add_custom_target(curb_msgs_idl DEPENDS ${curb_msgs_idl_files})
 add_dependencies(curb_msgs_types curb_msgs_idl)
 
 # curb::msgs: the generated types, the conversion layer to and from Curb's domain types, and the
-# wire conventions (names, QoS, participant set-up, request-reply). Private to client/src/client
+# wire conventions (names, QoS, participant set-up, request-reply). Private to client/client
 # and server/: no public header of the SDK includes it.
-curb_add_library(NAME msgs SOURCES
+curb_add_library(NAME msgs PRIVATE_HEADERS SOURCES
   src/convert.cpp
   src/wire.cpp
   src/participant.cpp
   src/cdr_preflight.cpp
   src/sample_decoder.cpp
+  src/service.cpp
   $<TARGET_OBJECTS:curb_msgs_types>)
-target_include_directories(curb_msgs PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${CURB_MSGS_CPP_DIR}>)
+target_include_directories(curb_msgs PUBLIC $<BUILD_INTERFACE:${CURB_MSGS_CPP_DIR}>)
 target_link_libraries(curb_msgs PUBLIC curb::core fastcdr fastrtps Threads::Threads)

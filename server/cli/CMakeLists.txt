@@ -15,5 +15,5 @@ add_executable(curb
 target_include_directories(curb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(curb PRIVATE curb::core curb::data curb::grid curb::learning curb_warnings)
 # replay, query, check: talk to curbd through the client library.
-target_link_libraries(curb PRIVATE curb::client curb::daemon curb::planner)
+target_link_libraries(curb PRIVATE curb::client curb::serving curb::planner)
 install(TARGETS curb RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-#include "curb/daemon/curbd_config.hpp"
+#include "curb/serving/curbd_config.hpp"
 #include "curb/data/demonstrations.hpp"
 
 namespace curb::cli {
@@ -33,7 +33,7 @@ int CommandErrors::Fail(const Status& status) const {
 
 Result<client::ClientOptions> DdsOptionsFromArgs(const Args& args, const std::string& client_name) {
   CURB_ASSIGN_OR_RETURN(std::string config_path, args.Optional("config", "config/curbd.yaml"));
-  CURB_ASSIGN_OR_RETURN(daemon::CurbdConfig config, daemon::LoadCurbdConfig(config_path));
+  CURB_ASSIGN_OR_RETURN(serving::CurbdConfig config, serving::LoadCurbdConfig(config_path));
   client::ClientOptions o;
   CURB_ASSIGN_OR_RETURN(long long domain, args.Integer("domain", config.domain_id, 0, 232));
   o.domain_id = static_cast<int>(domain);

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "curb/daemon/backends.hpp"
+#include "curb/serving/backends.hpp"
 
 namespace curb::cli {
 
@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 2, argv + argc);
   // train, eval, figures and the learned oracles allocate megabytes of tensors per call: keep
   // freed memory for reuse as curbd does.
-  curb::daemon::ConfigureServingProcess();
+  curb::serving::ConfigureServingProcess();
   for (const auto& c : curb::cli::Commands()) {
     if (name == c.name) return c.run(args);
   }

@@ -15,10 +15,10 @@ curb_add_bench(NAME curb_bench_grid SOURCES grid_bench.cpp LIBS curb::grid curb:
 curb_add_bench(NAME curb_bench_planner SOURCES planner_bench.cpp LIBS curb::planner curb::data)
 
 # curbd over DDS on loopback: check round trip per backend paired with the same computation
-# in-process (the backend built by curb::daemon as curbd builds it), scene-to-mask latency idle and
+# in-process (the backend built by curb::serving as curbd builds it), scene-to-mask latency idle and
 # under load, sustained mask rate, and a raw Fast DDS ping-pong of the same bytes and QoS.
 curb_add_bench(NAME curb_bench_service SOURCES service_bench.cpp
-               LIBS curb_test_support curb::client curb::daemon curb::msgs fastrtps)
+               LIBS curb_test_support curb::client curb::serving curb::msgs fastrtps)
 add_dependencies(curb_bench_service curbd)
 
 # Learned models: g / dense inference (network only and through the oracles), VAE training speed.
@@ -27,5 +27,5 @@ curb_add_bench(NAME curb_bench_learning SOURCES learning_bench.cpp LIBS curb::le
 # curbd under load (32 clients back to back: admitted latency, shedding, deadlines, RSS, health
 # counters), a soak (--soak-minutes), and the cost of DDS Security on vs off (GitHub issue 15).
 curb_add_bench(NAME curb_bench_load SOURCES load_bench.cpp load_bench_support.cpp load_bench_parts.cpp
-               LIBS curb_test_support curb::client curb::daemon)
+               LIBS curb_test_support curb::client curb::serving)
 add_dependencies(curb_bench_load curbd)

@@ -16,8 +16,8 @@
 #include <sstream>
 #include <thread>
 
-#include "curb/daemon/backends.hpp"
-#include "curb/daemon/curbd_config.hpp"
+#include "curb/serving/backends.hpp"
+#include "curb/serving/curbd_config.hpp"
 
 namespace curb::bench {
 
@@ -199,15 +199,15 @@ Result<Workload> LoadWorkload(int count) {
 Result<Expected> ComputeExpected(const std::string& backend, const std::string& model_dir, const Workload& w,
                                  bool with_full) {
   const std::string src = CURB_SOURCE_DIR;
-  CURB_ASSIGN_OR_RETURN(daemon::CurbdConfig config, daemon::LoadCurbdConfig(src + "/config/curbd.yaml"));
+  CURB_ASSIGN_OR_RETURN(serving::CurbdConfig config, serving::LoadCurbdConfig(src + "/config/curbd.yaml"));
   config.backend = backend;
   config.model_dir = model_dir;
   if (std::filesystem::path(config.rule_based_config).is_relative()) {
     config.rule_based_config = src + "/" + config.rule_based_config;
   }
-  daemon::ConfigureBackendProcess(config);  // as curbd does
-  CURB_ASSIGN_OR_RETURN(auto oracle, daemon::MakeBackend(config));
-  daemon::PrepareBackendThread(config);
+  serving::ConfigureBackendProcess(config);  // as curbd does
+  CURB_ASSIGN_OR_RETURN(auto oracle, serving::MakeBackend(config));
+  serving::PrepareBackendThread(config);
   Expected e;
   std::vector<double> ms;
   for (size_t k = 0; k < w.cases.size(); ++k) {

@@ -88,7 +88,7 @@ struct Workload {
 Result<Workload> LoadWorkload(int count);
 
 /// What curbd must answer: per case, the verdicts of the backend built in this process as curbd
-/// builds it (curb::daemon::MakeBackend from config/curbd.yaml with the backend and model).
+/// builds it (curb::serving::MakeBackend from config/curbd.yaml with the backend and model).
 struct Expected {
   std::vector<std::vector<TrajectoryVerdict>> sliced;
   std::vector<std::vector<TrajectoryVerdict>> full;  ///< only when asked for

@@ -14,7 +14,7 @@
 //     same backend on the same scene before replying (minus the echo's compute time), the
 //     target's measure; the curbd and echo requests alternate one by one in the same loop. As a
 //     cross-check, each request is paired with the same oracle computation in this process (same
-//     scene and candidates, the backend built by curb::daemon::MakeBackend as curbd builds it, one
+//     scene and candidates, the backend built by curb::serving::MakeBackend as curbd builds it, one
 //     thread, road model prebuilt; all requests in-process first, then through curbd): the paired difference
 //     round_trip_i - in_process_i, which also counts the backend running slower or faster in curbd
 //     (another process, cold caches, the bench sharing the 2 cores);
@@ -54,8 +54,8 @@
 #include <vector>
 
 #include "curb/client/client.hpp"
-#include "curb/daemon/backends.hpp"
-#include "curb/daemon/curbd_config.hpp"
+#include "curb/serving/backends.hpp"
+#include "curb/serving/curbd_config.hpp"
 #include "curb/msgs/convert.hpp"
 #include "curb/msgs/participant.hpp"
 #include "curb/road/road_model.hpp"
@@ -213,7 +213,7 @@ curb::Result<std::unique_ptr<curb::ConstraintOracle>> InProcessBackend(const std
   std::vector<curb::testing::SceneCase> cases;
   PreparedCases prepared;
   if (!backend.empty()) {
-    curb::daemon::ConfigureServingProcess();
+    curb::serving::ConfigureServingProcess();
     auto o = InProcessBackend(backend, model_dir);
     auto c = curb::testing::LoadSceneCases(kSceneCases);
     auto p = c.ok() ? Prepare(*c) : curb::Result<PreparedCases>(c.status());
@@ -243,10 +243,10 @@ curb::Result<std::unique_ptr<curb::ConstraintOracle>> InProcessBackend(const std
         thread_local bool prepared = false;
         if (!prepared) {
           // The listener thread runs the backend: prepare it as curbd prepares its threads.
-          curb::daemon::CurbdConfig config;
+          curb::serving::CurbdConfig config;
           config.backend = backend_copy;
           config.model_dir = model_copy;
-          curb::daemon::PrepareBackendThread(config);
+          curb::serving::PrepareBackendThread(config);
           prepared = true;
         }
         const int k = CaseIndexOf(req.request_id());
@@ -498,15 +498,15 @@ struct BackendResult {
 curb::Result<std::unique_ptr<curb::ConstraintOracle>> InProcessBackend(const std::string& backend,
                                                                        const std::string& model_dir) {
   const std::string src = CURB_SOURCE_DIR;
-  CURB_ASSIGN_OR_RETURN(curb::daemon::CurbdConfig config, curb::daemon::LoadCurbdConfig(src + "/config/curbd.yaml"));
+  CURB_ASSIGN_OR_RETURN(curb::serving::CurbdConfig config, curb::serving::LoadCurbdConfig(src + "/config/curbd.yaml"));
   config.backend = backend;
   config.model_dir = model_dir;
   if (std::filesystem::path(config.rule_based_config).is_relative()) {
     config.rule_based_config = src + "/" + config.rule_based_config;
   }
-  curb::daemon::ConfigureBackendProcess(config);  // as curbd does
-  CURB_ASSIGN_OR_RETURN(auto oracle, curb::daemon::MakeBackend(config));
-  curb::daemon::PrepareBackendThread(config);  // as curbd's threads do (this thread runs the oracle)
+  curb::serving::ConfigureBackendProcess(config);  // as curbd does
+  CURB_ASSIGN_OR_RETURN(auto oracle, curb::serving::MakeBackend(config));
+  curb::serving::PrepareBackendThread(config);  // as curbd's threads do (this thread runs the oracle)
   return oracle;
 }
 
@@ -792,7 +792,7 @@ int main(int argc, char** argv) {
     }
   }
   if (std::filesystem::path(model_dir).is_relative()) model_dir = std::filesystem::absolute(model_dir).string();
-  curb::daemon::ConfigureServingProcess();  // the in-process oracles run with curbd's memory settings
+  curb::serving::ConfigureServingProcess();  // the in-process oracles run with curbd's memory settings
   const std::string load_start = LoadAverage();
   const pid_t echo = StartEcho(argv[0], domain);
   auto cases = curb::testing::LoadSceneCases(kSceneCases);
@@ -936,7 +936,7 @@ int main(int argc, char** argv) {
       << JsonString(load_end) << ",\n  \"scenes\": " << cases->size() << ",\n  \"request_bytes\": " << request_bytes
       << ",\n  \"reply_bytes\": " << reply_bytes << ",\n"
       << "  \"definitions\": {\"check\": \"Client::Check wall time\", \"check_inproc\": \"the same oracle Check in "
-         "the bench process (backend from curb::daemon::MakeBackend, road model prebuilt, one thread)\", "
+         "the bench process (backend from curb::serving::MakeBackend, road model prebuilt, one thread)\", "
          "\"check_overhead\": \"per request: check - check_inproc (all requests in-process, then the same through curbd); p50/p99 over requests\", "
          "\"check_model\": \"curbd's backend time per request (the reply's compute_time_s)\", \"check_queue\": \"the "
          "reply's queue_time_s\", \"service_overhead\": \"per request: check - check_model\", "

@@ -22,7 +22,7 @@ set(CURB_FUZZ_SERVER_INCLUDES
   ${PROJECT_SOURCE_DIR}/server/grid/include
   ${PROJECT_SOURCE_DIR}/server/model/include
   ${PROJECT_SOURCE_DIR}/server/learning/include
-  ${PROJECT_SOURCE_DIR}/server/daemon/include)
+  ${PROJECT_SOURCE_DIR}/server/serving/include)
 
 # curb_add_fuzzer(NAME <name> SOURCES <files...> LIBS <targets...>)
 function(curb_add_fuzzer)
@@ -36,8 +36,8 @@ endfunction()
 # The two recording readers (curb::data).
 curb_add_fuzzer(NAME curb_fuzz_ngsim SOURCES fuzz_ngsim.cpp LIBS curb::data)
 curb_add_fuzzer(NAME curb_fuzz_commonroad SOURCES fuzz_commonroad.cpp LIBS curb::data)
-target_include_directories(curb_fuzz_ngsim PRIVATE ${PROJECT_SOURCE_DIR}/client/src/data)
-target_include_directories(curb_fuzz_commonroad PRIVATE ${PROJECT_SOURCE_DIR}/client/src/data)
+target_include_directories(curb_fuzz_ngsim PRIVATE ${PROJECT_SOURCE_DIR}/client/data/src)
+target_include_directories(curb_fuzz_commonroad PRIVATE ${PROJECT_SOURCE_DIR}/client/data/src)
 
 # Every typed YAML config loader, dispatched on the first byte. The torch-free sources of the
 # server libraries are compiled in directly, so that this target needs no libtorch.
@@ -46,7 +46,7 @@ curb_add_fuzzer(NAME curb_fuzz_config
           ${PROJECT_SOURCE_DIR}/server/learning/src/train_config.cpp
           ${PROJECT_SOURCE_DIR}/server/learning/src/beta_schedule.cpp
           ${PROJECT_SOURCE_DIR}/server/model/src/network_config.cpp
-          ${PROJECT_SOURCE_DIR}/server/daemon/src/curbd_config.cpp
+          ${PROJECT_SOURCE_DIR}/server/serving/src/curbd_config.cpp
   LIBS curb::grid curb::planner curb::msgs curb::data curb::core yaml-cpp)
 target_include_directories(curb_fuzz_config PRIVATE ${CURB_FUZZ_SERVER_INCLUDES})
 
@@ -67,7 +67,8 @@ target_include_directories(curb_fuzz_model_metadata PRIVATE ${CURB_FUZZ_SERVER_I
 # instrumented.
 find_program(CURB_FUZZ_GXX NAMES g++ REQUIRED)
 set(curb_fuzz_gcc_includes
-  ${PROJECT_SOURCE_DIR}/client/include ${CURB_FUZZ_SERVER_INCLUDES} ${PROJECT_SOURCE_DIR}/tests/unit/support
+  ${PROJECT_SOURCE_DIR}/client/core/include ${PROJECT_SOURCE_DIR}/client/road/include
+  ${PROJECT_SOURCE_DIR}/client/data/include ${PROJECT_SOURCE_DIR}/client/planner/include ${CURB_FUZZ_SERVER_INCLUDES} ${PROJECT_SOURCE_DIR}/tests/unit/support
   ${TORCH_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 list(TRANSFORM curb_fuzz_gcc_includes PREPEND "-I")
 # curb_fuzz_gcc_object(<var> <source>): compiles <source> with g++ (C++20, -O1 -g, libtorch's

@@ -12,7 +12,7 @@
 #include <string>
 
 #include "curb/core/config_reader.hpp"
-#include "curb/daemon/curbd_config.hpp"
+#include "curb/serving/curbd_config.hpp"
 #include "curb/grid/grid_encoder.hpp"
 #include "curb/learning/train_config.hpp"
 #include "curb/model/network_config.hpp"
@@ -36,8 +36,8 @@ void RuleBased(const std::string& text) {
 }
 
 void Curbd(const std::string& text) {
-  auto c = curb::daemon::ParseCurbdConfig(text, kOrigin);
-  if (curb::fuzz::Stage("ParseCurbdConfig", c.status())) curb::fuzz::Stage("ValidateCurbdConfig", curb::daemon::ValidateCurbdConfig(*c));
+  auto c = curb::serving::ParseCurbdConfig(text, kOrigin);
+  if (curb::fuzz::Stage("ParseCurbdConfig", c.status())) curb::fuzz::Stage("ValidateCurbdConfig", curb::serving::ValidateCurbdConfig(*c));
 }
 
 void Train(const std::string& text) { curb::fuzz::Stage("ParseTrainConfig", curb::learning::ParseTrainConfig(text, kOrigin).status()); }

@@ -20,8 +20,8 @@
 #include <string>
 #include <vector>
 
-#include "curb/daemon/backends.hpp"
-#include "curb/daemon/curbd_config.hpp"
+#include "curb/serving/backends.hpp"
+#include "curb/serving/curbd_config.hpp"
 #include "curb/dds/log.hpp"
 #include "curb/dds/server.hpp"
 
@@ -111,7 +111,7 @@ int Fail(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  curb::daemon::ConfigureServingProcess();
+  curb::serving::ConfigureServingProcess();
   if (!InstallSignalHandlers()) return Fail(std::string("cannot install signal handlers: ") + std::strerror(errno));
 
   Flags flags;
@@ -126,9 +126,9 @@ int main(int argc, char** argv) {
   }
 
   // ---- configure ------------------------------------------------------------------------
-  auto loaded = curb::daemon::LoadCurbdConfig(flags.config);
+  auto loaded = curb::serving::LoadCurbdConfig(flags.config);
   if (!loaded.ok()) return Fail(loaded.status().ToString());
-  curb::daemon::CurbdConfig config = std::move(loaded).value();
+  curb::serving::CurbdConfig config = std::move(loaded).value();
   if (!flags.domain.empty()) {
     char* end = nullptr;
     const long d = std::strtol(flags.domain.c_str(), &end, 10);
@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
   if (!flags.backend.empty()) config.backend = flags.backend;
   if (!flags.model_dir.empty()) config.model_dir = flags.model_dir;
   if (!flags.log_level.empty()) config.log_level = flags.log_level;
-  if (auto st = curb::daemon::ValidateCurbdConfig(config); !st.ok()) return Fail(st.ToString());
+  if (auto st = curb::serving::ValidateCurbdConfig(config); !st.ok()) return Fail(st.ToString());
   curb::dds::LogLevel level;
   if (!curb::dds::ParseLogLevel(config.log_level, &level)) {
     return Fail("log_level: '" + config.log_level + "' is not debug, info, warning or error");
@@ -153,14 +153,14 @@ int main(int argc, char** argv) {
                        (config.backend == "rule_based" ? " (" + config.rule_based_config + ")"
                                                        : " (model " + config.model_dir + ")"));
 
-  LogInfo("curbd", curb::daemon::ConfigureBackendProcess(config));
+  LogInfo("curbd", curb::serving::ConfigureBackendProcess(config));
   // One backend instance per worker, one for the scene pipeline and one for inline answers, each
   // warmed up before curbd activates.
   const auto t_load = std::chrono::steady_clock::now();
   const auto load_instance = [&config]() -> curb::Result<std::unique_ptr<curb::ConstraintOracle>> {
-    auto oracle = curb::daemon::MakeBackend(config);
+    auto oracle = curb::serving::MakeBackend(config);
     if (!oracle.ok()) return oracle.status().WithContext("cannot load backend " + config.backend);
-    if (const curb::Status st = curb::daemon::WarmUpBackend(**oracle); !st.ok()) {
+    if (const curb::Status st = curb::serving::WarmUpBackend(**oracle); !st.ok()) {
       return st.WithContext("backend " + config.backend + " failed its warm-up");
     }
     return oracle;
@@ -197,7 +197,7 @@ int main(int argc, char** argv) {
   options.health_period_s = config.health_period_s;
   options.reply_match_timeout_s = config.reply_match_timeout_s;
   options.inline_max_compute_s = config.inline_max_compute_s;
-  options.oracle_thread_init = [config] { curb::daemon::PrepareBackendThread(config); };
+  options.oracle_thread_init = [config] { curb::serving::PrepareBackendThread(config); };
   options.backend = config.backend;
   options.model = config.backend == "rule_based" ? "" : config.model_dir;
   auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value(),

@@ -20,19 +20,20 @@
 #include "curb/dds/log.hpp"
 #include "curb/dds/road_cache.hpp"
 #include "curb/dds/worker_pool.hpp"
+#include "curb/msgs/service.hpp"
 #include "curb/road/road_model.hpp"
-#include "curb_msgs/srv/CheckTrajectories.h"
-#include "curb_msgs/srv/GetDrivableArea.h"
 
 namespace curb::dds {
 namespace fdds = eprosima::fastdds::dds;
 namespace rtps = eprosima::fastrtps::rtps;
 
 using Clock = std::chrono::system_clock;
-using CheckRequest = curb_msgs::srv::dds_::CheckTrajectories_Request_;
-using CheckResponse = curb_msgs::srv::dds_::CheckTrajectories_Response_;
-using AreaRequest = curb_msgs::srv::dds_::GetDrivableArea_Request_;
-using AreaResponse = curb_msgs::srv::dds_::GetDrivableArea_Response_;
+using msgs::AreaRequest;
+using msgs::AreaResponse;
+using msgs::CheckRequest;
+using msgs::CheckResponse;
+using msgs::GuidText;
+using msgs::ReaderListener;
 
 namespace {
 
@@ -41,12 +42,6 @@ constexpr const char* kComponent = "curbd";
 Clock::time_point FromWireTime(const msgs::wire::Time& t) {
   return Clock::time_point(std::chrono::duration_cast<Clock::duration>(
       std::chrono::seconds(t.sec()) + std::chrono::nanoseconds(t.nanosec())));
-}
-
-std::string GuidText(const rtps::GUID_t& guid) {
-  std::ostringstream os;
-  os << guid;
-  return os.str();
 }
 
 double MillisSince(Clock::time_point t) {
@@ -121,16 +116,6 @@ class ReplyMatchTracker : public fdds::DataWriterListener {
   std::mutex mu_;
   std::map<rtps::GuidPrefix_t, int> matched_;
   std::list<Deferred> deferred_;
-};
-
-// Forwards on_data_available to a function.
-class ReaderListener : public fdds::DataReaderListener {
- public:
-  explicit ReaderListener(std::function<void(fdds::DataReader*)> fn) : fn_(std::move(fn)) {}
-  void on_data_available(fdds::DataReader* reader) override { fn_(reader); }
-
- private:
-  std::function<void(fdds::DataReader*)> fn_;
 };
 
 }  // namespace
@@ -445,8 +430,8 @@ struct DdsServer::Impl {
   void Dispatch(const Request& req, const fdds::SampleInfo& info, bool last) {
     if (!info.valid_data) return;
     const rtps::SampleIdentity id = info.sample_identity;
-    if (req.deadline().sec() == 0 && req.deadline().nanosec() == 1) {
-      // A handshake (see the .srv files): answered at once, neither queued nor counted.
+    if (msgs::IsHandshake(req.deadline())) {
+      // A handshake (msgs::HandshakeDeadline): answered at once, neither queued nor counted.
       Response resp;
       resp.request_id(req.request_id());
       msgs::ToWire(DeadlineExceededError("curbd: handshake"), &resp.status());

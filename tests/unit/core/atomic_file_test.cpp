@@ -1,4 +1,4 @@
-// WriteFileAtomically / ReplaceFileAtomically (client/src/core/atomic_file.cpp): whole or not at
+// WriteFileAtomically / ReplaceFileAtomically (client/core/src/atomic_file.cpp): whole or not at
 // all, errors naming the path.
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -1,6 +1,6 @@
 // The one conversion layer between Curb's domain types (curb/core, curb/planner) and the DDS
 // types generated from idl/curb_msgs (namespace curb_msgs::msg::dds_ etc.). Used by curbd
-// (server/dds) and by the client library (client/src/client); never part of a public header.
+// (server/dds) and by the client library (client/client/src); never part of a public header.
 //
 // Every FromWire validates what it reads: non-finite numbers and inconsistent sizes are
 // kInvalidArgument, sizes above WireLimits are kResourceExhausted; both name the field by its
@@ -14,8 +14,8 @@
 #include "curb/core/scene.hpp"
 #include "curb/core/service_health.hpp"
 #include "curb/core/status.hpp"
+#include "curb/core/verdict.hpp"
 #include "curb/msgs/wire_limits.hpp"
-#include "curb/planner/constraint_oracle.hpp"
 #include "curb_msgs/msg/DrivableArea.h"
 #include "curb_msgs/msg/Health.h"
 #include "curb_msgs/msg/Scene.h"

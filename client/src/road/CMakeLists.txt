@@ -1,3 +1,0 @@
-# curb::road: reference path (Frenet frame), road model, Frenet view of scenes.
-curb_add_library(NAME road SOURCES frenet.cpp road_model.cpp frenet_scene.cpp)
-target_link_libraries(curb_road PUBLIC curb::core)

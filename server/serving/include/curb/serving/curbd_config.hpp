@@ -1,0 +1,44 @@
+// curbd's typed configuration (config/curbd.yaml), read strictly: unknown keys, wrong types and
+// out-of-range values are errors naming the file and key.
+#pragma once
+
+#include <string>
+
+#include "curb/core/config_reader.hpp"
+#include "curb/core/status.hpp"
+#include "curb/msgs/wire_limits.hpp"
+
+namespace curb::serving {
+
+struct CurbdConfig {
+  /// Constraint backend: "rule_based", "learned" or "learned_dense".
+  std::string backend = "rule_based";
+  /// Model directory of the learned backends (relative paths: to the working directory).
+  std::string model_dir = "models/default";
+  /// Config of the rule_based backend.
+  std::string rule_based_config = "config/rule_based.yaml";
+  int domain_id = 0;  ///< DDS domain, 0..232.
+  /// Fast DDS XML profile file ("" for Fast DDS's defaults).
+  std::string fastdds_profile_file = "config/fastdds_production.xml";
+  std::string participant_profile = "curb_participant";  ///< Profile name within the file.
+  int worker_threads = 2;           ///< Request workers, 1..64.
+  int queue_capacity = 64;          ///< Waiting requests, 1..100000.
+  double default_deadline_s = 1.0;  ///< For requests without a deadline, 0.001..3600.
+  double health_period_s = 1.0;     ///< Health publication period, 0.01..3600.
+  double reply_match_timeout_s = 1.0;  ///< How long a reply is kept for a requester's reply reader to match, 0..60.
+  /// Requests of a service whose recent compute time is at most this are answered on the
+  /// receiving DDS thread when no other request waits (dds::ServerOptions::inline_max_compute_s),
+  /// 0..1 s; 0 = never.
+  double inline_max_compute_s = 0.015;
+  std::string log_level = "info";   ///< debug, info, warning, error.
+  msgs::WireLimits limits;          ///< Section `limits`.
+};
+
+/// Reads the config from YAML text; `origin` names it in messages.
+Result<CurbdConfig> ParseCurbdConfig(const std::string& yaml_text, const std::string& origin);
+/// Reads the config file (kNotFound when it cannot be read).
+Result<CurbdConfig> LoadCurbdConfig(const std::string& path);
+/// Checks a config assembled or overridden in code (the same ranges as the reader).
+Status ValidateCurbdConfig(const CurbdConfig& config);
+
+}  // namespace curb::serving

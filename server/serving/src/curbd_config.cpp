@@ -1,0 +1,87 @@
+#include "curb/serving/curbd_config.hpp"
+
+#include <fstream>
+#include <sstream>
+
+namespace curb::serving {
+
+namespace {
+
+const std::vector<std::string> kBackends = {"rule_based", "learned", "learned_dense"};
+const std::vector<std::string> kLogLevels = {"debug", "info", "warning", "error"};
+
+void Read(ConfigReader& r, CurbdConfig& c) {
+  for (const char* key : {"backend", "model_dir", "rule_based_config", "domain_id", "fastdds_profile_file",
+                          "worker_threads", "queue_capacity", "default_deadline_s", "health_period_s",
+                          "log_level"}) {
+    r.Require(key);
+  }
+  r.GetEnum("backend", c.backend, kBackends);
+  r.Get("model_dir", c.model_dir);
+  r.Get("rule_based_config", c.rule_based_config);
+  r.Get("domain_id", c.domain_id, 0, 232);
+  r.Get("fastdds_profile_file", c.fastdds_profile_file);
+  r.Get("participant_profile", c.participant_profile);
+  r.Get("worker_threads", c.worker_threads, 1, 64);
+  r.Get("queue_capacity", c.queue_capacity, 1, 100000);
+  r.Get("default_deadline_s", c.default_deadline_s, 0.001, 3600.0);
+  r.Get("health_period_s", c.health_period_s, 0.01, 3600.0);
+  r.Get("reply_match_timeout_s", c.reply_match_timeout_s, 0.0, 60.0);
+  r.Get("inline_max_compute_s", c.inline_max_compute_s, 0.0, 1.0);
+  r.GetEnum("log_level", c.log_level, kLogLevels);
+  r.Section("limits", [&c](ConfigReader& l) {
+    auto& m = c.limits;
+    l.Get("max_objects", m.max_objects, 0, 100000);
+    l.Get("max_trajectory_points", m.max_trajectory_points, 1, 100000);
+    l.Get("max_candidates", m.max_candidates, 1, 100000);
+    l.Get("max_polyline_points", m.max_polyline_points, 2, 1000000);
+    l.Get("max_markings", m.max_markings, 0, 10000);
+    l.Get("max_string_length", m.max_string_length, 1, 65536);
+    l.Get("max_grid_cells", m.max_grid_cells, 1, 1 << 26);
+    l.Get("max_slices", m.max_slices, 1, 1000);
+    int max_sample_bytes = static_cast<int>(m.max_sample_bytes);
+    l.Get("max_sample_bytes", max_sample_bytes, 4096, 1 << 30);
+    m.max_sample_bytes = max_sample_bytes;
+  });
+}
+
+}  // namespace
+
+Result<CurbdConfig> ParseCurbdConfig(const std::string& yaml_text, const std::string& origin) {
+  CURB_ASSIGN_OR_RETURN(ConfigReader reader, ConfigReader::FromString(yaml_text, origin));
+  CurbdConfig config;
+  Read(reader, config);
+  CURB_RETURN_IF_ERROR(reader.Finish());
+  CURB_RETURN_IF_ERROR(ValidateCurbdConfig(config).WithContext(origin));
+  return config;
+}
+
+Result<CurbdConfig> LoadCurbdConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return NotFoundError(path + ": cannot open the curbd config");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseCurbdConfig(ss.str(), path);
+}
+
+Status ValidateCurbdConfig(const CurbdConfig& c) {
+  bool known = false;
+  for (const auto& b : kBackends) known |= b == c.backend;
+  if (!known) return InvalidArgumentError("backend: '" + c.backend + "' is not rule_based, learned or learned_dense");
+  if (c.domain_id < 0 || c.domain_id > 232) {
+    return InvalidArgumentError("domain_id: " + std::to_string(c.domain_id) + " is outside 0..232");
+  }
+  if (c.backend != "rule_based" && c.model_dir.empty()) {
+    return InvalidArgumentError("model_dir: required by backend " + c.backend);
+  }
+  if (c.backend == "rule_based" && c.rule_based_config.empty()) {
+    return InvalidArgumentError("rule_based_config: required by backend rule_based");
+  }
+  if (!(c.inline_max_compute_s >= 0.0 && c.inline_max_compute_s <= 1.0)) {
+    return InvalidArgumentError("inline_max_compute_s: " + std::to_string(c.inline_max_compute_s) +
+                                " is outside 0..1 s");
+  }
+  return Status::Ok();
+}
+
+}  // namespace curb::serving
