@@ -38,7 +38,7 @@ void ConfigureServingProcess() {
 void PrepareBackendThread(const CurbdConfig& config) {
   if (IsLearned(config)) {
     model::ConfigureTorchThreads(1);
-    model::SetBlasThreads(1);  // see ConfigureBackendProcess; set again per thread, as measured
+    model::SetBlasThreads(1);  // see ConfigureBackendProcess; set again per thread (see header)
   }
 }
 

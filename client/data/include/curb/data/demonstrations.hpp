@@ -59,7 +59,7 @@ Result<Scene> SceneAt(const Recording& recording, std::int64_t vehicle_id, int f
 /// The expert holds floor(horizon_s / dt_s) + 1 points at t = k * dt_s (interpolated
 /// linearly between frames when dt_s is not a multiple of the recording's dt).
 /// Requires a valid config (ValidateDemonstrationConfig); an invalid one yields none.
-/// Cost: well under 1 s per bundled window (dominated by copying the others' futures).
+/// Cost is dominated by copying the other vehicles' futures into each demonstration.
 std::vector<Demonstration> BuildDemonstrations(const Recording& recording,
                                                const DemonstrationConfig& config);
 

@@ -37,15 +37,15 @@ struct ReferencePathOptions {
 /// curve parameter, which deviates from the true arc length by less than 1e-5 relative for
 /// the curvatures of roads). Beyond its ends the path continues along the end tangents.
 ///
-/// Round trip Cartesian -> Frenet -> Cartesian is exact to under 1 cm (in practice to
-/// 1e-9 m) for points within the curvature radius (and within 30 m) of the line, also
-/// beyond its ends, because ToFrenet solves for the foot point of the same curve that
-/// ToCartesian evaluates (Newton on the segment's cubic).
+/// Round trip Cartesian -> Frenet -> Cartesian is exact to under 1 cm for points within the
+/// curvature radius (and within 30 m) of the line, also beyond its ends, because ToFrenet
+/// solves for the foot point of the same curve that ToCartesian evaluates (Newton on the
+/// segment's cubic).
 ///
 /// Complexity: Create is O(n) in the path length / knot spacing. ToFrenet without a hint
 /// scans every 8th knot (O(n/8), ~40 distance evaluations for a 330 m road), walks downhill
-/// to the nearest knot and runs <= 10 Newton steps: ~0.1-0.3 us. With a hint (a previous s
-/// of the same object) the scan is replaced by an O(log n) lookup. The scan assumes the path
+/// to the nearest knot and runs <= 10 Newton steps. With a hint (a previous s of the same
+/// object) the scan is replaced by an O(log n) lookup. The scan assumes the path
 /// does not fold back within ~8 knots (true for roads: radius >> knot spacing).
 /// Immutable after creation; safe to use from several threads.
 class ReferencePath {

@@ -32,7 +32,7 @@ struct ServerOptions {
   /// before that would be lost), s.
   double reply_match_timeout_s = 1.0;
   /// A request is answered on the DDS thread that received it (no hand-off to a worker, which
-  /// costs 0.1-0.2 ms on 2 cores) when all of these hold: the recent compute time of its
+  /// costs a thread wake-up on the request's path) when all of these hold: the recent compute time of its
   /// service (an exponential moving average over the last ~10 requests of that service, check
   /// or area) is at most this, s; no other request is waiting behind it on the reader or for a
   /// worker; the inline oracle is free. Otherwise it goes to the

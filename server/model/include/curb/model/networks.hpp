@@ -1,6 +1,7 @@
 // The libtorch modules of Curb's learned models and the model directory I/O.
 // Includes <torch/torch.h>: include this header only from the few .cpp files that run or
-// train the networks (compile cost ~20 s per translation unit), never from public headers.
+// train the networks (it makes every translation unit that includes it slow to compile),
+// never from public headers.
 #pragma once
 
 #include <torch/torch.h>

@@ -19,40 +19,36 @@ Result<std::unique_ptr<ConstraintOracle>> MakeBackend(const CurbdConfig& config)
 /// Process-wide memory settings for serving: glibc malloc keeps freed memory for reuse
 /// (M_MMAP_THRESHOLD 256 MiB, M_TRIM_THRESHOLD 1 GiB) instead of returning it to the kernel.
 /// The learned backends allocate and free megabytes of tensors per call on curbd's worker
-/// threads; with glibc's defaults every call unmapped or trimmed them and faulted fresh zeroed
-/// pages back in (measured: the dense mask took 3x its in-process time in curbd). All threads
-/// share one arena (M_ARENA_MAX 1), so that memory warmed up on one thread (WarmUpBackend on the
-/// main thread) serves the first calls of the others: with an arena per thread, the first few
-/// checks of each new thread faulted in a fresh heap (measured: dense checks of 25-50 ms among
-/// 7 ms ones, check p99 23 ms; one arena: max 20 ms, p99 12 ms). Call once at start-up, before
-/// any thread starts; the resident size then stays at the peak working set.
+/// threads; with glibc's defaults every call would unmap or trim them and fault fresh zeroed
+/// pages back in. All threads share one arena (M_ARENA_MAX 1), so that memory warmed up on one
+/// thread (WarmUpBackend on the main thread) serves the first calls of the others instead of
+/// each new thread faulting in a fresh heap of its own. Call once at start-up, before any
+/// thread starts; the resident size then stays at the peak working set.
 void ConfigureServingProcess();
 
 /// Prepares the calling thread to run oracles of the configured backend; curbd calls it at the
 /// start of every worker and of the scene pipeline. For the learned backends it sets this
 /// thread's libtorch intra-op (OpenMP) threads to 1, as MakeBackend did for the thread that
 /// loaded the model: a new thread otherwise starts with one OpenMP thread per core, and its
-/// convolutions oversubscribe the cores that curbd's other threads use (measured: the dense
-/// Check ~3x slower than in-process on 2 loaded cores); and it sets OpenBLAS's pool to 1 again
-/// (see ConfigureBackendProcess; set once at start-up only, the dense Check in curbd stayed at
-/// OpenBLAS-pool speed in one measurement). No-op for rule_based.
+/// convolutions oversubscribe the cores that curbd's other threads use; and it sets OpenBLAS's
+/// pool to 1 again on this thread (see ConfigureBackendProcess), because setting it once at
+/// start-up did not keep curbd's dense Check off OpenBLAS's pool. No-op for rule_based.
 void PrepareBackendThread(const CurbdConfig& config);
 
 /// Runs one check of 91 candidates x 11 poses and one drivable area on a synthetic scene (a
 /// straight three-lane road, the ego at 20 m/s, one vehicle ahead) through `oracle`, so that
 /// its first real request does not pay for the backend's one-time set-up (libtorch's and
-/// oneDNN's first-call allocations and kernels: the first dense check took 25-48 ms instead of
-/// 7 ms). curbd runs it on every backend instance before it activates; an error (the backend
-/// cannot serve this scene) stops curbd with the message.
+/// oneDNN's first-call allocations and kernel set-up). curbd runs it on every backend instance
+/// before it activates; an error (the backend cannot serve this scene) stops curbd with the
+/// message.
 Status WarmUpBackend(ConstraintOracle& oracle);
 
 /// Process-wide settings of the configured backend's libraries for serving; curbd calls it once
 /// after reading its config. For the learned backends, BLAS runs on the calling thread only
 /// (model::SetBlasThreads(1)): curbd's workers are its parallelism, and OpenBLAS's own pool
-/// spins for up to ~0.1 s after every call on the core that DDS threads and clients need
-/// (measured on 2 cores: the dense Check 9.1 -> 7.2 ms in curbd, the reply's write 0.9 -> 0.1
-/// ms). Training (`curb train`) keeps OpenBLAS's pool, which helps its large batches. Returns a
-/// line for the log saying what was set.
+/// spins after every call on the core that DDS threads and clients need, slowing both the
+/// backend's next call and the reply's write. Training (`curb train`) keeps OpenBLAS's pool,
+/// which helps its large batches. Returns a line for the log saying what was set.
 std::string ConfigureBackendProcess(const CurbdConfig& config);
 
 }  // namespace curb::serving
