@@ -18,6 +18,12 @@ worker_threads: 2
 queue_capacity: 64
 # Deadline of requests that carry none (deadline 0), s.
 default_deadline_s: 1.0
+# Admission by expected wait: a request that would wait for a worker longer than this many
+# recent compute times of its service (the jobs ahead of it, shared by the workers), or whose
+# expected wait plus compute ends past its deadline, is answered RESOURCE_EXHAUSTED at once,
+# before any conversion. Admitted requests then finish within about (1 + this) compute times
+# under any load. 0 = shed only when queue_capacity is reached.
+shed_wait_factor: 1.0
 # Period of rt/curb/health, s.
 health_period_s: 1.0
 # How long a reply waits for the requester's reply reader to be discovered, s (deferred: no

@@ -95,7 +95,7 @@ std::optional<Steady::time_point> WaitServing(const CurbdProcess& p, std::chrono
 // What the clients' calls saw, shared by the calling threads.
 struct CallLog {
   std::mutex mu;
-  std::uint64_t ok = 0, unavailable = 0, deadline = 0, other = 0, wrong = 0, late = 0;
+  std::uint64_t ok = 0, unavailable = 0, deadline = 0, shed = 0, other = 0, wrong = 0, late = 0;
   double max_over_deadline_ms = -1e9;
   std::vector<double> unavailable_ms;       // durations of UNAVAILABLE calls
   std::vector<Steady::time_point> fast_unavailable_at;  // ends of UNAVAILABLE calls under 5 ms
@@ -135,6 +135,9 @@ void CallLoop(client::Client& client, int seed, std::chrono::milliseconds timeou
           break;
         case StatusCode::kDeadlineExceeded:
           ++log.deadline;
+          break;
+        case StatusCode::kResourceExhausted:  // curbd busy (shed_wait_factor): an answer, at once
+          ++log.shed;
           break;
         default:
           if (log.other++ == 0) log.first_other = r.status().ToString();
@@ -244,11 +247,12 @@ TEST(Faults, KilledAndRestartedTenTimesWithoutAHungCallOrAWrongReply) {
   for (auto& t : threads) t.join();
   std::lock_guard<std::mutex> lock(log.mu);
   std::printf("%d kill/restart cycles, %d clients: %llu OK, %llu UNAVAILABLE (p50 %.2f ms, p99 %.2f ms), %llu "
-              "DEADLINE_EXCEEDED, %llu other, %llu wrong, %llu late; latest end past the deadline %+.1f ms; gone known "
+              "DEADLINE_EXCEEDED, %llu RESOURCE_EXHAUSTED, %llu other, %llu wrong, %llu late; latest end past the deadline %+.1f ms; gone known "
               "after p50 %.0f / max %.0f ms; OK again after READY p50 %.0f / max %.0f ms\n",
               kCycles, kClients, (unsigned long long)log.ok, (unsigned long long)log.unavailable,
               Percentile(log.unavailable_ms, 0.5), Percentile(log.unavailable_ms, 0.99),
-              (unsigned long long)log.deadline, (unsigned long long)log.other, (unsigned long long)log.wrong,
+              (unsigned long long)log.deadline, (unsigned long long)log.shed, (unsigned long long)log.other,
+              (unsigned long long)log.wrong,
               (unsigned long long)log.late, log.max_over_deadline_ms, Percentile(detect_ms, 0.5),
               *std::max_element(detect_ms.begin(), detect_ms.end()), Percentile(recover_ms, 0.5),
               *std::max_element(recover_ms.begin(), recover_ms.end()));
@@ -393,6 +397,7 @@ TEST(Faults, KilledClientsAndARequesterThatNeverReadsLeaveTheOthersServed) {
   ASSERT_NE(writer, nullptr);
   ASSERT_TRUE(testing::WaitMatched(writer, 1, 5s));
   std::atomic<bool> stop{false};
+  std::atomic<std::size_t> abuser_sent{0};
   std::thread abuser([&] {
     std::size_t n = 0;
     while (!stop.load()) {
@@ -403,12 +408,15 @@ TEST(Faults, KilledClientsAndARequesterThatNeverReadsLeaveTheOthersServed) {
       msgs::ToWire(e.scene_case.candidates, &req.candidates());
       testing::Bytes bytes = testing::SerializeSample<curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType>(req);
       writer->write(&bytes);
+      ++abuser_sent;
       // 50 requests/s: little work for curbd, but each reply would have held a worker for
       // reply_match_timeout_s (1 s) had curbd waited for the missing reply reader.
       std::this_thread::sleep_for(20ms);
     }
   });
   const std::vector<double> loaded = RoundTrips(*client, 100);
+  // At least 20 requests of the abuser (about 0.4 s), however fast the round trips were.
+  while (abuser_sent.load() < 20) std::this_thread::sleep_for(10ms);
   stop = true;
   abuser.join();
   // Clients killed mid-request: `curb check` processes killed at staggered times.

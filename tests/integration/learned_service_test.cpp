@@ -7,6 +7,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <future>
+#include <optional>
+#include <thread>
 
 #include "curb/client/client.hpp"
 #include "curb/model/learned_oracle.hpp"
@@ -150,6 +153,73 @@ TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
     client->reset();
     EXPECT_EQ(server->Stop(SIGTERM), 0) << server->Log();
   }
+}
+
+// A burst of checks at a busy curbd (one worker, g at tens of ms per check): the ones that would
+// wait longer than shed_wait_factor recent compute times are answered RESOURCE_EXHAUSTED at once
+// ("busy"), the admitted ones are computed and equal the in-process verdicts, nothing else
+// happens, and curbd counts exactly the sheds the client saw.
+TEST(LearnedService, ABusyCurbdShedsTheExcessAndAnswersTheAdmitted) {
+  const std::string model_dir = ModelDir();
+  ASSERT_FALSE(model_dir.empty());
+  auto cases = testing::LoadSceneCases(8);
+  ASSERT_TRUE(cases.ok()) << cases.status().ToString();
+  const std::string cfg = testing::WriteTempFile(
+      "curbd_shed.yaml", testing::CurbdConfigWith({{"worker_threads", "1"}, {"inline_max_compute_s", "0"},
+                                                   {"shed_wait_factor", "1.0"}}));
+  auto server = testing::CurbdProcess::Start(129, cfg, {"--backend", "learned", "--model-dir", model_dir});
+  ASSERT_TRUE(server.ok());
+  client::ClientOptions o;
+  o.domain_id = 129;
+  o.profile_file = testing::LoopbackProfile();
+  auto client = client::Client::Create(o);
+  ASSERT_TRUE(client.ok());
+  ASSERT_TRUE((*client)->WaitForServer(60s).ok()) << server->Log();
+  auto local = model::LoadLearnedOracle(model_dir, "learned");
+  ASSERT_TRUE(local.ok()) << local.status().ToString();
+  const auto& c = (*cases)[3];
+  auto road = RoadModel::Create(c.scene.road);
+  ASSERT_TRUE(road.ok());
+  auto expected = (*local)->Check(c.scene, *road, c.candidates, CheckOptions{});
+  ASSERT_TRUE(expected.ok()) << expected.status().ToString();
+  // Sequential calls first: curbd learns the check's compute time (nothing is shed before).
+  for (int i = 0; i < 3; ++i) {
+    auto r = (*client)->Check(c.scene, c.candidates, 30s);
+    ASSERT_TRUE(r.ok()) << r.status().ToString() << server->Log();
+  }
+  constexpr int kBurst = 24;
+  std::vector<std::future<Result<client::CheckReply>>> futures;
+  for (int i = 0; i < kBurst; ++i) futures.push_back((*client)->CheckAsync(c.scene, c.candidates, 30s));
+  int ok = 0;
+  int shed = 0;
+  for (auto& f : futures) {
+    auto r = f.get();
+    if (r.ok()) {
+      ++ok;
+      ExpectSame(r->verdicts, *expected, "admitted call");
+      continue;
+    }
+    ASSERT_EQ(r.status().code(), StatusCode::kResourceExhausted) << r.status().ToString();
+    EXPECT_NE(r.status().message().find("busy"), std::string::npos) << r.status().ToString();
+    ++shed;
+  }
+  EXPECT_GT(ok, 0);
+  EXPECT_GT(shed, 0) << "one worker, " << kBurst << " checks at once: some must wait too long";
+  EXPECT_EQ(ok + shed, kBurst);
+  std::optional<ServiceHealth> health;
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    auto h = (*client)->GetHealth(2s);
+    if (h.ok() && h->requests_ok + h->requests_failed >= static_cast<std::uint64_t>(kBurst + 3)) {
+      health = *h;
+      break;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_TRUE(health.has_value());
+  EXPECT_EQ(health->requests_rejected, static_cast<std::uint64_t>(shed));
+  EXPECT_EQ(health->requests_ok, static_cast<std::uint64_t>(ok + 3));
+  client->reset();
+  EXPECT_EQ(server->Stop(SIGTERM), 0) << server->Log();
 }
 
 }  // namespace

@@ -292,7 +292,8 @@ TEST_F(Service, DeadlinesAndStatusCodes) {
 TEST_F(Service, AFullQueueAnswersResourceExhausted) {
   const std::string cfg = testing::WriteTempFile(
       "curbd_small_queue.yaml",
-      testing::CurbdConfigWith({{"worker_threads", "1"}, {"queue_capacity", "1"}, {"inline_max_compute_s", "0"}}));
+      testing::CurbdConfigWith({{"worker_threads", "1"}, {"queue_capacity", "1"}, {"inline_max_compute_s", "0"},
+                                {"shed_wait_factor", "0"}}));
   StartServer(115, cfg);
   const auto& c = Cases()[5];
   std::vector<std::future<Result<client::CheckReply>>> futures;
@@ -318,7 +319,8 @@ TEST_F(Service, AFullQueueAnswersResourceExhausted) {
 }
 
 TEST_F(Service, ManyClientsEachGetTheirOwnReplies) {
-  StartServer(116);
+  // Every call must be answered with verdicts: no admission by expected wait here.
+  StartServer(116, testing::WriteTempFile("curbd_no_shed.yaml", testing::CurbdConfigWith({{"shed_wait_factor", "0"}})));
   RuleBasedOracle local = LocalOracle();
   const int kClients = 6;
   const int kRequests = 8;

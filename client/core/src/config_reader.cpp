@@ -44,6 +44,19 @@ struct ConfigReader::Impl {
     }
     return true;
   }
+  // Reads the mapping `child` with `read` through a reader whose key path is `child_prefix`,
+  // sharing this reader's first error, and finishes it.
+  void Nested(const YAML::Node& child, const std::string& child_prefix,
+              const std::function<void(ConfigReader&)>& read) {
+    ConfigReader sub;
+    sub.impl_->node = child;
+    sub.impl_->origin = origin;
+    sub.impl_->prefix = child_prefix;
+    sub.impl_->first_error = first_error;
+    read(sub);
+    const Status status = sub.Finish();
+    if (!status.ok() && first_error->ok()) *first_error = status;
+  }
 };
 
 ConfigReader::ConfigReader() : impl_(std::make_unique<Impl>()) {}
@@ -63,23 +76,6 @@ Result<ConfigReader> ConfigReader::FromString(const std::string& text, const std
     return InvalidArgumentError(origin + ": expected a YAML mapping at the top level");
   }
   reader.impl_->origin = origin;
-  return reader;
-}
-
-Result<ConfigReader> ConfigReader::FromFile(const std::string& path) {
-  YAML::Node node;
-  try {
-    node = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    return NotFoundError(path + ": cannot open config file");
-  } catch (const YAML::Exception& e) {
-    return InvalidArgumentError(path + ": YAML parse error at line " + std::to_string(e.mark.line + 1) +
-                                ": " + e.msg);
-  }
-  if (!node.IsMap()) return InvalidArgumentError(path + ": expected a YAML mapping at the top level");
-  ConfigReader reader;
-  reader.impl_->node = node;
-  reader.impl_->origin = path;
   return reader;
 }
 
@@ -104,6 +100,11 @@ void ConfigReader::Get(const std::string& key, int& out, int min, int max) {
     return impl_->Record(key, os.str());
   }
   out = static_cast<int>(v);
+}
+
+void ConfigReader::Get(const std::string& key, std::uint64_t& out) {
+  std::uint64_t v = 0;
+  if (impl_->Scalar(key, v, "a non-negative integer")) out = v;
 }
 
 void ConfigReader::Get(const std::string& key, bool& out) {
@@ -170,19 +171,34 @@ void ConfigReader::Require(const std::string& key) { impl_->required.push_back(k
 
 bool ConfigReader::Has(const std::string& key) const { return static_cast<bool>(impl_->node[key]); }
 
+std::vector<std::string> ConfigReader::Keys() const {
+  std::vector<std::string> keys;
+  for (const auto& entry : impl_->node) {
+    if (entry.first.IsScalar()) keys.push_back(entry.first.Scalar());
+  }
+  return keys;
+}
+
+Status ConfigReader::status() const { return *impl_->first_error; }
+
 void ConfigReader::Section(const std::string& key, const std::function<void(ConfigReader&)>& read) {
   impl_->consumed.insert(key);
   const YAML::Node child = impl_->node[key];
   if (!child) return;
   if (!child.IsMap()) return impl_->Record(key, "expected a mapping");
-  ConfigReader sub;
-  sub.impl_->node = child;
-  sub.impl_->origin = impl_->origin;
-  sub.impl_->prefix = impl_->prefix + key + ".";
-  sub.impl_->first_error = impl_->first_error;
-  read(sub);
-  const Status status = sub.Finish();
-  if (!status.ok() && impl_->first_error->ok()) *impl_->first_error = status;
+  impl_->Nested(child, impl_->prefix + key + ".", read);
+}
+
+void ConfigReader::Sequence(const std::string& key, const std::function<void(ConfigReader&)>& read) {
+  impl_->consumed.insert(key);
+  const YAML::Node child = impl_->node[key];
+  if (!child) return;
+  if (!child.IsSequence()) return impl_->Record(key, "expected a list of mappings");
+  for (std::size_t i = 0; i < child.size(); ++i) {
+    const YAML::Node item = child[i];
+    if (!item.IsMap()) return impl_->Record(key, "element " + std::to_string(i) + " is not a mapping");
+    impl_->Nested(item, impl_->prefix + key + "[" + std::to_string(i) + "].", read);
+  }
 }
 
 void ConfigReader::Fail(const std::string& key, const std::string& message) { impl_->Record(key, message); }

@@ -397,9 +397,8 @@ Result<Recording> ParseCommonRoadXml(const std::string& content, const std::stri
     return InvalidArgumentError(path + ": reference line (left bound of lane 1) is longer than " +
                                 std::to_string(static_cast<int>(kMaxPolylineLengthM)) + " m");
   }
-  auto ref = ReferencePath::Create(ref_line);
-  if (!ref.ok()) return ref.status().WithContext(path + ": reference line (left bound of lane 1)");
-  const ReferencePath& ref_path = *ref;
+  CURB_ASSIGN_OR_RETURN_CTX(const ReferencePath ref_path, ReferencePath::Create(ref_line),
+                            path + ": reference line (left bound of lane 1)");
   for (auto& [id, l] : lanelets) {
     l.left_f = ToFrenetPolyline(ref_path, l.left);
     l.right_f = ToFrenetPolyline(ref_path, l.right);
@@ -497,15 +496,14 @@ Result<Recording> ParseCommonRoadXml(const std::string& content, const std::stri
       geometry.right_edge_m.push_back(ref_path.ToCartesian({s, right}));
     }
   }
-  auto road = RoadModel::Create(std::move(geometry), std::move(lanes));
-  if (!road.ok()) return road.status().WithContext(path);
+  CURB_ASSIGN_OR_RETURN_CTX(RoadModel road, RoadModel::Create(std::move(geometry), std::move(lanes)), path);
 
   Recording rec;
   rec.source_path = path;
   rec.window_name = FileStem(path);
   rec.format = RecordingFormat::kCommonRoadXml;
   rec.dt_s = *dt;
-  rec.road = std::move(*road);
+  rec.road = std::move(road);
   std::set<std::int64_t> ids;
   int max_time = -1;
   for (const XMLElement* e = root->FirstChildElement("dynamicObstacle"); e; e = e->NextSiblingElement("dynamicObstacle")) {

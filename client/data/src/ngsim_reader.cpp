@@ -305,8 +305,7 @@ Result<RoadModel> EstimateRoad(const std::vector<Track>& tracks, const std::stri
   } else {
     g.right_edge_m = line(x_lo, x_hi, bound[n_main]);
   }
-  auto road = RoadModel::Create(std::move(g), std::move(lanes));
-  if (!road.ok()) return road.status().WithContext(path);
+  CURB_ASSIGN_OR_RETURN_CTX(RoadModel road, RoadModel::Create(std::move(g), std::move(lanes)), path);
   return road;
 }
 

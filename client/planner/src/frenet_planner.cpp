@@ -5,6 +5,8 @@
 #include <limits>
 #include <sstream>
 
+#include "curb/core/load_config.hpp"
+
 namespace curb {
 
 namespace {
@@ -123,23 +125,10 @@ void ReadPlannerConfig(ConfigReader& reader, PlannerConfig& c) {
   if (!key.empty()) reader.Fail(key, message);
 }
 
-namespace {
-Result<PlannerConfig> Finish(ConfigReader& reader) {
-  PlannerConfig config;
-  ReadPlannerConfig(reader, config);
-  CURB_RETURN_IF_ERROR(reader.Finish());
-  return config;
-}
-}  // namespace
-
-Result<PlannerConfig> LoadPlannerConfig(const std::string& path) {
-  CURB_ASSIGN_OR_RETURN(ConfigReader reader, ConfigReader::FromFile(path));
-  return Finish(reader);
-}
+Result<PlannerConfig> LoadPlannerConfig(const std::string& path) { return LoadConfig(path, &ParsePlannerConfig); }
 
 Result<PlannerConfig> ParsePlannerConfig(const std::string& yaml_text, const std::string& origin) {
-  CURB_ASSIGN_OR_RETURN(ConfigReader reader, ConfigReader::FromString(yaml_text, origin));
-  return Finish(reader);
+  return ParseConfig(yaml_text, origin, &ReadPlannerConfig);
 }
 
 Result<LateralTargets> ComputeLateralTargets(const RoadModel& road, double s_m, double d_m,

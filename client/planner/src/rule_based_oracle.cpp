@@ -6,6 +6,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "curb/core/load_config.hpp"
 #include "curb/road/frenet_scene.hpp"
 #include "footprint.hpp"
 
@@ -41,13 +42,6 @@ Status ValidateConfig(const RuleBasedConfig& c) {
   CURB_RETURN_IF_ERROR(check("collision_margin_m", c.collision_margin_m, kMargin));
   CURB_RETURN_IF_ERROR(check("max_extrapolation_s", c.max_extrapolation_s, kExtrapolation));
   return Status::Ok();
-}
-
-Result<RuleBasedConfig> Finish(ConfigReader& reader) {
-  RuleBasedConfig config;
-  ReadRuleBasedConfig(reader, config);
-  CURB_RETURN_IF_ERROR(reader.Finish());
-  return config;
 }
 
 // Another road user at one time: its box (inflated by the collision margin) and Frenet state.
@@ -123,13 +117,11 @@ void ReadRuleBasedConfig(ConfigReader& reader, RuleBasedConfig& c) {
 }
 
 Result<RuleBasedConfig> LoadRuleBasedConfig(const std::string& path) {
-  CURB_ASSIGN_OR_RETURN(ConfigReader reader, ConfigReader::FromFile(path));
-  return Finish(reader);
+  return LoadConfig(path, &ParseRuleBasedConfig);
 }
 
 Result<RuleBasedConfig> ParseRuleBasedConfig(const std::string& yaml_text, const std::string& origin) {
-  CURB_ASSIGN_OR_RETURN(ConfigReader reader, ConfigReader::FromString(yaml_text, origin));
-  return Finish(reader);
+  return ParseConfig(yaml_text, origin, &ReadRuleBasedConfig);
 }
 
 Result<RuleBasedOracle> RuleBasedOracle::Create(RuleBasedConfig config) {

@@ -90,13 +90,13 @@ Polyline ToCartesianPolyline(const ReferencePath& path, const FrenetPolyline& li
 
 Result<RoadModel> RoadModel::Create(RoadGeometry geometry, std::vector<Lane> lanes) {
   CURB_RETURN_IF_ERROR(CheckFinite(geometry.reference_line_m, "reference line"));
-  auto ref = ReferencePath::Create(geometry.reference_line_m);
-  if (!ref.ok()) return ref.status().WithContext("RoadModel: reference line");
+  CURB_ASSIGN_OR_RETURN_CTX(ReferencePath ref, ReferencePath::Create(geometry.reference_line_m),
+                            "RoadModel: reference line");
   if (!std::isfinite(geometry.speed_limit_mps) || geometry.speed_limit_mps < 0.0) {
     return InvalidArgumentError("RoadModel: speed limit must be finite and >= 0");
   }
   RoadModel model;
-  model.reference_ = std::move(*ref);
+  model.reference_ = std::move(ref);
   const ReferencePath& path = model.reference_;
   for (std::size_t i = 0; i < geometry.markings.size(); ++i) {
     CURB_RETURN_IF_ERROR(CheckFinite(geometry.markings[i].points_m, "marking " + std::to_string(i)));

@@ -158,11 +158,10 @@ int main(int argc, char** argv) {
   // warmed up before curbd activates.
   const auto t_load = std::chrono::steady_clock::now();
   const auto load_instance = [&config]() -> curb::Result<std::unique_ptr<curb::ConstraintOracle>> {
-    auto oracle = curb::serving::MakeBackend(config);
-    if (!oracle.ok()) return oracle.status().WithContext("cannot load backend " + config.backend);
-    if (const curb::Status st = curb::serving::WarmUpBackend(**oracle); !st.ok()) {
-      return st.WithContext("backend " + config.backend + " failed its warm-up");
-    }
+    CURB_ASSIGN_OR_RETURN_CTX(std::unique_ptr<curb::ConstraintOracle> oracle, curb::serving::MakeBackend(config),
+                              "cannot load backend " + config.backend);
+    CURB_RETURN_IF_ERROR_CTX(curb::serving::WarmUpBackend(*oracle),
+                             "backend " + config.backend + " failed its warm-up");
     return oracle;
   };
   std::vector<std::unique_ptr<curb::ConstraintOracle>> workers;
@@ -197,6 +196,7 @@ int main(int argc, char** argv) {
   options.health_period_s = config.health_period_s;
   options.reply_match_timeout_s = config.reply_match_timeout_s;
   options.inline_max_compute_s = config.inline_max_compute_s;
+  options.shed_wait_factor = config.shed_wait_factor;
   options.oracle_thread_init = [config] { curb::serving::PrepareBackendThread(config); };
   options.backend = config.backend;
   options.model = config.backend == "rule_based" ? "" : config.model_dir;

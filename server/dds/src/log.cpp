@@ -50,4 +50,24 @@ void Log(LogLevel level, const std::string& component, const std::string& messag
   std::fflush(stderr);
 }
 
+void ThrottledLog::Emit(LogLevel level, const std::string& message) {
+  if (!LogEnabled(level)) return;
+  std::uint64_t suppressed = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto now = std::chrono::steady_clock::now();
+    if (printed_ && now - last_ < period_) {
+      ++suppressed_;
+      return;
+    }
+    printed_ = true;
+    last_ = now;
+    suppressed = suppressed_;
+    suppressed_ = 0;
+  }
+  Log(level, component_, suppressed == 0 ? message
+                                         : message + " (and " + std::to_string(suppressed) +
+                                               " more like it since the last such line)");
+}
+
 }  // namespace curb::dds

@@ -156,6 +156,7 @@ struct DdsServer::Impl {
   std::atomic<std::uint64_t> requests_ok{0}, requests_failed{0}, requests_rejected{0}, requests_inline{0};
   std::atomic<std::uint64_t> replies_dropped{0};  // their requester's reply reader never matched
   msgs::RejectionLog reject_log;  // rate limit of the rejected-sample warnings
+  ThrottledLog shed_log{kComponent}, expired_log{kComponent};  // shed and expired requests
 
   // One-slot scene mailbox.
   std::mutex scene_mu;
@@ -239,9 +240,7 @@ struct DdsServer::Impl {
     CURB_RETURN_IF_ERROR(ValidateScene(*scene).WithContext("scene"));
     std::unique_lock<std::mutex> lock;
     if (roads_mu != nullptr) lock = std::unique_lock<std::mutex>(*roads_mu);
-    auto r = roads.Get(in.road(), scene->road);
-    if (!r.ok()) return r.status().WithContext("scene.road");
-    *road = std::move(r).value();
+    CURB_ASSIGN_OR_RETURN_CTX(*road, roads.Get(in.road(), scene->road), "scene.road");
     return Status::Ok();
   }
 
@@ -324,9 +323,7 @@ struct DdsServer::Impl {
                                status.ToString() + ", " + std::to_string(job.candidates.size()) + " candidates, " +
                                std::to_string(MillisSince(received)) + " ms on " + where);
     }
-    if (!status.ok()) {
-      LogInfo(kComponent, "check_trajectories " + request_id + ": " + status.ToString());
-    }
+    if (!status.ok()) expired_log.Info("check_trajectories " + request_id + ": " + status.ToString());
     Reply(resp, id);
   }
 
@@ -356,7 +353,7 @@ struct DdsServer::Impl {
       LogDebug(kComponent, "get_drivable_area " + request_id + " from " + GuidText(id.writer_guid()) + ": " +
                                status.ToString() + ", " + std::to_string(MillisSince(received)) + " ms on " + where);
     }
-    if (!status.ok()) LogInfo(kComponent, "get_drivable_area " + request_id + ": " + status.ToString());
+    if (!status.ok()) expired_log.Info("get_drivable_area " + request_id + ": " + status.ToString());
     Reply(resp, id);
   }
 
@@ -368,7 +365,7 @@ struct DdsServer::Impl {
                        Clock::time_point deadline) {
     constexpr bool kIsCheck = std::is_same_v<Request, CheckRequest>;
     if (!inline_oracle || !(kIsCheck ? check_cost : area_cost).AtMost(options.inline_max_compute_s)) return false;
-    if (pool->depth() > 0) return false;
+    if (pool->depth() > 0 || pool->busy() > 0) return false;  // under load, the workers serve
     std::unique_lock<std::mutex> lock(inline_mu, std::try_to_lock);
     if (!lock.owns_lock()) return false;
     // The receiving thread is Fast DDS's: prepare it for the oracle once.
@@ -441,6 +438,21 @@ struct DdsServer::Impl {
     }
     const auto received = Clock::now();
     const auto deadline = DeadlineOf(req.deadline(), received);
+    if (deadline <= received) {  // e.g. the backlog of a curbd that was stopped: not computed
+      Response resp;
+      resp.request_id(req.request_id());
+      const Status late = DeadlineExceededError("curbd: the deadline passed before the request was received");
+      msgs::ToWire(late, &resp.status());
+      Count(late);
+      expired_log.Info("request " + req.request_id() + ": " + late.ToString());
+      Reply(resp, id);
+      return;
+    }
+    if (Status busy = Admit(std::is_same_v<Request, CheckRequest> ? check_cost : area_cost, received, deadline);
+        !busy.ok()) {
+      Shed<Response>(req.request_id(), busy, id);
+      return;
+    }
     using Job = std::conditional_t<std::is_same_v<Request, CheckRequest>, CheckJob, AreaJob>;
     auto job = std::make_shared<Job>();
     if (Status status = Prepare(req, job.get()); !status.ok()) {
@@ -457,12 +469,52 @@ struct DdsServer::Impl {
       }
     });
     if (!queued) {
-      ++requests_rejected;
-      ReplyFailure<Response>(req.request_id(),
-                             ResourceExhaustedError("curbd: the request queue is full (" +
-                                                    std::to_string(pool->capacity()) + " waiting)"),
-                             id, /*warn=*/true);
+      Shed<Response>(req.request_id(),
+                     ResourceExhaustedError("curbd: the request queue is full (" + std::to_string(pool->capacity()) +
+                                            " waiting)"),
+                     id);
     }
+  }
+
+  // OK when a request received at `received` with `deadline` may wait for a worker (see
+  // ServerOptions::shed_wait_factor); RESOURCE_EXHAUSTED saying why otherwise. `cost` is its
+  // service's recent compute time (nothing is shed before the first one is known).
+  Status Admit(const ComputeCost& cost, Clock::time_point received, Clock::time_point deadline) const {
+    if (pool->depth() >= pool->capacity()) {
+      return ResourceExhaustedError("curbd: the request queue is full (" + std::to_string(pool->capacity()) +
+                                    " waiting)");
+    }
+    const double compute_s = cost.average_s();
+    if (options.shed_wait_factor <= 0.0 || compute_s < 0.0) return Status::Ok();
+    const double workers = static_cast<double>(pool->threads());
+    const double ahead = static_cast<double>(pool->depth() + pool->busy()) - workers + 1.0;
+    const double wait_s = ahead > 0.0 ? ahead * compute_s / workers : 0.0;
+    if (wait_s > options.shed_wait_factor * compute_s) {
+      return ResourceExhaustedError("curbd: busy (expected wait " + std::to_string(wait_s * 1e3) + " ms > " +
+                                    std::to_string(options.shed_wait_factor) + " x the recent compute time " +
+                                    std::to_string(compute_s * 1e3) + " ms)");
+    }
+    const auto done = received + std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(wait_s + compute_s));
+    if (done > deadline) {
+      return ResourceExhaustedError("curbd: busy (expected wait " + std::to_string(wait_s * 1e3) +
+                                    " ms plus compute " + std::to_string(compute_s * 1e3) +
+                                    " ms ends after the deadline)");
+    }
+    return Status::Ok();
+  }
+
+  // Answers a request curbd will not compute because it is busy (RESOURCE_EXHAUSTED `status`):
+  // counted in health (requests_rejected), logged at most once a second.
+  template <typename Response>
+  void Shed(const std::string& request_id, const Status& status, const rtps::SampleIdentity& id) {
+    ++requests_rejected;
+    Response resp;
+    resp.request_id(request_id);
+    msgs::ToWire(status, &resp.status());
+    Count(status);
+    shed_log.Warn("request " + request_id + " shed: " + status.ToString());
+    Reply(resp, id);
   }
 
   // ---- scenes ---------------------------------------------------------------------------

@@ -5,6 +5,7 @@ namespace curb::dds {
 WorkerPool::WorkerPool(int threads, std::size_t capacity, std::function<void()> thread_init)
     : capacity_(capacity < 1 ? 1 : capacity) {
   const int n = threads < 1 ? 1 : threads;
+  thread_count_ = static_cast<std::size_t>(n);
   for (int i = 0; i < n; ++i) {
     threads_.emplace_back([this, i, thread_init] {
       if (thread_init) thread_init();
@@ -30,6 +31,11 @@ std::size_t WorkerPool::depth() const {
   return queue_.size();
 }
 
+std::size_t WorkerPool::busy() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return busy_;
+}
+
 void WorkerPool::Shutdown() {
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -52,8 +58,11 @@ void WorkerPool::Run(int worker) {
       if (queue_.empty()) return;
       job = std::move(queue_.front());
       queue_.pop_front();
+      ++busy_;
     }
     job(worker);
+    std::lock_guard<std::mutex> lock(mu_);
+    --busy_;
   }
 }
 

@@ -10,6 +10,8 @@
 #include <optional>
 #include <string>
 
+#include "curb/core/load_config.hpp"
+
 namespace curb::grid {
 namespace {
 
@@ -167,15 +169,16 @@ void ReadGridConfig(ConfigReader& reader, GridConfig& config) {
   reader.Get("max_extrapolation_s", config.max_extrapolation_s, 0.0, 100.0);
 }
 
-Result<GridConfig> LoadGridConfig(const std::string& path) {
-  CURB_ASSIGN_OR_RETURN(ConfigReader reader, ConfigReader::FromFile(path));
-  GridConfig config;
-  ReadGridConfig(reader, config);
-  CURB_RETURN_IF_ERROR(reader.Finish());
-  const Status valid = config.Validate();
-  if (!valid.ok()) return valid.WithContext(path);
+namespace {
+// A GridConfig from YAML text holding its keys at the root, read strictly and validated.
+Result<GridConfig> ParseGridConfig(const std::string& yaml_text, const std::string& origin) {
+  CURB_ASSIGN_OR_RETURN(GridConfig config, ParseConfig(yaml_text, origin, &ReadGridConfig));
+  CURB_RETURN_IF_ERROR_CTX(config.Validate(), origin);
   return config;
 }
+}  // namespace
+
+Result<GridConfig> LoadGridConfig(const std::string& path) { return LoadConfig(path, &ParseGridConfig); }
 
 GridEncoder::GridEncoder() : GridEncoder(GridConfig{}) {}
 
@@ -349,8 +352,8 @@ Status GridEncoder::EncodeSequence(std::span<const FrenetAgentState> ego_per_sli
                                 std::to_string(others_per_slice.size()) + " sets of others");
   }
   for (std::size_t k = 0; k < n; ++k) {
-    const Status st = Encode(ego_per_slice[k], others_per_slice[k], road, out + k * floats_per_grid());
-    if (!st.ok()) return st.WithContext("slice " + std::to_string(k));
+    CURB_RETURN_IF_ERROR_CTX(Encode(ego_per_slice[k], others_per_slice[k], road, out + k * floats_per_grid()),
+                             "slice " + std::to_string(k));
   }
   return Status::Ok();
 }
@@ -377,8 +380,8 @@ Status GridEncoder::EncodeDemonstration(const Demonstration& demo, const RoadMod
     pose.velocity_mps = Vec2(std::cos(p.yaw_rad), std::sin(p.yaw_rad)) * p.speed_mps;
     const FrenetAgentState ego = ToFrenet(pose, road);
     const std::vector<FrenetAgentState> others = OthersAt(demo.scene, road, t_k, config_.max_extrapolation_s);
-    const Status st = Encode(ego, others, road, out + k * floats_per_grid());
-    if (!st.ok()) return st.WithContext(where + ", slice " + std::to_string(k));
+    CURB_RETURN_IF_ERROR_CTX(Encode(ego, others, road, out + k * floats_per_grid()),
+                             where + ", slice " + std::to_string(k));
   }
   return Status::Ok();
 }

@@ -1,8 +1,8 @@
 #include "curb/learning/train_config.hpp"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
+
+#include "curb/core/load_config.hpp"
 
 namespace curb::learning {
 namespace {
@@ -84,9 +84,8 @@ void ReadAll(ConfigReader& r, TrainConfig& c) {
   }
 }
 
-Result<TrainConfig> Finish(ConfigReader& r, TrainConfig c, const std::string& origin) {
-  ReadAll(r, c);
-  CURB_RETURN_IF_ERROR(r.Finish());
+// The cross-section checks of a config read strictly; `origin` names it in messages.
+Result<TrainConfig> Checked(TrainConfig c, const std::string& origin) {
   CURB_RETURN_IF_ERROR(c.grid.Validate().WithContext(origin + ": grid"));
   CURB_RETURN_IF_ERROR(model::ValidateVaeArchitecture(c.vae.arch).WithContext(origin));
   CURB_RETURN_IF_ERROR(model::ValidateClassifierArchitecture(c.constraint.classifier).WithContext(origin));
@@ -107,27 +106,20 @@ Result<TrainConfig> Finish(ConfigReader& r, TrainConfig c, const std::string& or
   if (std::abs(horizon - c.planner.horizon_s) > 1e-9 || std::abs(c.grid.slice_dt_s - c.planner.slice_dt_s) > 1e-9) {
     return InvalidArgumentError(origin + ": planner.horizon_s/slice_dt_s must match the grid's slices");
   }
-  auto planner = FrenetPlanner::Create(c.planner);
-  if (!planner.ok()) return planner.status().WithContext(origin + ": planner");
+  CURB_RETURN_IF_ERROR_CTX(FrenetPlanner::Create(c.planner).status(), origin + ": planner");
   return c;
 }
 
 }  // namespace
 
 Result<TrainConfig> ParseTrainConfig(const std::string& yaml_text, const std::string& origin) {
-  CURB_ASSIGN_OR_RETURN(ConfigReader r, ConfigReader::FromString(yaml_text, origin));
-  TrainConfig c;
-  c.source_text = yaml_text;
-  return Finish(r, std::move(c), origin);
+  TrainConfig initial;
+  initial.source_text = yaml_text;
+  CURB_ASSIGN_OR_RETURN(TrainConfig c, ParseConfig(yaml_text, origin, &ReadAll, std::move(initial)));
+  return Checked(std::move(c), origin);
 }
 
-Result<TrainConfig> LoadTrainConfig(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return NotFoundError(path + ": cannot open config file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseTrainConfig(ss.str(), path);
-}
+Result<TrainConfig> LoadTrainConfig(const std::string& path) { return LoadConfig(path, &ParseTrainConfig); }
 
 DemonstrationConfig MakeDemonstrationConfig(const TrainConfig& config) {
   DemonstrationConfig d;

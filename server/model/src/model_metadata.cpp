@@ -1,39 +1,22 @@
 #include "curb/model/model_metadata.hpp"
 
-#include "curb/core/atomic_file.hpp"
-
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <sstream>
 
+#include "curb/core/atomic_file.hpp"
+#include "curb/core/hash.hpp"
+#include "curb/core/load_config.hpp"
 #include "curb/grid/grid_encoder.hpp"
 
 namespace curb::model {
 namespace {
-
-constexpr std::uint64_t kFnvOffset = 1469598103934665603ULL;
-constexpr std::uint64_t kFnvPrime = 1099511628211ULL;
-
-std::string Hex64(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
-
-std::uint64_t FnvUpdate(std::uint64_t h, const char* data, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= kFnvPrime;
-  }
-  return h;
-}
 
 std::string NowUtc() {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -42,80 +25,6 @@ std::string NowUtc() {
   char buf[32];
   std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;
-}
-
-// Strict reading of model.yaml: every accessor records the first error with the key path.
-class Reader {
- public:
-  Reader(const YAML::Node& root, std::string origin) : root_(root), origin_(std::move(origin)) {}
-
-  YAML::Node Node(const std::string& key, bool required = true) {
-    const YAML::Node n = root_[key];
-    if (!n && required) Fail(key, "missing required key");
-    return n;
-  }
-  template <typename T>
-  void Scalar(const std::string& key, T& out, bool required = true) {
-    const YAML::Node n = Node(key, required);
-    if (!n) return;
-    try {
-      out = n.as<T>();
-    } catch (const YAML::Exception&) {
-      Fail(key, "malformed value");
-    }
-  }
-  void Fail(const std::string& key, const std::string& what) {
-    if (status_.ok()) status_ = InvalidArgumentError(origin_ + ": " + key + ": " + what);
-  }
-  Status status() const { return status_; }
-  const std::string& origin() const { return origin_; }
-
- private:
-  YAML::Node root_;
-  std::string origin_;
-  Status status_;
-};
-
-template <typename Arch>
-void ReadArch(Reader& r, const std::string& key, Arch& arch, void (*read)(ConfigReader&, Arch&),
-              Status (*validate)(const Arch&)) {
-  const YAML::Node n = r.Node(key);
-  if (!n) return;
-  if (!n.IsMap()) {
-    r.Fail(key, "expected a mapping");
-    return;
-  }
-  auto reader = ConfigReader::FromString(YAML::Dump(n), r.origin() + ": " + key);
-  if (!reader.ok()) {
-    r.Fail(key, reader.status().message());
-    return;
-  }
-  read(*reader, arch);
-  const Status st = reader->Finish();
-  if (!st.ok()) {
-    r.Fail(key, st.message());
-    return;
-  }
-  const Status valid = validate(arch);
-  if (!valid.ok()) r.Fail(key, valid.message());
-}
-
-void ReadDoubleMap(Reader& r, const YAML::Node& root, const std::string& key, std::map<std::string, double>& out) {
-  const YAML::Node n = root[key];
-  if (!n) return;
-  if (!n.IsMap()) {
-    r.Fail(key, "expected a mapping");
-    return;
-  }
-  for (const auto& kv : n) {
-    try {
-      const double v = kv.second.as<double>();
-      if (!std::isfinite(v)) r.Fail(key + "." + kv.first.as<std::string>(), "not finite");
-      out[kv.first.as<std::string>()] = v;
-    } catch (const YAML::Exception&) {
-      r.Fail(key, "malformed entry");
-    }
-  }
 }
 
 // A list of data files as YAML: one flow map {name, hash, size_bytes} per file.
@@ -128,14 +37,155 @@ void EmitDataFiles(YAML::Emitter& out, const std::vector<DataFileFingerprint>& f
   out << YAML::EndSeq;
 }
 
-// The inverse; throws YAML::Exception on another shape.
-std::vector<DataFileFingerprint> ParseDataFiles(const YAML::Node& node) {
-  if (!node.IsSequence()) throw YAML::Exception(YAML::Mark::null_mark(), "data_files: not a list");
-  std::vector<DataFileFingerprint> files;
-  for (const auto& f : node) {
-    files.push_back({f["name"].as<std::string>(), f["hash"].as<std::string>(), f["size_bytes"].as<std::uint64_t>()});
+// One element of a data_files list: {name, hash, size_bytes}, all required.
+void ReadDataFile(ConfigReader& r, std::vector<DataFileFingerprint>& files) {
+  DataFileFingerprint f;
+  for (const char* key : {"name", "hash", "size_bytes"}) r.Require(key);
+  r.Get("name", f.name);
+  r.Get("hash", f.hash);
+  r.Get("size_bytes", f.size_bytes);
+  files.push_back(std::move(f));
+}
+
+// A required list of data files.
+void ReadDataFiles(ConfigReader& r, std::vector<DataFileFingerprint>& files) {
+  r.Require("data_files");
+  r.Sequence("data_files", [&files](ConfigReader& f) { ReadDataFile(f, files); });
+}
+
+// A mapping of names chosen by the writer to finite numbers.
+void ReadNumbers(ConfigReader& r, const std::string& key, std::map<std::string, double>& out) {
+  r.Section(key, [&out](ConfigReader& m) {
+    for (const std::string& name : m.Keys()) {
+      double v = 0.0;
+      m.Get(name, v);
+      out[name] = v;
+    }
+  });
+}
+
+// A required architecture section, read with `read` and then checked with `validate`.
+template <typename Arch>
+void ReadArch(ConfigReader& r, const std::string& key, Arch& arch, void (*read)(ConfigReader&, Arch&),
+              Status (*validate)(const Arch&)) {
+  r.Require(key);
+  r.Section(key, [&](ConfigReader& a) { read(a, arch); });
+  if (!r.Has(key) || !r.status().ok()) return;
+  const Status valid = validate(arch);
+  if (!valid.ok()) r.Fail(key, valid.message());
+}
+
+// The thresholds section; every threshold is required.
+void ReadThresholds(ConfigReader& r, ModelMetadata& md) {
+  r.Require("thresholds");
+  r.Section("thresholds", [&md](ConfigReader& t) {
+    for (const char* key : {"ood_score", "ood_quantile", "free_logit", "dense_free_logit", "fallback_free_logit",
+                            "dense_fallback_free_logit"}) {
+      t.Require(key);
+    }
+    t.Get("ood_score", md.ood_threshold);
+    t.Get("ood_quantile", md.ood_quantile);
+    t.Get("free_logit", md.free_logit_threshold);
+    t.Get("dense_free_logit", md.dense_free_logit_threshold);
+    t.Get("fallback_free_logit", md.fallback_free_logit_threshold);
+    t.Get("dense_fallback_free_logit", md.dense_fallback_free_logit_threshold);
+  });
+  if (!r.Has("thresholds") || !r.status().ok()) return;
+  if (!std::isfinite(md.ood_threshold) || md.ood_threshold <= 0.0) {
+    r.Fail("thresholds.ood_score", "must be a positive finite number");
   }
-  return files;
+  const auto check_pair = [&r](const char* strict_key, double strict, const char* fallback_key, double fallback) {
+    if (!std::isfinite(strict)) r.Fail(std::string("thresholds.") + strict_key, "must be finite");
+    if (!std::isfinite(fallback) || fallback > strict) {
+      r.Fail(std::string("thresholds.") + fallback_key,
+             std::string("must be finite and at most ") + strict_key + " (" + std::to_string(strict) + ")");
+    }
+  };
+  check_pair("free_logit", md.free_logit_threshold, "fallback_free_logit", md.fallback_free_logit_threshold);
+  check_pair("dense_free_logit", md.dense_free_logit_threshold, "dense_fallback_free_logit",
+             md.dense_fallback_free_logit_threshold);
+}
+
+// The optional record of `curb calibrate`; when present, every field is required.
+void ReadRecalibration(ConfigReader& r, ModelMetadata& md) {
+  RecalibrationRecord rec;
+  r.Section("recalibration", [&rec](ConfigReader& c) {
+    for (const char* key : {"data_fingerprint", "consistent_only", "demos", "source_revision", "created_utc"}) {
+      c.Require(key);
+    }
+    c.Get("data_fingerprint", rec.data_fingerprint);
+    ReadDataFiles(c, rec.data_files);
+    c.Get("consistent_only", rec.consistent_only);
+    c.Get("demos", rec.demos);
+    c.Get("source_revision", rec.source_revision);
+    c.Get("created_utc", rec.created_utc);
+  });
+  if (r.Has("recalibration")) md.recalibration = rec;
+}
+
+// The checksums of the weight files. Only the three weight files may be named: any other name
+// would be opened by VerifyWeightChecksums (e.g. /dev/zero, which never ends, or a path outside
+// the model directory), so it is an unknown key.
+void ReadWeightChecksums(ConfigReader& r, ModelMetadata& md) {
+  r.Require("weight_checksums");
+  r.Section("weight_checksums", [&md](ConfigReader& w) {
+    for (const char* file : {kVaeWeightsFile, kConstraintWeightsFile, kDenseWeightsFile}) {
+      const bool present = w.Has(file);
+      std::string hash;
+      w.Get(file, hash);
+      if (present) md.weight_checksums[file] = hash;
+    }
+  });
+}
+
+// model.yaml from its text: kDataLoss when it is not YAML or not a mapping (the file is written
+// by Curb, so it was damaged), kFailedPrecondition for another format_version, kInvalidArgument
+// naming the key for a missing, unknown or malformed key.
+Result<ModelMetadata> ParseModelMetadata(const std::string& yaml_text, const std::string& origin) {
+  Result<ConfigReader> parsed = ConfigReader::FromString(yaml_text, origin);
+  if (!parsed.ok()) return DataLossError("corrupt model metadata: " + parsed.status().message());
+  ConfigReader& r = *parsed;
+  ModelMetadata md;
+  md.format_version = -1;
+  r.Require("format_version");
+  r.Get("format_version", md.format_version);
+  // Finish() reports the missing or malformed format_version before any other key.
+  if (!r.Has("format_version") || !r.status().ok()) return r.Finish();
+  if (md.format_version != kModelFormatVersion) {
+    return FailedPreconditionError(origin + ": format_version " + std::to_string(md.format_version) +
+                                   " is not supported (this build reads version " +
+                                   std::to_string(kModelFormatVersion) + ")" +
+                                   (md.format_version < kModelFormatVersion
+                                        ? "; it was written by an older Curb: retrain it with `curb train`"
+                                        : "; it was written by a newer Curb"));
+  }
+  for (const char* key : {"grid", "channels", "horizon_s", "slice_dt_s", "data_fingerprint", "source_revision"}) {
+    r.Require(key);
+  }
+  r.Section("grid", [&md](ConfigReader& g) {
+    for (const char* key : {"rows", "cols", "resolution_m"}) g.Require(key);
+    g.Get("rows", md.grid.rows);
+    g.Get("cols", md.grid.cols);
+    g.Get("resolution_m", md.grid.resolution_m);
+  });
+  r.Get("channels", md.channels);
+  ReadNumbers(r, "normalisation", md.normalisation);
+  r.Get("horizon_s", md.horizon_s);
+  r.Get("slice_dt_s", md.slice_dt_s);
+  ReadArch(r, "vae", md.vae, &ReadVaeArchitecture, &ValidateVaeArchitecture);
+  ReadArch(r, "classifier", md.classifier, &ReadClassifierArchitecture, &ValidateClassifierArchitecture);
+  ReadArch(r, "dense", md.dense, &ReadDenseArchitecture, &ValidateDenseArchitecture);
+  ReadThresholds(r, md);
+  r.Get("data_fingerprint", md.data_fingerprint);
+  ReadDataFiles(r, md.data_files);
+  ReadRecalibration(r, md);
+  r.Get("source_revision", md.source_revision);
+  r.Get("created_utc", md.created_utc);
+  ReadWeightChecksums(r, md);
+  ReadNumbers(r, "reports", md.reports);
+  r.Get("training_config", md.training_config);
+  CURB_RETURN_IF_ERROR(r.Finish());
+  return md;
 }
 
 }  // namespace
@@ -143,20 +193,20 @@ std::vector<DataFileFingerprint> ParseDataFiles(const YAML::Node& node) {
 Result<DataFileFingerprint> FingerprintFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return NotFoundError(path + ": cannot open file to fingerprint");
-  std::uint64_t h = kFnvOffset;
+  std::uint64_t h = kFnv1a64Start;
   std::uint64_t size = 0;
   char buf[1 << 16];
   while (in) {
     in.read(buf, sizeof(buf));
     const std::streamsize n = in.gcount();
     if (n <= 0) break;
-    h = FnvUpdate(h, buf, static_cast<std::size_t>(n));
+    h = Fnv1a64(std::string_view(buf, static_cast<std::size_t>(n)), h);
     size += static_cast<std::uint64_t>(n);
   }
   if (in.bad()) return DataLossError(path + ": read error while fingerprinting");
   DataFileFingerprint fp;
   fp.name = std::filesystem::path(path).filename().string();
-  fp.hash = Hex64(h);
+  fp.hash = HashHex(h);
   fp.size_bytes = size;
   return fp;
 }
@@ -164,13 +214,13 @@ Result<DataFileFingerprint> FingerprintFile(const std::string& path) {
 Result<std::pair<std::string, std::vector<DataFileFingerprint>>> FingerprintFiles(
     const std::vector<std::string>& paths) {
   std::vector<DataFileFingerprint> files;
-  std::uint64_t h = kFnvOffset;
+  std::uint64_t h = kFnv1a64Start;
   for (const auto& p : paths) {
     CURB_ASSIGN_OR_RETURN(DataFileFingerprint fp, FingerprintFile(p));
-    h = FnvUpdate(h, fp.hash.data(), fp.hash.size());
+    h = Fnv1a64(fp.hash, h);
     files.push_back(std::move(fp));
   }
-  return std::make_pair(Hex64(h), std::move(files));
+  return std::make_pair(HashHex(h), std::move(files));
 }
 
 Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
@@ -231,132 +281,7 @@ Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
 }
 
 Result<ModelMetadata> ReadModelMetadata(const std::string& dir) {
-  const std::string path = (std::filesystem::path(dir) / kMetadataFile).string();
-  if (!std::filesystem::exists(path)) return NotFoundError(path + ": model metadata not found");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    return DataLossError(path + ": corrupt model metadata (YAML error at line " + std::to_string(e.mark.line + 1) +
-                         ": " + e.msg + ")");
-  }
-  if (!root.IsMap()) return DataLossError(path + ": corrupt model metadata (not a YAML mapping)");
-  Reader r(root, path);
-  ModelMetadata md;
-  md.format_version = -1;
-  r.Scalar("format_version", md.format_version);
-  if (!r.status().ok()) return r.status();
-  if (md.format_version != kModelFormatVersion) {
-    return FailedPreconditionError(path + ": format_version " + std::to_string(md.format_version) +
-                                   " is not supported (this build reads version " +
-                                   std::to_string(kModelFormatVersion) + ")" +
-                                   (md.format_version < kModelFormatVersion
-                                        ? "; it was written by an older Curb: retrain it with `curb train`"
-                                        : "; it was written by a newer Curb"));
-  }
-  static const std::vector<std::string> kKnown = {
-      "format_version", "grid",      "channels",        "normalisation", "horizon_s",        "slice_dt_s",
-      "vae",            "classifier", "dense",          "thresholds",    "data_fingerprint", "data_files",
-      "source_revision", "created_utc", "weight_checksums", "reports",   "training_config",
-      "recalibration"};
-  for (const auto& kv : root) {
-    // A mapping or list as a key has no string: as<std::string>() would throw.
-    if (!kv.first.IsScalar()) {
-      r.Fail("(line " + std::to_string(kv.first.Mark().line + 1) + ")", "a key must be a plain scalar");
-      continue;
-    }
-    const std::string key = kv.first.Scalar();
-    if (std::find(kKnown.begin(), kKnown.end(), key) == kKnown.end()) r.Fail(key, "unknown key");
-  }
-  if (const YAML::Node g = r.Node("grid")) {
-    try {
-      md.grid.rows = g["rows"].as<int>();
-      md.grid.cols = g["cols"].as<int>();
-      md.grid.resolution_m = g["resolution_m"].as<double>();
-    } catch (const YAML::Exception&) {
-      r.Fail("grid", "expected {rows, cols, resolution_m}");
-    }
-  }
-  r.Scalar("channels", md.channels);
-  ReadDoubleMap(r, root, "normalisation", md.normalisation);
-  r.Scalar("horizon_s", md.horizon_s);
-  r.Scalar("slice_dt_s", md.slice_dt_s);
-  ReadArch(r, "vae", md.vae, &ReadVaeArchitecture, &ValidateVaeArchitecture);
-  ReadArch(r, "classifier", md.classifier, &ReadClassifierArchitecture, &ValidateClassifierArchitecture);
-  ReadArch(r, "dense", md.dense, &ReadDenseArchitecture, &ValidateDenseArchitecture);
-  if (const YAML::Node t = r.Node("thresholds")) {
-    try {
-      md.ood_threshold = t["ood_score"].as<double>();
-      md.ood_quantile = t["ood_quantile"].as<double>();
-      md.free_logit_threshold = t["free_logit"].as<double>();
-      md.dense_free_logit_threshold = t["dense_free_logit"].as<double>();
-      md.fallback_free_logit_threshold = t["fallback_free_logit"].as<double>();
-      md.dense_fallback_free_logit_threshold = t["dense_fallback_free_logit"].as<double>();
-    } catch (const YAML::Exception&) {
-      r.Fail("thresholds",
-             "expected {ood_score, ood_quantile, free_logit, dense_free_logit, fallback_free_logit, "
-             "dense_fallback_free_logit}");
-    }
-    if (!std::isfinite(md.ood_threshold) || md.ood_threshold <= 0.0) {
-      r.Fail("thresholds.ood_score", "must be a positive finite number");
-    }
-    const auto check_pair = [&](const char* strict_key, double strict, const char* fallback_key, double fallback) {
-      if (!std::isfinite(strict)) r.Fail(std::string("thresholds.") + strict_key, "must be finite");
-      if (!std::isfinite(fallback) || fallback > strict) {
-        r.Fail(std::string("thresholds.") + fallback_key,
-               std::string("must be finite and at most ") + strict_key + " (" + std::to_string(strict) + ")");
-      }
-    };
-    check_pair("free_logit", md.free_logit_threshold, "fallback_free_logit", md.fallback_free_logit_threshold);
-    check_pair("dense_free_logit", md.dense_free_logit_threshold, "dense_fallback_free_logit",
-               md.dense_fallback_free_logit_threshold);
-  }
-  r.Scalar("data_fingerprint", md.data_fingerprint);
-  if (const YAML::Node files = r.Node("data_files")) {
-    try {
-      md.data_files = ParseDataFiles(files);
-    } catch (const YAML::Exception&) {
-      r.Fail("data_files", "expected a list of {name, hash, size_bytes}");
-    }
-  }
-  if (root["recalibration"]) {
-    const YAML::Node c = root["recalibration"];
-    RecalibrationRecord rec;
-    try {
-      if (!c.IsMap() || c.size() != 6) throw YAML::Exception(YAML::Mark::null_mark(), "shape");
-      rec.data_fingerprint = c["data_fingerprint"].as<std::string>();
-      rec.data_files = ParseDataFiles(c["data_files"]);
-      rec.consistent_only = c["consistent_only"].as<bool>();
-      rec.demos = c["demos"].as<int>();
-      rec.source_revision = c["source_revision"].as<std::string>();
-      rec.created_utc = c["created_utc"].as<std::string>();
-      md.recalibration = rec;
-    } catch (const YAML::Exception&) {
-      r.Fail("recalibration", "expected {data_fingerprint, data_files, consistent_only, demos, source_revision, "
-                              "created_utc}");
-    }
-  }
-  r.Scalar("source_revision", md.source_revision);
-  r.Scalar("created_utc", md.created_utc, false);
-  if (const YAML::Node w = r.Node("weight_checksums")) {
-    try {
-      for (const auto& kv : w) {
-        // Only the three weight files: any other name would be opened by VerifyWeightChecksums
-        // (e.g. /dev/zero, which never ends, or a path outside the model directory).
-        const std::string file = kv.first.as<std::string>();
-        if (file != kVaeWeightsFile && file != kConstraintWeightsFile && file != kDenseWeightsFile) {
-          r.Fail("weight_checksums", "unknown weight file '" + file.substr(0, 64) + "' (expected vae.pt, g.pt, dense.pt)");
-        }
-        md.weight_checksums[file] = kv.second.as<std::string>();
-      }
-    } catch (const YAML::Exception&) {
-      r.Fail("weight_checksums", "expected a mapping of file name to hash");
-    }
-  }
-  ReadDoubleMap(r, root, "reports", md.reports);
-  r.Scalar("training_config", md.training_config, false);
-  if (!r.status().ok()) return r.status();
-  return md;
+  return LoadConfig((std::filesystem::path(dir) / kMetadataFile).string(), &ParseModelMetadata);
 }
 
 Status CheckCompatible(const ModelMetadata& md, const ExpectedInputs& expected) {

@@ -92,10 +92,8 @@ Status WarmUpBackend(ConstraintOracle& oracle) {
     }
   }
   CURB_ASSIGN_OR_RETURN(RoadModel road_model, RoadModel::Create(road));
-  auto verdicts = oracle.Check(scene, road_model, candidates, CheckOptions{});
-  if (!verdicts.ok()) return verdicts.status().WithContext("warm-up check");
-  auto mask = oracle.DrivableArea(scene, road_model);
-  if (!mask.ok()) return mask.status().WithContext("warm-up drivable area");
+  CURB_RETURN_IF_ERROR_CTX(oracle.Check(scene, road_model, candidates, CheckOptions{}).status(), "warm-up check");
+  CURB_RETURN_IF_ERROR_CTX(oracle.DrivableArea(scene, road_model).status(), "warm-up drivable area");
   return Status::Ok();
 }
 

@@ -1,7 +1,6 @@
 #include "curb/serving/curbd_config.hpp"
 
-#include <fstream>
-#include <sstream>
+#include "curb/core/load_config.hpp"
 
 namespace curb::serving {
 
@@ -24,6 +23,7 @@ void Read(ConfigReader& r, CurbdConfig& c) {
   r.Get("participant_profile", c.participant_profile);
   r.Get("worker_threads", c.worker_threads, 1, 64);
   r.Get("queue_capacity", c.queue_capacity, 1, 100000);
+  r.Get("shed_wait_factor", c.shed_wait_factor, 0.0, 1000.0);
   r.Get("default_deadline_s", c.default_deadline_s, 0.001, 3600.0);
   r.Get("health_period_s", c.health_period_s, 0.01, 3600.0);
   r.Get("reply_match_timeout_s", c.reply_match_timeout_s, 0.0, 60.0);
@@ -48,21 +48,12 @@ void Read(ConfigReader& r, CurbdConfig& c) {
 }  // namespace
 
 Result<CurbdConfig> ParseCurbdConfig(const std::string& yaml_text, const std::string& origin) {
-  CURB_ASSIGN_OR_RETURN(ConfigReader reader, ConfigReader::FromString(yaml_text, origin));
-  CurbdConfig config;
-  Read(reader, config);
-  CURB_RETURN_IF_ERROR(reader.Finish());
-  CURB_RETURN_IF_ERROR(ValidateCurbdConfig(config).WithContext(origin));
+  CURB_ASSIGN_OR_RETURN(CurbdConfig config, ParseConfig(yaml_text, origin, &Read));
+  CURB_RETURN_IF_ERROR_CTX(ValidateCurbdConfig(config), origin);
   return config;
 }
 
-Result<CurbdConfig> LoadCurbdConfig(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return NotFoundError(path + ": cannot open the curbd config");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseCurbdConfig(ss.str(), path);
-}
+Result<CurbdConfig> LoadCurbdConfig(const std::string& path) { return LoadConfig(path, &ParseCurbdConfig); }
 
 Status ValidateCurbdConfig(const CurbdConfig& c) {
   bool known = false;
@@ -76,6 +67,9 @@ Status ValidateCurbdConfig(const CurbdConfig& c) {
   }
   if (c.backend == "rule_based" && c.rule_based_config.empty()) {
     return InvalidArgumentError("rule_based_config: required by backend rule_based");
+  }
+  if (!(c.shed_wait_factor >= 0.0 && c.shed_wait_factor <= 1000.0)) {
+    return InvalidArgumentError("shed_wait_factor: " + std::to_string(c.shed_wait_factor) + " is outside 0..1000");
   }
   if (!(c.inline_max_compute_s >= 0.0 && c.inline_max_compute_s <= 1.0)) {
     return InvalidArgumentError("inline_max_compute_s: " + std::to_string(c.inline_max_compute_s) +

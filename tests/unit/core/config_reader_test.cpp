@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
 namespace curb {
 namespace {
 
@@ -56,13 +61,80 @@ TEST(ConfigReaderTest, OutOfRangeAndWrongTypeAreErrors) {
   EXPECT_EQ(s.backend, "rule_based");
 }
 
-TEST(ConfigReaderTest, MalformedYamlAndMissingFile) {
+TEST(ConfigReaderTest, MalformedYaml) {
   Sample s;
   const Status st = Read("horizon_s: [1, 2\n", s);
   EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(st.message().find("YAML parse error"), std::string::npos);
-  const auto missing = ConfigReader::FromFile("/nonexistent/curb.yaml");
-  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
+}
+
+// Keys() lists a mapping's keys in file order for mappings of writer-chosen names; Sequence()
+// reads a list of mappings strictly, naming the element; an unsigned Get refuses a negative.
+TEST(ConfigReaderTest, KeysSequencesAndUnsignedValues) {
+  auto reader = ConfigReader::FromString(
+      "sizes: {b: 2, a: 1}\nfiles:\n  - {name: x, size: 18446744073709551615}\n  - {name: y, size: 3}\n", "t.yaml");
+  ASSERT_TRUE(reader.ok()) << reader.status().ToString();
+  std::vector<std::string> keys;
+  reader->Section("sizes", [&](ConfigReader& m) {
+    keys = m.Keys();
+    for (const auto& k : keys) {
+      int v = 0;
+      m.Get(k, v);
+    }
+  });
+  std::vector<std::pair<std::string, std::uint64_t>> files;
+  reader->Sequence("files", [&](ConfigReader& f) {
+    std::pair<std::string, std::uint64_t> file;
+    f.Get("name", file.first);
+    f.Get("size", file.second);
+    files.push_back(file);
+  });
+  const Status finished = reader->Finish();
+  ASSERT_TRUE(finished.ok()) << finished.ToString();
+  EXPECT_EQ(keys, (std::vector<std::string>{"b", "a"}));
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_EQ(files[0].second, 18446744073709551615ULL);
+  EXPECT_EQ(files[1].first, "y");
+
+  auto negative = ConfigReader::FromString("files:\n  - {name: x, size: -1}\n", "t.yaml");
+  ASSERT_TRUE(negative.ok());
+  negative->Sequence("files", [&](ConfigReader& f) {
+    std::string name;
+    std::uint64_t size = 0;
+    f.Get("name", name);
+    f.Get("size", size);
+  });
+  EXPECT_FALSE(negative->status().ok());
+  EXPECT_NE(negative->Finish().message().find("t.yaml: files[0].size"), std::string::npos)
+      << negative->Finish().message();
+
+  auto unknown = ConfigReader::FromString("files:\n  - {name: x, extra: 1}\n", "t.yaml");
+  ASSERT_TRUE(unknown.ok());
+  unknown->Sequence("files", [&](ConfigReader& f) {
+    std::string name;
+    f.Get("name", name);
+  });
+  const Status st = unknown->Finish();
+  EXPECT_NE(st.message().find("t.yaml: files[0].extra (line 2): unknown key"), std::string::npos) << st.message();
+
+  auto scalar = ConfigReader::FromString("files: 3\n", "t.yaml");
+  ASSERT_TRUE(scalar.ok());
+  scalar->Sequence("files", [](ConfigReader&) {});
+  EXPECT_NE(scalar->Finish().message().find("expected a list of mappings"), std::string::npos);
+}
+
+// status() reports what the Gets recorded so far, without the required and unknown key checks.
+TEST(ConfigReaderTest, StatusSoFarIgnoresRequiredAndUnknownKeys) {
+  auto reader = ConfigReader::FromString("a: 1\nb: x\n", "t.yaml");
+  ASSERT_TRUE(reader.ok());
+  int a = 0;
+  reader->Require("c");
+  reader->Get("a", a);
+  EXPECT_TRUE(reader->status().ok());
+  int b = 0;
+  reader->Get("b", b);
+  EXPECT_EQ(reader->status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(reader->status().message().find("t.yaml: b (line 2)"), std::string::npos) << reader->status().message();
 }
 
 }  // namespace

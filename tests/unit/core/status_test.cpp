@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 namespace curb {
 namespace {
 
@@ -46,6 +48,44 @@ TEST(ResultTest, PropagatesValuesAndErrors) {
   EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
   const Result<int> from_ok(Status::Ok());
   EXPECT_EQ(from_ok.status().code(), StatusCode::kInternal);
+}
+
+// The context-adding forms: the message gains "context: " in front, the code is kept, and the
+// context expression is evaluated only on error.
+Result<int> QuarterIn(const std::string& where, int v, int* contexts_built) {
+  const auto context = [&] {
+    ++*contexts_built;
+    return where + ": quarter of " + std::to_string(v);
+  };
+  CURB_ASSIGN_OR_RETURN_CTX(const int half, Half(v), context());
+  CURB_ASSIGN_OR_RETURN_CTX(const int quarter, Half(half), context());
+  return quarter;
+}
+
+Status CheckEven(int v, int* contexts_built) {
+  CURB_RETURN_IF_ERROR_CTX(Half(v).status(), (++*contexts_built, "value " + std::to_string(v)));
+  return Status::Ok();
+}
+
+TEST(ResultTest, ContextMacrosPrefixTheMessageAndKeepTheCode) {
+  int built = 0;
+  EXPECT_EQ(*QuarterIn("a.csv", 8, &built), 2);
+  EXPECT_TRUE(CheckEven(4, &built).ok());
+  EXPECT_EQ(built, 0);
+
+  const auto r = QuarterIn("a.csv", 6, &built);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(r.status().message(), "a.csv: quarter of 6: odd");
+  EXPECT_EQ(built, 1);
+
+  const Status st = CheckEven(3, &built);
+  EXPECT_EQ(st, InvalidArgumentError("value 3: odd"));
+  EXPECT_EQ(built, 2);
+
+  // The same as the hand-written form it replaces.
+  const Result<int> odd = Half(5);
+  EXPECT_EQ(st.code(), odd.status().WithContext("value 3").code());
 }
 
 }  // namespace

@@ -135,3 +135,21 @@ class [[nodiscard]] Result {
   auto tmp = (rexpr);                                \
   if (!tmp.ok()) return tmp.status();                \
   lhs = std::move(tmp).value()
+
+/// Evaluates `expr` (a Status); when not OK returns it from the enclosing function with
+/// `context + ": "` in front of its message and its code unchanged (Status::WithContext).
+/// `context` (convertible to std::string_view) is evaluated only on error.
+#define CURB_RETURN_IF_ERROR_CTX(expr, context)                       \
+  do {                                                                \
+    ::curb::Status curb_status_ = (expr);                             \
+    if (!curb_status_.ok()) return curb_status_.WithContext(context); \
+  } while (false)
+
+/// CURB_ASSIGN_OR_RETURN whose error is returned with `context + ": "` in front of its message
+/// and its code unchanged (Status::WithContext). `context` is evaluated only on error.
+#define CURB_ASSIGN_OR_RETURN_CTX(lhs, rexpr, context) \
+  CURB_ASSIGN_OR_RETURN_CTX_IMPL_(CURB_CONCAT_(curb_result_, __LINE__), lhs, rexpr, context)
+#define CURB_ASSIGN_OR_RETURN_CTX_IMPL_(tmp, lhs, rexpr, context) \
+  auto tmp = (rexpr);                                            \
+  if (!tmp.ok()) return tmp.status().WithContext(context);       \
+  lhs = std::move(tmp).value()

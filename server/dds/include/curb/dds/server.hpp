@@ -26,6 +26,13 @@ struct ServerOptions {
   msgs::WireLimits limits;
   int worker_threads = 2;           ///< Workers serving requests (one oracle each).
   int queue_capacity = 64;          ///< Requests waiting for a worker; more are rejected.
+  /// Admission by expected wait: a request is answered RESOURCE_EXHAUSTED at once, before any
+  /// conversion, when the wait it can expect for a worker (the jobs ahead of it, in units of
+  /// its service's recent compute time, shared by the workers) exceeds this many recent compute
+  /// times, or when that wait plus one compute time ends past its deadline. A caller then
+  /// learns "busy" within a round trip instead of a late answer, and admitted requests finish
+  /// within about (1 + this) compute times. 0 sheds only when the queue is full.
+  double shed_wait_factor = 0.0;
   double default_deadline_s = 1.0;  ///< Deadline of requests that carry none (0 s 0 ns).
   double health_period_s = 1.0;     ///< Period of rt/curb/health.
   /// How long a reply waits for the requester's reply reader to be discovered (a reply sent

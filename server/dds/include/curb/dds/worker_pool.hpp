@@ -30,6 +30,10 @@ class WorkerPool {
   bool TryPush(Job job);
   /// Jobs waiting for a worker now.
   std::size_t depth() const;
+  /// Workers running a job now.
+  std::size_t busy() const;
+  /// Worker threads.
+  std::size_t threads() const { return thread_count_; }
   std::size_t capacity() const { return capacity_; }
   /// Runs the queued jobs, then joins the workers; later TryPush calls return false.
   void Shutdown();
@@ -38,6 +42,8 @@ class WorkerPool {
   void Run(int worker);
 
   const std::size_t capacity_;
+  std::size_t thread_count_ = 0;
+  std::size_t busy_ = 0;  // guarded by mu_
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<Job> queue_;

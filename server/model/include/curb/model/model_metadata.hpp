@@ -42,7 +42,7 @@ inline constexpr const char* kDenseWeightsFile = "dense.pt";
 /// One input data file of the training run and its content hash.
 struct DataFileFingerprint {
   std::string name;   ///< File name (without directory).
-  std::string hash;   ///< FNV-1a 64 of the file's bytes, 16 hex digits.
+  std::string hash;   ///< Fnv1a64 (curb/core/hash.hpp) of the file's bytes, 16 hex digits.
   std::uint64_t size_bytes = 0;
 };
 
@@ -88,12 +88,12 @@ struct ModelMetadata {
   /// The same for the dense model (at most dense_free_logit_threshold).
   double dense_fallback_free_logit_threshold = 0.0;
 
-  std::string data_fingerprint;             ///< FNV-1a 64 over the per-file hashes, in order.
+  std::string data_fingerprint;             ///< Fnv1a64 over the per-file hashes' hex text, in order.
   std::vector<DataFileFingerprint> data_files;
   std::string source_revision;              ///< `git rev-parse HEAD` at training time.
   std::string training_config;              ///< The training config file's text, verbatim.
   std::string created_utc;                  ///< ISO 8601 time of writing.
-  /// FNV-1a 64 of each weight file, by file name.
+  /// Fnv1a64 of each weight file (16 hex digits), by file name.
   std::map<std::string, std::string> weight_checksums;
   /// Numbers measured by training (separation, agreement, rates), by name.
   std::map<std::string, double> reports;
@@ -101,19 +101,21 @@ struct ModelMetadata {
   std::optional<RecalibrationRecord> recalibration;
 };
 
-/// FNV-1a 64 of a file's bytes as 16 lower-case hex digits, and its size.
+/// Fnv1a64 (curb/core/hash.hpp) of a file's bytes as 16 lower-case hex digits, and its size.
 /// kNotFound when it cannot be opened, kDataLoss on a read error.
 Result<DataFileFingerprint> FingerprintFile(const std::string& path);
 
-/// Hashes every file and combines the per-file hashes (in the given order) into one.
+/// Hashes every file and combines the per-file hashes (Fnv1a64 over their hex text, in the
+/// given order) into one.
 Result<std::pair<std::string, std::vector<DataFileFingerprint>>> FingerprintFiles(
     const std::vector<std::string>& paths);
 
 /// Writes DIR/model.yaml (the directory must exist). kInternal/kDataLoss on I/O failure.
 Status WriteModelMetadata(const std::string& dir, const ModelMetadata& metadata);
 
-/// Reads DIR/model.yaml. kNotFound when missing, kDataLoss when unparsable, kFailedPrecondition
-/// for another format_version, kInvalidArgument for missing or malformed keys (naming them).
+/// Reads DIR/model.yaml strictly (LoadConfig). kNotFound when it cannot be opened, kDataLoss
+/// when it is not YAML or not a mapping, kFailedPrecondition for another format_version,
+/// kInvalidArgument for missing, unknown or malformed keys (naming them).
 Result<ModelMetadata> ReadModelMetadata(const std::string& dir);
 
 /// What the loading code expects a model to have been trained with.

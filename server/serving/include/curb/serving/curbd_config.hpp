@@ -23,6 +23,9 @@ struct CurbdConfig {
   std::string participant_profile = "curb_participant";  ///< Profile name within the file.
   int worker_threads = 2;           ///< Request workers, 1..64.
   int queue_capacity = 64;          ///< Waiting requests, 1..100000.
+  /// Admission by expected wait (dds::ServerOptions::shed_wait_factor), in recent compute times
+  /// of the request's service, 0..1000; 0 = shed only when the queue is full.
+  double shed_wait_factor = 1.0;
   double default_deadline_s = 1.0;  ///< For requests without a deadline, 0.001..3600.
   double health_period_s = 1.0;     ///< Health publication period, 0.01..3600.
   double reply_match_timeout_s = 1.0;  ///< How long a reply is kept for a requester's reply reader to match, 0..60.
