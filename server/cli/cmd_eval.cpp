@@ -6,6 +6,9 @@
 #include "commands.hpp"
 #include "dds_options.hpp"
 #include "curb/core/atomic_file.hpp"
+#include "curb/learning/calibration.hpp"
+#include "curb/learning/eval_pooling.hpp"
+#include "curb/learning/eval_report_writers.hpp"
 #include "curb/learning/evaluation.hpp"
 
 namespace curb::cli {

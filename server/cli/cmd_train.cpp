@@ -4,7 +4,7 @@
 
 #include "args.hpp"
 #include "commands.hpp"
-#include "curb/learning/pipeline.hpp"
+#include "curb/learning/training_pipeline.hpp"
 
 namespace curb::cli {
 

@@ -5,8 +5,17 @@ curb_add_server_library(NAME learning SOURCES
   src/train_config.cpp
   src/demo_store.cpp
   src/trainers.cpp
-  src/pipeline.cpp
+  src/training_common.cpp
+  src/checkpoint.cpp
+  src/algorithm1.cpp
+  src/training_pipeline.cpp
+  src/eval_common.cpp
   src/evaluation.cpp
+  src/eval_details_csv.cpp
+  src/eval_bootstrap.cpp
+  src/eval_pooling.cpp
+  src/eval_report_writers.cpp
+  src/calibration.cpp
   src/hindsight_oracle.cpp
   src/threshold_sweep.cpp
   src/figures.cpp

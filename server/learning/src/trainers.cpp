@@ -16,6 +16,13 @@ torch::Tensor Grids(std::vector<float>& buffer, std::size_t n, int channels, con
 
 }  // namespace
 
+Result<torch::Tensor> EncodeGrids(const DemoStore& store, const grid::GridEncoder& encoder,
+                                  std::span<const LabelledPair> pairs, std::vector<float>& buffer) {
+  buffer.resize(pairs.size() * encoder.floats_per_grid());
+  CURB_RETURN_IF_ERROR(EncodePairs(store, encoder, pairs, buffer.data()));
+  return Grids(buffer, pairs.size(), grid::kNumChannels, encoder).clone();
+}
+
 VaeLosses VaeStep(model::ConvVae& vae, torch::optim::Optimizer& optimizer, const torch::Tensor& x, double beta,
                   double kl_normaliser) {
   vae->train();

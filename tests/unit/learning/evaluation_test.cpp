@@ -20,8 +20,12 @@
 
 #include "curb/data/demonstrations.hpp"
 #include "curb/data/recording.hpp"
+#include "curb/learning/calibration.hpp"
+#include "curb/learning/eval_bootstrap.hpp"
+#include "curb/learning/eval_details_csv.hpp"
+#include "curb/learning/eval_pooling.hpp"
+#include "curb/learning/eval_report_writers.hpp"
 #include "curb/learning/evaluation.hpp"
-#include "curb/learning/pipeline.hpp"
 #include "curb/learning/train_config.hpp"
 #include "curb/learning/threshold_sweep.hpp"
 #include "curb/model/learned_oracle.hpp"

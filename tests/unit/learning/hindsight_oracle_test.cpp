@@ -15,6 +15,8 @@
 
 #include "curb/data/demonstrations.hpp"
 #include "curb/data/recording.hpp"
+#include "curb/learning/eval_details_csv.hpp"
+#include "curb/learning/eval_report_writers.hpp"
 #include "curb/learning/evaluation.hpp"
 #include "curb/learning/hindsight_oracle.hpp"
 #include "curb/planner/frenet_planner.hpp"

@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "curb/learning/demo_store.hpp"
-#include "curb/learning/pipeline.hpp"
+#include "curb/learning/training_pipeline.hpp"
 #include "curb/learning/trainers.hpp"
 #include "curb/model/learned_oracle.hpp"
 #include "curb/model/networks.hpp"

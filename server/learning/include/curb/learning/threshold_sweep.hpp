@@ -61,11 +61,8 @@ Result<std::vector<ThresholdRates>> SweepFallbackThreshold(const FrenetPlanner& 
 
 /// Safety first: among the thresholds of `rates` whose collision percentage is at most
 /// `max_collision_pct`, the one with the smallest off-road + no-solution percentage; when
-/// none is, the same among the thresholds with the fewest collisions of the sweep. (Until
-/// session 3 the fallback was the smallest collision + off-road + no-solution sum: it gave the
-/// dense model of an `expert_relative_margin` run a threshold with 0.83 % validation
-/// collisions, where 0.33 % was possible, and 6.6 % collisions on the held-out windows.)
-/// Ties: the higher threshold, the stricter.
+/// none is, the same among the thresholds with the fewest collisions of the sweep. Ties: the
+/// higher threshold, the stricter.
 double BestThreshold(std::span<const ThresholdRates> rates, double max_collision_pct);
 
 /// The fallback threshold from SweepFallbackThreshold's `rates`: among the fallback thresholds
@@ -116,7 +113,7 @@ struct CalibrationConfig {
   int max_demos = 0;
   /// Only the consistent demonstrations (DemonstrationDataCheck), where every failure is the
   /// planner's; false: all of them, including those whose logged data already collides or
-  /// leaves the road (the behaviour before session 6).
+  /// leaves the road.
   bool consistent_only = false;
   double max_collision_pct = 0.25;  ///< BestThreshold's cap.
   /// Also calibrate the fallback threshold of the relaxed constraint (CalibrateFallbackThreshold);

@@ -27,6 +27,11 @@ VaeLosses VaeStep(model::ConvVae& vae, torch::optim::Optimizer& optimizer, const
 /// The same losses without a gradient step, decoding the latent mean (deterministic).
 VaeLosses VaeEvaluate(model::ConvVae& vae, const torch::Tensor& x, double beta, double kl_normaliser);
 
+/// The grids of `pairs` as a tensor [N, 7, rows, cols] that owns its data (EncodePairs into
+/// `buffer`, resized to fit, then copied). Errors of the encoding are returned.
+Result<torch::Tensor> EncodeGrids(const DemoStore& store, const grid::GridEncoder& encoder,
+                                  std::span<const LabelledPair> pairs, std::vector<float>& buffer);
+
 /// OOD scores (reconstruction RMSE) of labelled pairs, encoded in batches.
 Result<std::vector<double>> ScorePairs(model::ConvVae& vae, const DemoStore& store, const grid::GridEncoder& encoder,
                                        std::span<const LabelledPair> pairs, int batch_size);

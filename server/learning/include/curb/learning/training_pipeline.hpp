@@ -1,22 +1,18 @@
 // `curb train`: the whole learning pipeline of the paper on recorded demonstrations.
 //   1. density model p: the VAE on the training windows' expert pairs (cyclical beta);
 //      p_th = a quantile of the validation windows' expert scores; Figure 2's separation.
-//   2. Algorithm 1: g initialised from the VAE; loop { plan training demonstrations with the
-//      current g (FrenetPlanner + in-process learned oracle); expert pairs -> free; planner
-//      pairs with p < p_th (score above the threshold) -> constrained; update g } until
-//      converged (see ConstraintTrainConfig).
-//   3. the dense drivable-area model from the same labels; its agreement with g on
-//      validation pairs and its speed.
+//   2. Algorithm 1 (ConstraintLearner, curb/learning/algorithm1.hpp): g initialised from the
+//      VAE and learned from the planner's pairs until converged; then g's free-logit
+//      threshold from the validation experts and the planner (CalibratePlannerThresholds).
+//   3. the dense drivable-area model from the same labels, its thresholds calibrated the same
+//      way; its agreement with g on validation pairs and its speed.
 // Writes the model directory (model_metadata.hpp) and OUT/training_log.txt; keeps a
-// checkpoint in OUT/checkpoint/ after every epoch / iteration and at the end of every phase,
-// and resumes from it: a resumed run gives the uninterrupted run's model bit for bit (every
-// epoch / iteration reseeds from (seed, phase, step); the optimizer state and the labels are
-// part of the checkpoint). OUT/checkpoint/state.yaml names the numbered directory with that
-// checkpoint's weights, optimizer state and labels; it is replaced atomically after them, so
-// a process killed at any moment, even while saving, leaves a consistent checkpoint.
+// checkpoint in OUT/checkpoint/ (curb/learning/checkpoint.hpp) after every epoch / iteration
+// and at the end of every phase, and resumes from it: a resumed run gives the uninterrupted
+// run's model bit for bit (every epoch / iteration reseeds from (seed, phase, step); the
+// optimizer state and the labels are part of the checkpoint).
 #pragma once
 
-#include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
@@ -43,13 +39,13 @@ struct TrainOptions {
 
 /// Numbers of a finished training run (also in model.yaml's reports).
 struct TrainSummary {
-  std::vector<std::string> train_windows;
-  std::vector<std::string> validation_windows;
-  int train_demos = 0;
-  int validation_demos = 0;
-  double ood_threshold = 0.0;
-  std::map<std::string, double> reports;
-  double wall_s = 0.0;
+  std::vector<std::string> train_windows;       ///< Window names of the training split.
+  std::vector<std::string> validation_windows;  ///< Window names of the validation split.
+  int train_demos = 0;                          ///< Demonstrations of the training windows.
+  int validation_demos = 0;                     ///< Demonstrations of the validation windows.
+  double ood_threshold = 0.0;                   ///< p_th: the VAE score above which a pair is rare.
+  std::map<std::string, double> reports;        ///< model.yaml's reports.
+  double wall_s = 0.0;                          ///< Wall time of this call (a resumed run: since resuming).
 };
 
 /// Runs the pipeline. Errors of loading, encoding and I/O are returned; kFailedPrecondition
@@ -59,12 +55,8 @@ struct TrainSummary {
 Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& options);
 
 /// `git rev-parse HEAD` of the working directory (with "-dirty" when `git status` shows
-/// changes), or "unknown (<reason>)" when git gives none.
+/// changes), or "unknown (<reason>)" when git gives none: the source revision a model's
+/// metadata records (training and `curb calibrate`).
 std::string SourceRevision();
-
-/// The seed of the planner calibration's demonstration subset (CalibrateFreeLogitThreshold)
-/// of a training run with `seed`, for g (`dense` false) or the dense model: `curb calibrate`
-/// draws the same subset as training did from the same demonstrations.
-std::uint64_t PlannerCalibrationSeed(int seed, bool dense);
 
 }  // namespace curb::learning
