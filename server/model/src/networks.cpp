@@ -3,6 +3,13 @@
 #include "curb/core/atomic_file.hpp"
 
 #include <dlfcn.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 namespace curb::model {
@@ -268,22 +275,81 @@ Status LoadModule(torch::nn::Module& module, const std::string& path) {
   return Status::Ok();
 }
 
-Status SaveModelDirectory(const std::string& dir, LearnedModel& model) {
+namespace {
+
+bool IsModelFile(const std::filesystem::path& name) {
+  return name == kVaeWeightsFile || name == kConstraintWeightsFile || name == kDenseWeightsFile ||
+         name == kMetadataFile;
+}
+
+// Mirrors everything of `from` except its model files into `to` (an empty directory) with hard
+// links (a copy where the file system refuses one).
+Status LinkOtherEntries(const std::filesystem::path& from, const std::filesystem::path& to) {
+  namespace fs = std::filesystem;
   std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return DataLossError(dir + ": cannot create model directory: " + ec.message());
-  const std::filesystem::path d(dir);
+  for (auto it = fs::recursive_directory_iterator(from, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    const fs::path rel = fs::relative(it->path(), from, ec);
+    if (ec) break;
+    if (it.depth() == 0 && IsModelFile(rel)) continue;
+    const fs::path dest = to / rel;
+    if (it->is_directory(ec)) {
+      fs::create_directories(dest, ec);
+    } else if (it->is_regular_file(ec)) {
+      fs::create_hard_link(it->path(), dest, ec);
+      if (ec) fs::copy_file(it->path(), dest, ec);
+    }
+    if (ec) return DataLossError(dest.string() + ": cannot stage the model directory: " + ec.message());
+  }
+  if (ec) return DataLossError(from.string() + ": cannot read the model directory: " + ec.message());
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status SaveModelDirectory(const std::string& dir, LearnedModel& model) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path target = fs::absolute(fs::path(dir), ec).lexically_normal();
+  if (target.has_filename() == false) target = target.parent_path();
+  const fs::path parent = target.parent_path();
+  fs::create_directories(parent, ec);
+  if (ec) return DataLossError(parent.string() + ": cannot create the model directory's parent: " + ec.message());
+  // Leftovers of writers that were killed before their swap.
+  const std::string prefix = "." + target.filename().string() + ".staging-";
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    if (entry.path().filename().string().rfind(prefix, 0) == 0) fs::remove_all(entry.path(), ec);
+  }
+  const fs::path staging = parent / (prefix + std::to_string(getpid()));
+  fs::remove_all(staging, ec);
+  fs::create_directory(staging, ec);
+  if (ec) return DataLossError(staging.string() + ": cannot create the staging directory: " + ec.message());
+  const bool replacing = fs::is_directory(target, ec);
+  if (replacing) CURB_RETURN_IF_ERROR(LinkOtherEntries(target, staging));
   const std::pair<const char*, nn::Module*> files[] = {{kVaeWeightsFile, model.density.get()},
                                                       {kConstraintWeightsFile, model.constraint.get()},
                                                       {kDenseWeightsFile, model.dense.get()}};
   model.metadata.weight_checksums.clear();
   for (const auto& [name, module] : files) {
-    const std::string path = (d / name).string();
+    const std::string path = (staging / name).string();
     CURB_RETURN_IF_ERROR(SaveModule(*module, path));
     CURB_ASSIGN_OR_RETURN(DataFileFingerprint fp, FingerprintFile(path));
     model.metadata.weight_checksums[name] = fp.hash;
   }
-  return WriteModelMetadata(dir, model.metadata);
+  CURB_RETURN_IF_ERROR(WriteModelMetadata(staging.string(), model.metadata));
+  if (replacing) {
+    if (renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
+      return DataLossError(target.string() + ": cannot swap in the new model (renameat2): " + std::strerror(errno));
+    }
+    fs::remove_all(staging, ec);  // now the old model
+  } else if (std::rename(staging.c_str(), target.c_str()) != 0) {
+    return DataLossError(target.string() + ": cannot move the new model into place: " + std::strerror(errno));
+  }
+  if (const int fd = ::open(parent.c_str(), O_RDONLY | O_DIRECTORY); fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+  return Status::Ok();
 }
 
 Result<std::shared_ptr<LearnedModel>> LoadModelDirectory(const std::string& dir, const ExpectedInputs& expected) {

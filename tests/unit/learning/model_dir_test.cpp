@@ -1,8 +1,16 @@
 // Model directory: save/load round trip, and refusal of mismatched or corrupt models.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <random>
+#include <thread>
 
 #include "curb/model/learned_oracle.hpp"
 #include "curb/model/networks.hpp"
@@ -218,6 +226,62 @@ TEST_F(ModelDirTest, LoadLearnedOracleRefusesUnknownVariant) {
   auto ok = LoadLearnedOracle(dir_, "learned_dense");
   ASSERT_TRUE(ok.ok()) << ok.status().ToString();
   EXPECT_EQ((*ok)->name(), "learned_dense");
+}
+
+// Saving over an existing model keeps what else the directory holds (checkpoints, logs,
+// reports), replaces the model, and leaves no staging directory behind.
+TEST_F(ModelDirTest, SavingOverAModelKeepsTheOtherFilesAndLeavesNoStaging) {
+  fs::create_directories(dir_ + "/checkpoint/000001");
+  std::ofstream(dir_ + "/checkpoint/000001/state.yaml") << "phase: vae\n";
+  std::ofstream(dir_ + "/eval_heldout.json") << "{}\n";
+  const std::string leftover = (fs::path(dir_).parent_path() / ("." + fs::path(dir_).filename().string() +
+                                                                ".staging-1")).string();
+  fs::create_directories(leftover);  // as a writer killed before its swap leaves it
+  torch::manual_seed(11);
+  auto other = CreateModel(curb::testing::SmallModelMetadata());
+  ASSERT_TRUE(other.ok());
+  ASSERT_TRUE(SaveModelDirectory(dir_ + "/", **other).ok());
+  EXPECT_TRUE(fs::exists(dir_ + "/checkpoint/000001/state.yaml"));
+  EXPECT_TRUE(fs::exists(dir_ + "/eval_heldout.json"));
+  EXPECT_FALSE(fs::exists(leftover));
+  for (const auto& e : fs::directory_iterator(fs::path(dir_).parent_path())) {
+    EXPECT_EQ(e.path().filename().string().find("." + fs::path(dir_).filename().string() + ".staging-"),
+              std::string::npos) << e.path();
+  }
+  auto loaded = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::rand({2, 7, 32, 128});
+  EXPECT_TRUE(torch::equal((*other)->constraint->FreeLogit(x), (*loaded)->constraint->FreeLogit(x)));
+}
+
+// A writer killed at any moment of saving over a model leaves a directory that loads (the old
+// model or the new one), never a mix that the checksums refuse.
+TEST_F(ModelDirTest, AWriterKilledWhileSavingOverAModelLeavesALoadableModel) {
+  std::mt19937 rng(5);
+  int replaced = 0;  // rounds in which the writer swapped in at least one new model
+  std::map<std::string, std::string> last = model_->metadata.weight_checksums;
+  for (int round = 0; round < 12; ++round) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      for (int i = 0;; ++i) {
+        torch::manual_seed(static_cast<std::uint64_t>(100 + i));
+        auto m = CreateModel(curb::testing::SmallModelMetadata());
+        if (!m.ok() || !SaveModelDirectory(dir_, **m).ok()) _exit(3);
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::uniform_int_distribution<int>(5, 400)(rng)));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "the writer failed on its own, status " << status;
+    auto loaded = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+    ASSERT_TRUE(loaded.ok()) << "round " << round << ": " << loaded.status().ToString();
+    if ((*loaded)->metadata.weight_checksums != last) ++replaced;
+    last = (*loaded)->metadata.weight_checksums;
+  }
+  EXPECT_GT(replaced, 0) << "the writer never completed a save: the kills tested nothing";
 }
 
 }  // namespace

@@ -147,7 +147,12 @@ Status SaveModule(torch::nn::Module& module, const std::string& path);
 Status LoadModule(torch::nn::Module& module, const std::string& path);
 
 /// Writes the weights of the three networks and model.yaml (with their checksums) into DIR,
-/// creating it. kDataLoss / kInternal on I/O failure.
+/// creating it, so that a kill at any moment leaves DIR holding either the old model or the new
+/// one, never a mix: the new files are written into a sibling staging directory
+/// (".<name>.staging-<pid>"), which also receives hard links to everything else DIR holds
+/// (checkpoints, logs, reports), and is then swapped with DIR in one renameat2(RENAME_EXCHANGE);
+/// the old model is removed afterwards. A staging directory left by a killed writer is removed
+/// by the next save. kDataLoss / kInternal on I/O failure.
 Status SaveModelDirectory(const std::string& dir, LearnedModel& model);
 
 /// Reads model.yaml, checks it against `expected` (kFailedPrecondition on a mismatch),
