@@ -14,21 +14,24 @@
 
 namespace curb::learning {
 
-std::uint64_t PlannerCalibrationSeed(int seed, bool dense) { return SeedFor(seed, 9, dense ? 1 : 0); }
+std::uint64_t PlannerCalibrationSeed(int seed, model::LearnedVariant variant) {
+  return SeedFor(seed, 9, model::SeedStep(variant));
+}
 
 Result<VariantCalibration> CalibratePlannerThresholds(const FrenetPlanner& planner, ConstraintOracle& oracle,
-                                                      bool dense, std::span<const CalibrationDemo> demos,
+                                                      model::LearnedVariant variant,
+                                                      std::span<const CalibrationDemo> demos,
                                                       const CalibrationConfig& config, int training_seed,
                                                       const MetricsConfig& metrics, OracleThreshold oracle_threshold,
                                                       model::ModelMetadata& metadata,
                                                       std::map<std::string, double>& reports,
                                                       const CalibrationProgress& progress) {
-  const std::string name = dense ? "dense" : "g";
-  double& threshold = dense ? metadata.dense_free_logit_threshold : metadata.free_logit_threshold;
-  double& fallback = dense ? metadata.dense_fallback_free_logit_threshold : metadata.fallback_free_logit_threshold;
-  const std::uint64_t seed = PlannerCalibrationSeed(training_seed, dense);
+  const std::string name = model::ShortName(variant);
+  double& threshold = model::FreeLogitThreshold(metadata, variant);
+  double& fallback = model::FallbackFreeLogitThreshold(metadata, variant);
+  const std::uint64_t seed = PlannerCalibrationSeed(training_seed, variant);
   VariantCalibration vc;
-  vc.variant = dense ? "learned_dense" : "learned";
+  vc.variant = model::BackendName(variant);
   vc.threshold_before = threshold;
   CURB_ASSIGN_OR_RETURN(vc.result,
                         CalibrateFreeLogitThreshold(planner, oracle, threshold, demos, config, seed, metrics));
@@ -74,11 +77,11 @@ Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOpti
   }
   model::ModelMetadata md = setup.metadata;
   std::vector<VariantCalibration> out;
-  for (const bool dense : {false, true}) {
-    const char* variant = dense ? "learned_dense" : "learned";
+  for (const model::LearnedVariant v : model::kLearnedVariants) {
+    const char* variant = model::BackendName(v);
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
                           model::LoadLearnedOracle(options.model_dir, variant, train.grid));
-    const std::string name = dense ? "dense" : "g";
+    const std::string name = model::ShortName(v);
     CalibrationProgress progress;
     progress.strict = [&](const VariantCalibration& vc) {
       log(ThresholdSweepMarkdown(name, vc.result.rates));
@@ -108,7 +111,7 @@ Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOpti
     };
     // The oracle has the thresholds of the file: its margins stay relative to threshold_before.
     CURB_ASSIGN_OR_RETURN(VariantCalibration vc,
-                          CalibratePlannerThresholds(setup.planner, *oracle, dense, offered, cc, train.seed,
+                          CalibratePlannerThresholds(setup.planner, *oracle, v, offered, cc, train.seed,
                                                      train.planner.metrics, OracleThreshold::kAsLoaded, md, md.reports,
                                                      progress));
     out.push_back(std::move(vc));
@@ -153,10 +156,11 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
     }
   }
   std::string out;
-  for (const char* variant : {"learned", "learned_dense"}) {
+  for (const model::LearnedVariant v : model::kLearnedVariants) {
+    const char* variant = model::BackendName(v);
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
                           model::LoadLearnedOracle(options.model_dir, variant, train.grid));
-    const double own = std::string(variant) == "learned" ? md.free_logit_threshold : md.dense_free_logit_threshold;
+    const double own = model::FreeLogitThreshold(md, v);
     CURB_ASSIGN_OR_RETURN(std::vector<ThresholdRates> rates,
                           SweepFreeLogitThreshold(setup.planner, *oracle, own, instances, thresholds, train.planner.metrics));
     char line[300];
@@ -166,8 +170,7 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
                   variant, own, BestThreshold(rates, train.constraint.planner_calibration.max_collision_pct),
                   instances.size(), consistent_only ? "consistent " : "", offered);
     out += line + ThresholdSweepMarkdown(variant, rates);
-    const double fallback = std::string(variant) == "learned" ? md.fallback_free_logit_threshold
-                                                               : md.dense_fallback_free_logit_threshold;
+    const double fallback = model::FallbackFreeLogitThreshold(md, v);
     std::vector<double> fallbacks;
     for (double t : thresholds) {
       if (t < own - 1e-9) fallbacks.push_back(t);

@@ -176,7 +176,8 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   const TrainConfig& train = setup.train;
   const FrenetPlanner& planner = setup.planner;
   std::vector<std::pair<std::string, std::shared_ptr<ConstraintOracle>>> oracles;
-  for (const char* variant : {"learned", "learned_dense"}) {
+  for (const model::LearnedVariant v : model::kLearnedVariants) {
+    const char* variant = model::BackendName(v);
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> o,
                           model::LoadLearnedOracle(options.model_dir, variant, train.grid));
     oracles.emplace_back(variant, std::move(o));
@@ -271,7 +272,7 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
         const std::string& name = oracles[m].first;
         // The paper's planner (one strict check) beside the learned ones: the same plan, except
         // no solution where the strict check allowed no candidate.
-        const bool strict_row = train.planner.relaxed_fallback && (name == "learned" || name == "learned_dense");
+        const bool strict_row = train.planner.relaxed_fallback && model::ParseLearnedVariant(name).has_value();
         if (!plan.has_solution) {
           add_row(name, nullptr, &plan, std::nullopt);
           if (strict_row) add_row(name + "_strict", nullptr, &plan, std::nullopt);

@@ -54,8 +54,8 @@ class Pipeline {
   Status RunAlgorithm1();
   Status TrainDense();
   Status MeasureDense();
-  Status CalibrateThresholds(bool dense);
-  Status CalibrateOnPlanner(bool dense);
+  Status CalibrateThresholds(model::LearnedVariant variant);
+  Status CalibrateOnPlanner(model::LearnedVariant variant);
 
   const TrainConfig& cfg_;
   const TrainOptions& opt_;
@@ -290,14 +290,14 @@ Status Pipeline::TrainDense() {
 
 // Lowers the free-logit threshold of g (or of the dense model) to the configured quantile of
 // the validation experts' logits (never above 0).
-Status Pipeline::CalibrateThresholds(bool dense) {
-  const double q = dense ? cfg_.dense.expert_free_quantile : cfg_.constraint.expert_free_quantile;
-  std::mt19937_64 rng(SeedFor(cfg_.seed, 7, dense ? 1 : 0));
+Status Pipeline::CalibrateThresholds(model::LearnedVariant variant) {
+  const double q = ExpertFreeQuantile(cfg_, variant);
+  std::mt19937_64 rng(SeedFor(cfg_.seed, 7, model::SeedStep(variant)));
   std::vector<LabelledPair> pairs = val_experts_;
   std::shuffle(pairs.begin(), pairs.end(), rng);
   pairs.resize(std::min<std::size_t>(pairs.size(), 6000));
   std::vector<double> logits;
-  if (dense) {
+  if (variant == model::LearnedVariant::kDense) {
     CURB_ASSIGN_OR_RETURN(logits, DenseLogits(model_->dense, store_, *encoder_, pairs, 64));
     logits.erase(std::remove_if(logits.begin(), logits.end(), [](double v) { return std::isnan(v); }), logits.end());
   } else {
@@ -312,14 +312,13 @@ Status Pipeline::CalibrateThresholds(bool dense) {
       logits.empty() ? 0.0
                      : 100.0 * std::count_if(logits.begin(), logits.end(), [](double v) { return v >= 0.0; }) /
                            logits.size();
-  const std::string name = dense ? "dense" : "g";
+  const std::string name = model::ShortName(variant);
   ck_.reports[name + "_free_logit_threshold"] = threshold;
   ck_.reports[name + "_validation_expert_free_pct"] = free_pct;
   ck_.reports[name + "_validation_expert_free_pct_at_0"] = free_at_0;
-  (dense ? model_->metadata.dense_free_logit_threshold : model_->metadata.free_logit_threshold) = threshold;
+  model::FreeLogitThreshold(model_->metadata, variant) = threshold;
   // No relaxation until the planner calibration sets a fallback threshold.
-  (dense ? model_->metadata.dense_fallback_free_logit_threshold : model_->metadata.fallback_free_logit_threshold) =
-      threshold;
+  model::FallbackFreeLogitThreshold(model_->metadata, variant) = threshold;
   ck_.reports[name + "_fallback_free_logit_threshold"] = threshold;
   Log(Fmt("[%s] validation expert pairs free: %.2f%% at logit 0; threshold %.3f (quantile %.4f) -> %.2f%% free (%zu pairs)",
           name.c_str(), free_at_0, threshold, q, free_pct, logits.size()));
@@ -329,19 +328,19 @@ Status Pipeline::CalibrateThresholds(bool dense) {
 // The free-logit thresholds (strict and fallback) from the planner's rates on validation
 // demonstrations (constraint.planner_calibration_*; CalibratePlannerThresholds, shared with
 // curb calibrate).
-Status Pipeline::CalibrateOnPlanner(bool dense) {
+Status Pipeline::CalibrateOnPlanner(model::LearnedVariant variant) {
   const CalibrationConfig& cc = cfg_.constraint.planner_calibration;
   if (cc.max_demos <= 0) return Status::Ok();
   auto start = TrainingClock::now();
   CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(cfg_.planner));
-  const char* variant = dense ? "learned_dense" : "learned";
-  CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle, model::MakeLearnedOracle(model_, variant, cfg_.grid));
+  CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
+                        model::MakeLearnedOracle(model_, model::BackendName(variant), cfg_.grid));
   std::vector<CalibrationDemo> demos;
   for (int d : val_demos_) {
     const auto di = static_cast<std::size_t>(d);
     demos.push_back({&store_.demos[di].scene, &store_.road(di), &store_.demos[di].expert});
   }
-  const std::string name = dense ? "dense" : "g";
+  const std::string name = model::ShortName(variant);
   CalibrationProgress progress;
   progress.strict = [&](const VariantCalibration& vc) {
     const CalibrationResult& cal = vc.result;
@@ -375,7 +374,7 @@ Status Pipeline::CalibrateOnPlanner(bool dense) {
   };
   // The oracle shares model_'s metadata: after the strict step its margins are relative to the
   // new strict threshold.
-  return CalibratePlannerThresholds(planner, *oracle, dense, demos, cc, cfg_.seed, cfg_.planner.metrics,
+  return CalibratePlannerThresholds(planner, *oracle, variant, demos, cc, cfg_.seed, cfg_.planner.metrics,
                                     OracleThreshold::kSharesMetadata, model_->metadata, ck_.reports, progress)
       .status();
 }
@@ -536,16 +535,16 @@ Result<TrainSummary> Pipeline::Run() {
                                                              : model_->metadata.dense_free_logit_threshold;
   if (ck_.phase == kPhaseConstraint) {
     CURB_RETURN_IF_ERROR(RunAlgorithm1());
-    CURB_RETURN_IF_ERROR(CalibrateThresholds(false));
-    CURB_RETURN_IF_ERROR(CalibrateOnPlanner(false));
+    CURB_RETURN_IF_ERROR(CalibrateThresholds(model::LearnedVariant::kG));
+    CURB_RETURN_IF_ERROR(CalibrateOnPlanner(model::LearnedVariant::kG));
     ck_.phase = kPhaseDense;
     ck_.step = 0;
     CURB_RETURN_IF_ERROR(SaveCheckpoint(nullptr));
   }
   if (ck_.phase == kPhaseDense) {
     CURB_RETURN_IF_ERROR(TrainDense());
-    CURB_RETURN_IF_ERROR(CalibrateThresholds(true));
-    CURB_RETURN_IF_ERROR(CalibrateOnPlanner(true));
+    CURB_RETURN_IF_ERROR(CalibrateThresholds(model::LearnedVariant::kDense));
+    CURB_RETURN_IF_ERROR(CalibrateOnPlanner(model::LearnedVariant::kDense));
     CURB_RETURN_IF_ERROR(MeasureDense());
     ck_.phase = kPhaseDone;
     ck_.step = 0;

@@ -66,11 +66,11 @@ ViolationReason SlicesOf(const AgentState& ego, const Trajectory& tr, const Road
 
 class LearnedOracle final : public ConstraintOracle {
  public:
-  LearnedOracle(std::shared_ptr<LearnedModel> model, grid::GridEncoder encoder, std::string variant,
+  LearnedOracle(std::shared_ptr<LearnedModel> model, grid::GridEncoder encoder, LearnedVariant variant,
                 LearnedOracleOptions options)
-      : model_(std::move(model)), encoder_(std::move(encoder)), variant_(std::move(variant)), options_(options) {}
+      : model_(std::move(model)), encoder_(std::move(encoder)), variant_(variant), options_(options) {}
 
-  std::string name() const override { return variant_; }
+  std::string name() const override { return BackendName(variant_); }
 
   Result<std::vector<TrajectoryVerdict>> Check(const Scene& scene, const RoadModel& road,
                                               const std::vector<Trajectory>& trajectories,
@@ -100,8 +100,7 @@ class LearnedOracle final : public ConstraintOracle {
   // fallback threshold when the check is relaxed.
   double Threshold(const CheckOptions& options) const {
     const ModelMetadata& md = model_->metadata;
-    if (variant_ == "learned") return options.relaxed ? md.fallback_free_logit_threshold : md.free_logit_threshold;
-    return options.relaxed ? md.dense_fallback_free_logit_threshold : md.dense_free_logit_threshold;
+    return options.relaxed ? FallbackFreeLogitThreshold(md, variant_) : FreeLogitThreshold(md, variant_);
   }
 
   Result<std::vector<TrajectoryVerdict>> CheckLocked(const Scene& scene, const RoadModel& road,
@@ -122,7 +121,7 @@ class LearnedOracle final : public ConstraintOracle {
     if (poses.empty()) return verdicts;
     const auto others = grid::OthersAtSlices(scene, road, cfg());
     std::vector<double> logits(poses.size(), std::numeric_limits<double>::quiet_NaN());
-    if (variant_ == "learned") {
+    if (variant_ == LearnedVariant::kG) {
       CURB_RETURN_IF_ERROR(PairLogits(poses, others, road, verdicts, options, logits));
     } else {
       CURB_RETURN_IF_ERROR(DenseLogits(scene, poses, others, road, trajectories.size(), options, logits));
@@ -312,7 +311,7 @@ class LearnedOracle final : public ConstraintOracle {
 
   std::shared_ptr<LearnedModel> model_;
   grid::GridEncoder encoder_;
-  std::string variant_;
+  LearnedVariant variant_;
   LearnedOracleOptions options_;
   std::mutex mutex_;
 };
@@ -364,7 +363,8 @@ Result<std::unique_ptr<ConstraintOracle>> MakeLearnedOracle(std::shared_ptr<Lear
                                                             const std::string& variant,
                                                             const grid::GridConfig& grid,
                                                             const LearnedOracleOptions& options) {
-  if (variant != "learned" && variant != "learned_dense") {
+  const std::optional<LearnedVariant> v = ParseLearnedVariant(variant);
+  if (!v) {
     return InvalidArgumentError("unknown learned oracle variant '" + variant + "' (expected learned | learned_dense)");
   }
   if (!model || !model->constraint || !model->dense || !model->density) {
@@ -374,13 +374,13 @@ Result<std::unique_ptr<ConstraintOracle>> MakeLearnedOracle(std::shared_ptr<Lear
   CURB_RETURN_IF_ERROR(CheckCompatible(model->metadata, ExpectedInputsFor(grid)));
   CURB_ASSIGN_OR_RETURN(grid::GridEncoder encoder, grid::GridEncoder::Create(grid));
   return std::unique_ptr<ConstraintOracle>(
-      std::make_unique<LearnedOracle>(std::move(model), std::move(encoder), variant, options));
+      std::make_unique<LearnedOracle>(std::move(model), std::move(encoder), *v, options));
 }
 
 Result<std::unique_ptr<ConstraintOracle>> LoadLearnedOracle(const std::string& model_dir, const std::string& variant,
                                                             const grid::GridConfig& grid,
                                                             const LearnedOracleOptions& options) {
-  if (variant != "learned" && variant != "learned_dense") {
+  if (!ParseLearnedVariant(variant)) {
     return InvalidArgumentError("unknown learned oracle variant '" + variant + "' (expected learned | learned_dense)");
   }
   ConfigureTorchThreads(1);

@@ -13,7 +13,7 @@ namespace curb::serving {
 
 namespace {
 
-bool IsLearned(const CurbdConfig& config) { return config.backend == "learned" || config.backend == "learned_dense"; }
+bool IsLearned(const CurbdConfig& config) { return model::ParseLearnedVariant(config.backend).has_value(); }
 
 }  // namespace
 

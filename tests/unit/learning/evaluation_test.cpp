@@ -770,7 +770,7 @@ TEST(CalibrationTest, RecalibrateModelRewritesTheThresholdsOnly) {
   auto oracle = model::LoadLearnedOracle(std::string(CURB_SOURCE_DIR) + "/models/default", "learned");
   ASSERT_TRUE(oracle.ok());
   auto direct = learning::CalibrateFreeLogitThreshold(*planner, **oracle, before->free_logit_threshold, offered, cc,
-                                                     learning::PlannerCalibrationSeed(train->seed, false),
+                                                     learning::PlannerCalibrationSeed(train->seed, model::LearnedVariant::kG),
                                                      train->planner.metrics);
   ASSERT_TRUE(direct.ok()) << direct.status().ToString();
   EXPECT_DOUBLE_EQ(direct->threshold, after->free_logit_threshold);
@@ -783,7 +783,7 @@ TEST(CalibrationTest, RecalibrateModelRewritesTheThresholdsOnly) {
   EXPECT_DOUBLE_EQ(after->reports.at("g_fallback_free_logit_threshold"), after->fallback_free_logit_threshold);
   auto direct_fallback = learning::CalibrateFallbackThreshold(
       *planner, **oracle, before->free_logit_threshold, offered, direct->threshold, cc,
-      learning::PlannerCalibrationSeed(train->seed, false), train->planner.metrics);
+      learning::PlannerCalibrationSeed(train->seed, model::LearnedVariant::kG), train->planner.metrics);
   ASSERT_TRUE(direct_fallback.ok()) << direct_fallback.status().ToString();
   EXPECT_DOUBLE_EQ(direct_fallback->threshold, after->fallback_free_logit_threshold);
   // No data, or a missing model, are errors naming what is wrong; model.yaml stays as written.

@@ -19,6 +19,7 @@
 #include "curb/core/status.hpp"
 #include "curb/learning/evaluation.hpp"
 #include "curb/learning/threshold_sweep.hpp"
+#include "curb/model/learned_variant.hpp"
 #include "curb/model/model_metadata.hpp"
 #include "curb/planner/constraint_oracle.hpp"
 #include "curb/planner/frenet_planner.hpp"
@@ -27,9 +28,9 @@
 namespace curb::learning {
 
 /// The seed of the planner calibration's demonstration subset (CalibrateFreeLogitThreshold)
-/// of a training run with `seed`, for g (`dense` false) or the dense model: `curb calibrate`
-/// draws the same subset as training did from the same demonstrations.
-std::uint64_t PlannerCalibrationSeed(int seed, bool dense);
+/// of a training run with `seed`, for g or the dense model: `curb calibrate` draws the same
+/// subset as training did from the same demonstrations.
+std::uint64_t PlannerCalibrationSeed(int seed, model::LearnedVariant variant);
 
 /// One model's calibration by CalibratePlannerThresholds.
 struct VariantCalibration {
@@ -60,13 +61,13 @@ struct CalibrationProgress {
   std::function<void(const VariantCalibration&)> fallback;
 };
 
-/// The planner calibration of one model's thresholds in `metadata`: g's (`dense` false:
-/// free_logit_threshold, fallback_free_logit_threshold) or the dense model's
-/// (dense_free_logit_threshold, dense_fallback_free_logit_threshold). `oracle` is that model's
+/// The planner calibration of one model's thresholds in `metadata`: g's (kG:
+/// free_logit_threshold, fallback_free_logit_threshold) or the dense model's (kDense:
+/// dense_free_logit_threshold, dense_fallback_free_logit_threshold). `oracle` is that model's
 /// learned oracle ("learned" or "learned_dense"), whose margins are relative to the strict
 /// threshold in `metadata` at the call. In this order:
 ///   1. CalibrateFreeLogitThreshold over `demos` with `config` and
-///      PlannerCalibrationSeed(training_seed, dense); the strict threshold becomes its result,
+///      PlannerCalibrationSeed(training_seed, variant); the strict threshold becomes its result,
 ///      AddCalibrationReports(name, ...) records it in `reports` (name "g" or "dense");
 ///      progress.strict;
 ///   2. the fallback threshold and reports[name + "_fallback_free_logit_threshold"] are set to
@@ -78,7 +79,8 @@ struct CalibrationProgress {
 /// The errors of either calibration are returned; `metadata` and `reports` then keep the steps
 /// done before.
 Result<VariantCalibration> CalibratePlannerThresholds(const FrenetPlanner& planner, ConstraintOracle& oracle,
-                                                      bool dense, std::span<const CalibrationDemo> demos,
+                                                      model::LearnedVariant variant,
+                                                      std::span<const CalibrationDemo> demos,
                                                       const CalibrationConfig& config, int training_seed,
                                                       const MetricsConfig& metrics, OracleThreshold oracle_threshold,
                                                       model::ModelMetadata& metadata,

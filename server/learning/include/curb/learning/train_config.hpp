@@ -10,6 +10,7 @@
 #include "curb/grid/grid_encoder.hpp"
 #include "curb/learning/beta_schedule.hpp"
 #include "curb/learning/threshold_sweep.hpp"
+#include "curb/model/learned_variant.hpp"
 #include "curb/model/network_config.hpp"
 #include "curb/planner/frenet_planner.hpp"
 
@@ -143,6 +144,12 @@ struct TrainConfig {
   DenseTrainConfig dense;
   std::string source_text;           ///< The YAML text it was read from.
 };
+
+/// The expert_free_quantile of the variant's config section: constraint (g) or dense.
+inline double ExpertFreeQuantile(const TrainConfig& config, model::LearnedVariant variant) {
+  return variant == model::LearnedVariant::kDense ? config.dense.expert_free_quantile
+                                                  : config.constraint.expert_free_quantile;
+}
 
 /// Loads a TrainConfig strictly (unknown keys, wrong types and out-of-range values are
 /// kInvalidArgument naming the file and key; a missing file is kNotFound).

@@ -38,6 +38,7 @@
 #include "curb/core/scene.hpp"
 #include "curb/core/status.hpp"
 #include "curb/grid/grid_encoder.hpp"
+#include "curb/model/learned_variant.hpp"
 #include "curb/model/model_metadata.hpp"
 #include "curb/planner/constraint_oracle.hpp"
 
