@@ -1,7 +1,8 @@
 // curbd under load, over time, and the cost of DDS Security (GitHub issue 15). Every participant is
 // on this machine (config/fastdds_loopback.xml: UDPv4 127.0.0.1 only; the secure runs use
 // config/fastdds_secure_loopback.xml with the PKI in build/pki), DDS domains 180-189. Parts:
-//  load      per backend and per curbd config (the shipped config/curbd.yaml, and the same with a
+//  load      per backend and per curbd config (the shipped config/curbd.yaml, which sheds by expected
+//            wait (shed_wait_factor), and the same with a
 //            smaller queue_capacity to make curbd shed: 32 clients with one call each in flight
 //            never fill the shipped queue of 64): one curbd; an unloaded baseline (1 client,
 //            sequential Check of 91 candidates on real NGSIM scenes); then --clients Client
@@ -263,7 +264,7 @@ void PrintLoad(const LoadRun& r) {
   Line("  OK: curbd queue_time_s", r.ok_queue);
   Line("  OK: curbd compute_time_s", r.ok_compute);
   Line("  OK: the rest (transport, conversions)", r.ok_transport);
-  std::printf("  %-46s %llu of %llu calls = %.1f %%\n", "RESOURCE_EXHAUSTED (queue full)", U(t[Outcome::kShed]),
+  std::printf("  %-46s %llu of %llu calls = %.1f %%\n", "RESOURCE_EXHAUSTED (shed: busy or queue full)", U(t[Outcome::kShed]),
               U(t.calls()), 100.0 * r.shed_share);
   Line("  RESOURCE_EXHAUSTED answer time", r.shed);
   std::printf("  %-46s %llu\n", "DEADLINE_EXCEEDED by curbd (queued too long)", U(t[Outcome::kServerDeadline]));

@@ -265,7 +265,10 @@ Outcome Classify(const Status& s) {
     case StatusCode::kOk:
       return Outcome::kOk;
     case StatusCode::kResourceExhausted:
-      return m.find("queue is full") != std::string::npos ? Outcome::kShed : Outcome::kOther;
+      // Shed load: a full queue, or admission by expected wait ("curbd: busy ...").
+      return m.find("queue is full") != std::string::npos || m.find("curbd: busy") != std::string::npos
+                 ? Outcome::kShed
+                 : Outcome::kOther;
     case StatusCode::kDeadlineExceeded:
       return m.find("no reply from curbd") != std::string::npos ? Outcome::kClientTimeout : Outcome::kServerDeadline;
     case StatusCode::kUnavailable:
