@@ -18,6 +18,7 @@
 
 #include "curb/dds/compute_cost.hpp"
 #include "curb/dds/log.hpp"
+#include "curb/dds/reply_match_tracker.hpp"
 #include "curb/dds/road_cache.hpp"
 #include "curb/dds/worker_pool.hpp"
 #include "curb/msgs/service.hpp"
@@ -48,75 +49,6 @@ double MillisSince(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
 
-// Tracks which remote readers (by participant GUID prefix) a reply writer has matched, so that a
-// reply is written only once the requester's reply reader will receive it (as rmw_fastrtps does).
-// A reply whose reader is not matched yet is deferred, not waited for: it is written from the
-// discovery thread when that reader matches, or dropped when its time runs out, so that no
-// request thread ever blocks on a requester (one that never reads its replies stalls nobody).
-class ReplyMatchTracker : public fdds::DataWriterListener {
- public:
-  /// What became of a reply.
-  enum class Outcome { kSent, kDeferred, kRefused };
-  /// Deferred replies kept at most (beyond, a reply to an unmatched reader is refused).
-  static constexpr std::size_t kMaxDeferred = 256;
-
-  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& status) override {
-    const rtps::GUID_t guid = rtps::iHandle2GUID(status.last_subscription_handle);
-    std::vector<std::function<void()>> ready;
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (status.current_count_change > 0) {
-        ++matched_[guid.guidPrefix];
-        for (auto it = deferred_.begin(); it != deferred_.end();) {
-          if (it->prefix == guid.guidPrefix) {
-            ready.push_back(std::move(it->send));
-            it = deferred_.erase(it);
-          } else {
-            ++it;
-          }
-        }
-      } else if (status.current_count_change < 0) {
-        auto it = matched_.find(guid.guidPrefix);
-        if (it != matched_.end() && --it->second <= 0) matched_.erase(it);
-      }
-    }
-    for (auto& send : ready) send();
-  }
-
-  // Runs `send` now when a reader of the participant `prefix` is matched; otherwise keeps it
-  // until one matches or `until` passes (`defer` false: refuses it at once).
-  Outcome SendOrDefer(const rtps::GuidPrefix_t& prefix, Clock::time_point until, bool defer,
-                      std::function<void()> send) {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (matched_.count(prefix) == 0) {
-        if (!defer || deferred_.size() >= kMaxDeferred) return Outcome::kRefused;
-        deferred_.push_back({prefix, until, std::move(send)});
-        return Outcome::kDeferred;
-      }
-    }
-    send();
-    return Outcome::kSent;
-  }
-
-  // Drops the deferred replies whose time has passed; returns how many.
-  std::size_t Expire(Clock::time_point now) {
-    std::lock_guard<std::mutex> lock(mu_);
-    const std::size_t before = deferred_.size();
-    deferred_.remove_if([now](const Deferred& d) { return d.until <= now; });
-    return before - deferred_.size();
-  }
-
- private:
-  struct Deferred {
-    rtps::GuidPrefix_t prefix;
-    Clock::time_point until;
-    std::function<void()> send;
-  };
-  std::mutex mu_;
-  std::map<rtps::GuidPrefix_t, int> matched_;
-  std::list<Deferred> deferred_;
-};
 
 }  // namespace
 
