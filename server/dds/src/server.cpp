@@ -216,12 +216,19 @@ struct DdsServer::Impl {
                     bool warn = false, bool decoded = true) {
     constexpr const char* kService =
         std::is_same_v<Response, CheckResponse> ? "check_trajectories " : "get_drivable_area ";
+    if (decoded) (warn ? LogWarning : LogInfo)(kComponent, kService + request_id + ": " + status.ToString());
+    AnswerStatus<Response>(request_id, status, id, /*defer=*/decoded);
+  }
+
+  // Replies `status` alone (no verdicts, no mask) to a request and counts it; the caller logs.
+  template <typename Response>
+  void AnswerStatus(const std::string& request_id, const Status& status, const rtps::SampleIdentity& id,
+                    bool defer = true) {
     Response resp;
     resp.request_id(request_id);
     msgs::ToWire(status, &resp.status());
     Count(status);
-    if (decoded) (warn ? LogWarning : LogInfo)(kComponent, kService + request_id + ": " + status.ToString());
-    Reply(resp, id, /*defer=*/decoded);
+    Reply(resp, id, defer);
   }
 
   // Answers a prepared check with `oracle` (owned by the calling thread for the call).
@@ -297,7 +304,9 @@ struct DdsServer::Impl {
                        Clock::time_point deadline) {
     constexpr bool kIsCheck = std::is_same_v<Request, CheckRequest>;
     if (!inline_oracle || !(kIsCheck ? check_cost : area_cost).AtMost(options.inline_max_compute_s)) return false;
-    if (pool->depth() > 0 || pool->busy() > 0) return false;  // under load, the workers serve
+    if (const WorkerPool::Load load = pool->load(); load.waiting > 0 || load.busy > 0) {
+      return false;  // under load, the workers serve
+    }
     std::unique_lock<std::mutex> lock(inline_mu, std::try_to_lock);
     if (!lock.owns_lock()) return false;
     // The receiving thread is Fast DDS's: prepare it for the oracle once.
@@ -371,13 +380,9 @@ struct DdsServer::Impl {
     const auto received = Clock::now();
     const auto deadline = DeadlineOf(req.deadline(), received);
     if (deadline <= received) {  // e.g. the backlog of a curbd that was stopped: not computed
-      Response resp;
-      resp.request_id(req.request_id());
       const Status late = DeadlineExceededError("curbd: the deadline passed before the request was received");
-      msgs::ToWire(late, &resp.status());
-      Count(late);
       expired_log.Info("request " + req.request_id() + ": " + late.ToString());
-      Reply(resp, id);
+      AnswerStatus<Response>(req.request_id(), late, id);
       return;
     }
     if (Status busy = Admit(std::is_same_v<Request, CheckRequest> ? check_cost : area_cost, received, deadline);
@@ -401,10 +406,7 @@ struct DdsServer::Impl {
       }
     });
     if (!queued) {
-      Shed<Response>(req.request_id(),
-                     ResourceExhaustedError("curbd: the request queue is full (" + std::to_string(pool->capacity()) +
-                                            " waiting)"),
-                     id);
+      Shed<Response>(req.request_id(), QueueFullError(), id);
     }
   }
 
@@ -412,14 +414,12 @@ struct DdsServer::Impl {
   // ServerOptions::shed_wait_factor); RESOURCE_EXHAUSTED saying why otherwise. `cost` is its
   // service's recent compute time (nothing is shed before the first one is known).
   Status Admit(const ComputeCost& cost, Clock::time_point received, Clock::time_point deadline) const {
-    if (pool->depth() >= pool->capacity()) {
-      return ResourceExhaustedError("curbd: the request queue is full (" + std::to_string(pool->capacity()) +
-                                    " waiting)");
-    }
+    const WorkerPool::Load load = pool->load();
+    if (load.waiting >= pool->capacity()) return QueueFullError();
     const double compute_s = cost.average_s();
     if (options.shed_wait_factor <= 0.0 || compute_s < 0.0) return Status::Ok();
     const double workers = static_cast<double>(pool->threads());
-    const double ahead = static_cast<double>(pool->depth() + pool->busy()) - workers + 1.0;
+    const double ahead = static_cast<double>(load.waiting + load.busy) - workers + 1.0;
     const double wait_s = ahead > 0.0 ? ahead * compute_s / workers : 0.0;
     if (wait_s > options.shed_wait_factor * compute_s) {
       return ResourceExhaustedError("curbd: busy (expected wait " + std::to_string(wait_s * 1e3) + " ms > " +
@@ -436,17 +436,18 @@ struct DdsServer::Impl {
     return Status::Ok();
   }
 
+  Status QueueFullError() const {
+    return ResourceExhaustedError("curbd: the request queue is full (" + std::to_string(pool->capacity()) +
+                                  " waiting)");
+  }
+
   // Answers a request curbd will not compute because it is busy (RESOURCE_EXHAUSTED `status`):
   // counted in health (requests_rejected), logged at most once a second.
   template <typename Response>
   void Shed(const std::string& request_id, const Status& status, const rtps::SampleIdentity& id) {
     ++requests_rejected;
-    Response resp;
-    resp.request_id(request_id);
-    msgs::ToWire(status, &resp.status());
-    Count(status);
     shed_log.Warn("request " + request_id + " shed: " + status.ToString());
-    Reply(resp, id);
+    AnswerStatus<Response>(request_id, status, id);
   }
 
   // ---- scenes ---------------------------------------------------------------------------

@@ -31,9 +31,9 @@ std::size_t WorkerPool::depth() const {
   return queue_.size();
 }
 
-std::size_t WorkerPool::busy() const {
+WorkerPool::Load WorkerPool::load() const {
   std::lock_guard<std::mutex> lock(mu_);
-  return busy_;
+  return Load{queue_.size(), busy_};
 }
 
 void WorkerPool::Shutdown() {

@@ -30,8 +30,13 @@ class WorkerPool {
   bool TryPush(Job job);
   /// Jobs waiting for a worker now.
   std::size_t depth() const;
-  /// Workers running a job now.
-  std::size_t busy() const;
+  /// Jobs waiting for a worker and workers running one, read together.
+  struct Load {
+    std::size_t waiting = 0;
+    std::size_t busy = 0;
+  };
+  /// The pool's load now (one lock for both counts).
+  Load load() const;
   /// Worker threads.
   std::size_t threads() const { return thread_count_; }
   std::size_t capacity() const { return capacity_; }
