@@ -74,6 +74,11 @@ fi
 BIN="$BUILD_DIR/bin"
 WORK="$BUILD_DIR/fuzz"
 mkdir -p "$WORK/logs"
+# The targets write every input to a file under $TMPDIR (the loaders read paths) and the model
+# writers fsync: on a disk that costs most of an execution, so the files go to tmpfs when there
+# is one (CURB_FUZZ_TMPDIR overrides).
+fuzz_tmp="${CURB_FUZZ_TMPDIR:-/dev/shm}"
+if [ -d "$fuzz_tmp" ] && [ -w "$fuzz_tmp" ]; then export TMPDIR="$fuzz_tmp"; fi
 # Crash on the first report of either sanitizer, with a stack trace. The targets create their
 # temporary files under $TMPDIR.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:symbolize=1}"

@@ -7,6 +7,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/dds/topic/TopicDescription.hpp>
@@ -15,6 +16,8 @@
 #include <set>
 
 #include "curb/msgs/sample_decoder.hpp"
+#include "curb/msgs/service.hpp"
+#include "curb/msgs/service_mapping.hpp"
 #include "curb_msgs/msg/DrivableAreaPubSubTypes.h"
 #include "curb_msgs/msg/HealthPubSubTypes.h"
 #include "curb_msgs/msg/ScenePubSubTypes.h"
@@ -105,6 +108,11 @@ void ApplyDefaults(const EndpointInfo& info, Qos& qos) {
   qos.history().depth = info.depth;
 }
 
+// Readers a reply writer filters for (ReplyFilterFactory): one per requester, so well above
+// Fast DDS's default of 32; a requester beyond it still gets its replies (unfiltered, dropped by
+// the other readers' own filters).
+constexpr std::size_t kMaxFilteredReplyReaders = 4096;
+
 template <typename Qos>
 void ApplyMemoryPolicy(Qos& qos) {
   qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
@@ -156,6 +164,10 @@ Result<std::unique_ptr<Participant>> Participant::Create(const ParticipantOption
     return UnavailableError("Fast DDS could not create a participant on domain " +
                             std::to_string(options.domain_id) + " (see Fast DDS log above)");
   }
+  if (p->participant_->register_content_filter_factory(kReplyFilterClass, &ReplyFilterFactory::Instance()) !=
+      ReturnCode_t::RETCODE_OK) {
+    return UnavailableError(std::string("Fast DDS refused the content filter factory ") + kReplyFilterClass);
+  }
   p->publisher_ = p->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   p->subscriber_ = p->participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (p->publisher_ == nullptr || p->subscriber_ == nullptr) {
@@ -205,6 +217,10 @@ Result<fdds::DataWriter*> Participant::CreateWriter(Endpoint endpoint, fdds::Dat
     }
   }
   ApplyMemoryPolicy(qos);
+  if (endpoint == Endpoint::kCheckReply || endpoint == Endpoint::kGetAreaReply) {
+    qos.writer_resource_limits().reader_filters_allocation =
+        eprosima::fastrtps::ResourceLimitedContainerConfig(0, kMaxFilteredReplyReaders, 1);
+  }
   fdds::DataWriter* writer = publisher_->create_datawriter(topic, qos, listener);
   if (writer == nullptr) return UnavailableError(std::string("cannot create a writer on ") + info.topic);
   return writer;
@@ -213,6 +229,33 @@ Result<fdds::DataWriter*> Participant::CreateWriter(Endpoint endpoint, fdds::Dat
 Result<fdds::DataReader*> Participant::CreateReader(Endpoint endpoint, fdds::DataReaderListener* listener) {
   std::lock_guard<std::mutex> lock(mu_);
   CURB_ASSIGN_OR_RETURN(fdds::Topic * topic, TopicFor(endpoint));
+  return CreateReaderOn(endpoint, topic, listener);
+}
+
+Result<fdds::DataReader*> Participant::CreateReplyReader(Endpoint endpoint, fdds::DataReaderListener* listener) {
+  if (endpoint != Endpoint::kCheckReply && endpoint != Endpoint::kGetAreaReply) {
+    return InvalidArgumentError(std::string("CreateReplyReader: ") + Info(endpoint).topic + " is not a reply topic");
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  CURB_ASSIGN_OR_RETURN(fdds::Topic * topic, TopicFor(endpoint));
+  // A content-filtered topic's name is local to this participant; the filter travels in discovery
+  // with the related topic's name.
+  const std::string reader_id = GuidText(participant_->guid()) + "/" + std::to_string(next_reply_topic_++);
+  const std::string name = std::string(Info(endpoint).topic) + "/addressed_to_reader_" + reader_id;
+  fdds::ContentFilteredTopic* filtered = participant_->create_contentfilteredtopic(
+      name, topic, kReplyFilterExpression + reader_id, {}, kReplyFilterClass);
+  if (filtered == nullptr) return UnavailableError("cannot create the content-filtered topic " + name);
+  Result<fdds::DataReader*> reader = CreateReaderOn(endpoint, filtered, listener);
+  if (!reader.ok()) {
+    participant_->delete_contentfilteredtopic(filtered);
+    return reader;
+  }
+  reply_topics_[*reader] = filtered;
+  return reader;
+}
+
+Result<fdds::DataReader*> Participant::CreateReaderOn(Endpoint endpoint, fdds::TopicDescription* topic,
+                                                      fdds::DataReaderListener* listener) {
   const EndpointInfo& info = Info(endpoint);
   fdds::DataReaderQos qos = subscriber_->get_default_datareader_qos();
   ApplyDefaults(info, qos);
@@ -240,6 +283,10 @@ void Participant::Delete(fdds::DataReader* reader) {
   std::lock_guard<std::mutex> lock(mu_);
   reader->set_listener(nullptr);
   subscriber_->delete_datareader(reader);
+  if (auto it = reply_topics_.find(reader); it != reply_topics_.end()) {
+    participant_->delete_contentfilteredtopic(it->second);
+    reply_topics_.erase(it);
+  }
 }
 
 std::string RejectionLog::Line(fdds::DataReader* reader, const fdds::SampleInfo& info, const Status& status) {

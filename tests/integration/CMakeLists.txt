@@ -48,3 +48,9 @@ curb_add_gtest(NAME curb_integration_security SOURCES security_test.cpp
                LIBS curb_test_support curb::client curb::msgs curb::planner tinyxml2::tinyxml2
                LABELS integration)
 add_dependencies(curb_integration_security curbd)
+
+# A requester written like rmw_fastrtps (two clients in one participant, the reply reader's GUID
+# in related_sample_identity) against curbd.
+curb_add_gtest(NAME curb_integration_rmw_requester SOURCES rmw_fastrtps_requester_test.cpp
+               LIBS curb_test_support curb::msgs curb::planner LABELS integration)
+add_dependencies(curb_integration_rmw_requester curbd)

@@ -363,6 +363,11 @@ TEST_F(Service, ManyClientsEachGetTheirOwnReplies) {
   }
   for (auto& th : threads) th.join();
   EXPECT_EQ(failures.load(), 0) << server_->Log();
+  // Each reply is addressed to its requester's reply reader (curb/msgs/service_mapping.hpp):
+  // no client receives another's.
+  for (int t = 0; t < kClients; ++t) {
+    EXPECT_EQ(clients[static_cast<size_t>(t)]->unmatched_replies(), 0u) << "client " << t;
+  }
   // Health counts the served requests (handshakes are not counted).
   const auto health = HealthAfter(static_cast<std::uint64_t>(kClients * kRequests));
   ASSERT_TRUE(health.has_value());

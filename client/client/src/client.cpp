@@ -49,8 +49,10 @@ bool TakeDecoded(fdds::DataReader* reader, void* data, fdds::SampleInfo* info) {
   });
 }
 
-// Dispatches replies of one service to the pending requests of this client, matched through
-// related_sample_identity (the request's sample identity), and fails the requests whose time ran
+// Sends the requests of one service as rmw_fastrtps does (the reply reader's GUID in each
+// request's related_sample_identity, curb/msgs/service_mapping.hpp), dispatches the replies to
+// the pending requests by sequence number (a reply names this client's reply reader, or its
+// request writer when the server uses the fallback mapping) and fails the requests whose time ran
 // out. Decode turns a reply into the caller's value or error.
 template <typename Request, typename Response, typename Value>
 class Requester {
@@ -67,7 +69,9 @@ class Requester {
 
   Status Open() {
     CURB_ASSIGN_OR_RETURN(writer_, participant_->CreateWriter(request_ep_));
-    CURB_ASSIGN_OR_RETURN(reader_, participant_->CreateReader(reply_ep_, &listener_));
+    CURB_ASSIGN_OR_RETURN(reader_, participant_->CreateReplyReader(reply_ep_, &listener_));
+    reader_guid_ = reader_->guid();
+    writer_guid_ = writer_->guid();
     return Status::Ok();
   }
 
@@ -77,7 +81,7 @@ class Requester {
     participant_->Delete(writer_);
     reader_ = nullptr;
     writer_ = nullptr;
-    std::map<rtps::SampleIdentity, Pending> left;
+    std::map<rtps::SequenceNumber_t, Pending> left;
     {
       std::lock_guard<std::mutex> lock(mu_);
       left.swap(pending_);
@@ -88,7 +92,7 @@ class Requester {
   // The last server's reply writer went away (curbd stopped, or its lease expired after a
   // crash): the pending requests will get no reply, so they fail now with kUnavailable.
   void OnServerLost() {
-    std::map<rtps::SampleIdentity, Pending> left;
+    std::map<rtps::SequenceNumber_t, Pending> left;
     {
       std::lock_guard<std::mutex> lock(mu_);
       left.swap(pending_);
@@ -126,13 +130,14 @@ class Requester {
       return future;
     }
     rtps::WriteParams wp;
+    wp.related_sample_identity().writer_guid(reader_guid_);
     // Held across the write so that a fast reply cannot arrive before the request is pending.
     std::lock_guard<std::mutex> lock(mu_);
     if (!writer_->write(&request, wp)) {
       p.promise.set_value(UnavailableError(std::string(service_) + ": writing the request failed"));
       return future;
     }
-    pending_.emplace(wp.sample_identity(), std::move(p));
+    pending_.emplace(wp.sample_identity().sequence_number(), std::move(p));
     return future;
   }
 
@@ -177,7 +182,10 @@ class Requester {
       std::optional<Pending> p;
       {
         std::lock_guard<std::mutex> lock(mu_);
-        auto it = pending_.find(info.related_sample_identity);
+        const rtps::GUID_t& to = info.related_sample_identity.writer_guid();
+        auto it = to == reader_guid_ || to == writer_guid_
+                      ? pending_.find(info.related_sample_identity.sequence_number())
+                      : pending_.end();
         if (it == pending_.end()) {  // another client's reply, or one we gave up on: never returned
           ++unmatched_replies_;
           continue;
@@ -202,7 +210,8 @@ class Requester {
   fdds::DataWriter* writer_ = nullptr;
   fdds::DataReader* reader_ = nullptr;
   std::mutex mu_;
-  std::map<rtps::SampleIdentity, Pending> pending_;
+  rtps::GUID_t reader_guid_, writer_guid_;
+  std::map<rtps::SequenceNumber_t, Pending> pending_;
   std::atomic<std::uint64_t> unmatched_replies_{0};
 };
 

@@ -69,6 +69,12 @@ struct DdsServer::Impl {
   std::unique_ptr<ConstraintOracle> inline_oracle;
   std::mutex inline_mu;
   ComputeCost check_cost, area_cost;
+  // When the last request of either service was received (Clock ticks): a request is answered
+  // inline only when none came in the kInlineQuietFactor compute times before it. The receiving
+  // thread reads nothing while it computes, so under steady traffic an inline answer would hold
+  // the next requests in the socket, out of sight of admission.
+  static constexpr double kInlineQuietFactor = 2.0;
+  std::atomic<Clock::rep> last_request_received{0};
 
   ReplyMatchTracker check_reply_tracker;
   ReplyMatchTracker area_reply_tracker;
@@ -117,7 +123,7 @@ struct DdsServer::Impl {
   // to a sample that could not be decoded).
   template <typename Response>
   void SendReply(fdds::DataWriter* writer, std::mutex& mu, ReplyMatchTracker& tracker, Response& response,
-                 const rtps::SampleIdentity& request_id, const char* service, bool defer) {
+                 const msgs::ReplyAddress& address, const char* service, bool defer) {
     if (const std::size_t expired = tracker.Expire(Clock::now()); expired > 0) {
       replies_dropped += expired;
       LogWarning(kComponent, std::string(service) + ": dropped " + std::to_string(expired) +
@@ -127,31 +133,31 @@ struct DdsServer::Impl {
                                           std::chrono::duration<double>(options.reply_match_timeout_s));
     auto reply = std::make_shared<Response>(std::move(response));
     const auto outcome =
-        tracker.SendOrDefer(request_id.writer_guid().guidPrefix, until, defer, [writer, &mu, reply, request_id, service] {
+        tracker.SendOrDefer(address, until, defer, [writer, &mu, reply, related = address.related, service] {
           rtps::WriteParams wp;
-          wp.related_sample_identity(request_id);
+          wp.related_sample_identity(related);
           std::lock_guard<std::mutex> lock(mu);
           if (!writer->write(reply.get(), wp)) {
-            LogError(kComponent, std::string(service) + ": writing the reply to " +
-                                     GuidText(request_id.writer_guid()) + " failed");
+            LogError(kComponent, std::string(service) + ": writing the reply to " + GuidText(related.writer_guid()) +
+                                     " failed");
           }
         });
     if (outcome == ReplyMatchTracker::Outcome::kRefused && defer) {
       ++replies_dropped;
       LogWarning(kComponent, std::string(service) + ": " + std::to_string(ReplyMatchTracker::kMaxDeferred) +
                                  " replies already wait for their readers; dropped the reply to " +
-                                 GuidText(request_id.writer_guid()));
+                                 GuidText(address.related.writer_guid()));
     }
   }
 
   // The reply of either service, on that service's reply topic.
   template <typename Response>
-  void Reply(Response& response, const rtps::SampleIdentity& request_id, bool defer = true) {
+  void Reply(Response& response, const msgs::ReplyAddress& address, bool defer = true) {
     if constexpr (std::is_same_v<Response, CheckResponse>) {
-      SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, response, request_id, "check_trajectories",
+      SendReply(check_reply_writer, check_reply_mu, check_reply_tracker, response, address, "check_trajectories",
                 defer);
     } else {
-      SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, response, request_id, "get_drivable_area",
+      SendReply(area_reply_writer, area_reply_mu, area_reply_tracker, response, address, "get_drivable_area",
                 defer);
     }
   }
@@ -212,7 +218,7 @@ struct DdsServer::Impl {
   // `warn`, else info). `decoded`: false for a sample that could not be decoded (logged by
   // LogRejected; replied only when the requester's reply reader is already matched).
   template <typename Response>
-  void ReplyFailure(const std::string& request_id, const Status& status, const rtps::SampleIdentity& id,
+  void ReplyFailure(const std::string& request_id, const Status& status, const msgs::ReplyAddress& id,
                     bool warn = false, bool decoded = true) {
     constexpr const char* kService =
         std::is_same_v<Response, CheckResponse> ? "check_trajectories " : "get_drivable_area ";
@@ -222,7 +228,7 @@ struct DdsServer::Impl {
 
   // Replies `status` alone (no verdicts, no mask) to a request and counts it; the caller logs.
   template <typename Response>
-  void AnswerStatus(const std::string& request_id, const Status& status, const rtps::SampleIdentity& id,
+  void AnswerStatus(const std::string& request_id, const Status& status, const msgs::ReplyAddress& id,
                     bool defer = true) {
     Response resp;
     resp.request_id(request_id);
@@ -233,7 +239,7 @@ struct DdsServer::Impl {
 
   // Answers a prepared check with `oracle` (owned by the calling thread for the call).
   void HandleCheck(ConstraintOracle& oracle, const CheckJob& job, const std::string& request_id,
-                   const rtps::SampleIdentity& id, Clock::time_point received, Clock::time_point deadline,
+                   const msgs::ReplyAddress& id, Clock::time_point received, Clock::time_point deadline,
                    const char* where) {
     CheckResponse resp;
     resp.request_id(request_id);
@@ -258,7 +264,7 @@ struct DdsServer::Impl {
     msgs::ToWire(status, &resp.status());
     Count(status);
     if (LogEnabled(LogLevel::kDebug)) {
-      LogDebug(kComponent, "check_trajectories " + request_id + " from " + GuidText(id.writer_guid()) + ": " +
+      LogDebug(kComponent, "check_trajectories " + request_id + " from " + GuidText(id.related.writer_guid()) + ": " +
                                status.ToString() + ", " + std::to_string(job.candidates.size()) + " candidates, " +
                                std::to_string(MillisSince(received)) + " ms on " + where);
     }
@@ -268,7 +274,7 @@ struct DdsServer::Impl {
 
   // Answers a prepared drivable-area request with `oracle` (owned by the calling thread).
   void HandleArea(ConstraintOracle& oracle, const AreaJob& job, const std::string& request_id,
-                  const rtps::SampleIdentity& id, Clock::time_point received, Clock::time_point deadline,
+                  const msgs::ReplyAddress& id, Clock::time_point received, Clock::time_point deadline,
                   const char* where) {
     AreaResponse resp;
     resp.request_id(request_id);
@@ -289,7 +295,7 @@ struct DdsServer::Impl {
     msgs::ToWire(status, &resp.status());
     Count(status);
     if (LogEnabled(LogLevel::kDebug)) {
-      LogDebug(kComponent, "get_drivable_area " + request_id + " from " + GuidText(id.writer_guid()) + ": " +
+      LogDebug(kComponent, "get_drivable_area " + request_id + " from " + GuidText(id.related.writer_guid()) + ": " +
                                status.ToString() + ", " + std::to_string(MillisSince(received)) + " ms on " + where);
     }
     if (!status.ok()) expired_log.Info("get_drivable_area " + request_id + ": " + status.ToString());
@@ -300,10 +306,14 @@ struct DdsServer::Impl {
   // at most options.inline_max_compute_s), no request waits for a worker, and the inline oracle
   // is free; false otherwise.
   template <typename Request, typename Job>
-  bool TryAnswerInline(const Request& req, const Job& job, const rtps::SampleIdentity& id, Clock::time_point received,
-                       Clock::time_point deadline) {
+  bool TryAnswerInline(const Request& req, const Job& job, const msgs::ReplyAddress& id, Clock::time_point received,
+                       Clock::time_point deadline, Clock::duration since_previous) {
     constexpr bool kIsCheck = std::is_same_v<Request, CheckRequest>;
-    if (!inline_oracle || !(kIsCheck ? check_cost : area_cost).AtMost(options.inline_max_compute_s)) return false;
+    const ComputeCost& cost = kIsCheck ? check_cost : area_cost;
+    if (!inline_oracle || !cost.AtMost(options.inline_max_compute_s)) return false;
+    if (std::chrono::duration<double>(since_previous).count() < kInlineQuietFactor * cost.average_s()) {
+      return false;  // steady traffic: the receiving thread keeps receiving
+    }
     if (const WorkerPool::Load load = pool->load(); load.waiting > 0 || load.busy > 0) {
       return false;  // under load, the workers serve
     }
@@ -351,7 +361,7 @@ struct DdsServer::Impl {
   bool TakeRequest(fdds::DataReader* reader, Request* req, fdds::SampleInfo* info) {
     return msgs::TakeNextDecoded(reader, req, info, [&](const msgs::SampleRejection& rejection) {
       LogRejected(reader, *info, rejection.status);
-      ReplyFailure<Response>(rejection.request_id, rejection.status, info->sample_identity, false, /*decoded=*/false);
+      ReplyFailure<Response>(rejection.request_id, rejection.status, msgs::ReplyAddressOf(*info), false, /*decoded=*/false);
     });
   }
 
@@ -367,17 +377,19 @@ struct DdsServer::Impl {
   template <typename Request, typename Response>
   void Dispatch(const Request& req, const fdds::SampleInfo& info, bool last) {
     if (!info.valid_data) return;
-    const rtps::SampleIdentity id = info.sample_identity;
+    const msgs::ReplyAddress id = msgs::ReplyAddressOf(info);
     if (msgs::IsHandshake(req.deadline())) {
       // A handshake (msgs::HandshakeDeadline): answered at once, neither queued nor counted.
       Response resp;
       resp.request_id(req.request_id());
       msgs::ToWire(DeadlineExceededError("curbd: handshake"), &resp.status());
-      if (LogEnabled(LogLevel::kDebug)) LogDebug(kComponent, "handshake from " + GuidText(id.writer_guid()));
+      if (LogEnabled(LogLevel::kDebug)) LogDebug(kComponent, "handshake from " + GuidText(id.related.writer_guid()));
       Reply(resp, id);
       return;
     }
     const auto received = Clock::now();
+    const Clock::duration since_previous =
+        received - Clock::time_point(Clock::duration(last_request_received.exchange(received.time_since_epoch().count())));
     const auto deadline = DeadlineOf(req.deadline(), received);
     if (deadline <= received) {  // e.g. the backlog of a curbd that was stopped: not computed
       const Status late = DeadlineExceededError("curbd: the deadline passed before the request was received");
@@ -396,7 +408,7 @@ struct DdsServer::Impl {
       ReplyFailure<Response>(req.request_id(), status, id);
       return;
     }
-    if (last && TryAnswerInline(req, *job, id, received, deadline)) return;
+    if (last && TryAnswerInline(req, *job, id, received, deadline, since_previous)) return;
     const bool queued = pool->TryPush([this, job, request_id = req.request_id(), id, received, deadline](int worker) {
       ConstraintOracle& oracle = *request_oracles[static_cast<size_t>(worker)];
       if constexpr (std::is_same_v<Request, CheckRequest>) {
@@ -444,7 +456,7 @@ struct DdsServer::Impl {
   // Answers a request curbd will not compute because it is busy (RESOURCE_EXHAUSTED `status`):
   // counted in health (requests_rejected), logged at most once a second.
   template <typename Response>
-  void Shed(const std::string& request_id, const Status& status, const rtps::SampleIdentity& id) {
+  void Shed(const std::string& request_id, const Status& status, const msgs::ReplyAddress& id) {
     ++requests_rejected;
     shed_log.Warn("request " + request_id + " shed: " + status.ToString());
     AnswerStatus<Response>(request_id, status, id);

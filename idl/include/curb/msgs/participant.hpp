@@ -23,6 +23,8 @@ class DomainParticipant;
 class Publisher;
 class Subscriber;
 class Topic;
+class TopicDescription;
+class ContentFilteredTopic;
 class DataWriter;
 class DataReader;
 class DataWriterListener;
@@ -78,6 +80,13 @@ class Participant {
   /// A reader on the endpoint's topic with the endpoint's QoS (XML profile or code default).
   Result<eprosima::fastdds::dds::DataReader*> CreateReader(
       Endpoint endpoint, eprosima::fastdds::dds::DataReaderListener* listener = nullptr);
+  /// A reader of a service's replies (kCheckReply, kGetAreaReply) that receives only the replies
+  /// addressed to it (curb/msgs/service_mapping.hpp): its topic is a content-filtered topic of
+  /// class kReplyFilterClass, so a Fast DDS curbd sends it no other requester's reply and the
+  /// reader drops those of writers that do not filter. The requester names this reader in its
+  /// requests' related_sample_identity.
+  Result<eprosima::fastdds::dds::DataReader*> CreateReplyReader(
+      Endpoint endpoint, eprosima::fastdds::dds::DataReaderListener* listener = nullptr);
   /// Deletes a writer or reader created here (no-op for nullptr).
   void Delete(eprosima::fastdds::dds::DataWriter* writer);
   void Delete(eprosima::fastdds::dds::DataReader* reader);
@@ -90,6 +99,9 @@ class Participant {
  private:
   Participant() = default;
   Result<eprosima::fastdds::dds::Topic*> TopicFor(Endpoint endpoint);
+  Result<eprosima::fastdds::dds::DataReader*> CreateReaderOn(Endpoint endpoint,
+                                                             eprosima::fastdds::dds::TopicDescription* topic,
+                                                             eprosima::fastdds::dds::DataReaderListener* listener);
 
   std::mutex mu_;
   int domain_id_ = 0;
@@ -100,6 +112,9 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<Endpoint, eprosima::fastdds::dds::Topic*> topics_;
+  /// The content-filtered topic of each reply reader, deleted with it.
+  std::map<eprosima::fastdds::dds::DataReader*, eprosima::fastdds::dds::ContentFilteredTopic*> reply_topics_;
+  int next_reply_topic_ = 0;
 };
 
 /// The rate limit of the log lines about rejected samples (curbd's and the client's): at most one

@@ -13,12 +13,16 @@
 #include <list>
 #include <map>
 #include <mutex>
+#include <set>
 #include <vector>
+
+#include "curb/msgs/service_mapping.hpp"
 
 namespace curb::dds {
 
-// Tracks which remote readers (by participant GUID prefix) a reply writer has matched, so that a
-// reply is written only once the requester's reply reader will receive it (as rmw_fastrtps does).
+// Tracks which remote readers a reply writer has matched, so that a reply is written only once
+// the requester's reply reader will receive it (as rmw_fastrtps does): the reader named by the
+// request (msgs::ReplyAddress::names_reader), or else any reader of the requester's participant.
 // A reply whose reader is not matched yet is deferred, not waited for: it is written from the
 // discovery thread when that reader matches, or dropped when its time runs out, so that no
 // request thread ever blocks on a requester (one that never reads its replies stalls nobody).
@@ -29,8 +33,8 @@ class ReplyMatchTracker : public eprosima::fastdds::dds::DataWriterListener {
   /// Deferred replies kept at most (beyond, a reply to an unmatched reader is refused).
   static constexpr std::size_t kMaxDeferred = 256;
 
-  /// Counts the matched readers per participant; a newly matched participant's deferred replies
-  /// are sent (on the calling discovery thread).
+  /// Records the matched readers; a newly matched reader's deferred replies are sent (on the
+  /// calling discovery thread).
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& status) override {
     const eprosima::fastrtps::rtps::GUID_t guid =
@@ -39,9 +43,10 @@ class ReplyMatchTracker : public eprosima::fastdds::dds::DataWriterListener {
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (status.current_count_change > 0) {
-        ++matched_[guid.guidPrefix];
+        if (readers_.insert(guid).second) ++participants_[guid.guidPrefix];
         for (auto it = deferred_.begin(); it != deferred_.end();) {
-          if (it->prefix == guid.guidPrefix) {
+          if (it->address.names_reader ? it->address.related.writer_guid() == guid
+                                       : it->address.related.writer_guid().guidPrefix == guid.guidPrefix) {
             ready.push_back(std::move(it->send));
             it = deferred_.erase(it);
           } else {
@@ -49,23 +54,27 @@ class ReplyMatchTracker : public eprosima::fastdds::dds::DataWriterListener {
           }
         }
       } else if (status.current_count_change < 0) {
-        auto it = matched_.find(guid.guidPrefix);
-        if (it != matched_.end() && --it->second <= 0) matched_.erase(it);
+        if (readers_.erase(guid) > 0) {
+          auto it = participants_.find(guid.guidPrefix);
+          if (it != participants_.end() && --it->second <= 0) participants_.erase(it);
+        }
       }
     }
     for (auto& send : ready) send();
   }
 
-  /// Runs `send` now when a reader of the participant `prefix` is matched; otherwise keeps it
-  /// until one matches or `until` passes (`defer` false: refuses it at once).
-  Outcome SendOrDefer(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix,
-                      std::chrono::system_clock::time_point until, bool defer,
+  /// Runs `send` now when the reader the reply is addressed to is matched; otherwise keeps it
+  /// until that reader matches or `until` passes (`defer` false: refuses it at once).
+  Outcome SendOrDefer(const msgs::ReplyAddress& address, std::chrono::system_clock::time_point until, bool defer,
                       std::function<void()> send) {
     {
       std::lock_guard<std::mutex> lock(mu_);
-      if (matched_.count(prefix) == 0) {
+      const bool matched = address.names_reader
+                               ? readers_.count(address.related.writer_guid()) > 0
+                               : participants_.count(address.related.writer_guid().guidPrefix) > 0;
+      if (!matched) {
         if (!defer || deferred_.size() >= kMaxDeferred) return Outcome::kRefused;
-        deferred_.push_back({prefix, until, std::move(send)});
+        deferred_.push_back({address, until, std::move(send)});
         return Outcome::kDeferred;
       }
     }
@@ -83,12 +92,13 @@ class ReplyMatchTracker : public eprosima::fastdds::dds::DataWriterListener {
 
  private:
   struct Deferred {
-    eprosima::fastrtps::rtps::GuidPrefix_t prefix;
+    msgs::ReplyAddress address;
     std::chrono::system_clock::time_point until;
     std::function<void()> send;
   };
   std::mutex mu_;
-  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, int> matched_;
+  std::set<eprosima::fastrtps::rtps::GUID_t> readers_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, int> participants_;
   std::list<Deferred> deferred_;
 };
 
