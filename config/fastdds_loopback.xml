@@ -62,13 +62,15 @@
       </times>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_writer>
-    <!-- rt/curb/scene -->
+    <!-- rt/curb/scene: best effort, so that sensor-style best-effort publishers match too (a
+         reliable writer matches a best-effort reader); latest wins, a lost scene is replaced by
+         the next one rather than retransmitted (docs/service.md) -->
     <data_reader profile_name="curb_scene_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>

@@ -13,6 +13,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libtorch-dev libopenblas0-pthread
   cyclonedds-dev cyclonedds-tools
+  python3 python3-rosidl python3-lark python3-empy
   libsystemd-dev
   iproute2
   openssl

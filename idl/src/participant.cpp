@@ -259,6 +259,7 @@ Result<fdds::DataReader*> Participant::CreateReaderOn(Endpoint endpoint, fdds::T
   const EndpointInfo& info = Info(endpoint);
   fdds::DataReaderQos qos = subscriber_->get_default_datareader_qos();
   ApplyDefaults(info, qos);
+  if (info.reader_best_effort) qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
   if (use_profiles_) {
     fdds::DataReaderQos from_profile;
     if (subscriber_->get_datareader_qos_from_profile(std::string(info.profile) + "_reader", from_profile) ==

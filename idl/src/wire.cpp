@@ -7,7 +7,7 @@ const std::vector<EndpointInfo>& Endpoints() {
   // the grid and health are latched like Nav2's costmap (transient local, depth 1); services
   // keep enough samples for many concurrent requesters.
   static const std::vector<EndpointInfo> table = {
-      {Endpoint::kScene, "rt/curb/scene", "curb_msgs::msg::dds_::Scene_", "curb_scene", true, false, 1},
+      {Endpoint::kScene, "rt/curb/scene", "curb_msgs::msg::dds_::Scene_", "curb_scene", true, false, 1, true},
       {Endpoint::kDrivableArea, "rt/curb/drivable_area", "curb_msgs::msg::dds_::DrivableArea_",
        "curb_drivable_area", true, true, 1},
       {Endpoint::kDrivableAreaGrid, "rt/curb/drivable_area/grid", "nav_msgs::msg::dds_::OccupancyGrid_",

@@ -12,7 +12,7 @@ std::vector<std::string> DdsFlags() { return {"config", "domain", "profile", "wa
 const char* const kDdsUsage =
     "  --config   curbd config whose domain_id and fastdds_profile_file are the defaults\n"
     "             (default config/curbd.yaml)\n"
-    "  --domain   DDS domain id, 0..232\n"
+    "  --domain   DDS domain id, 0..232 (default: ROS_DOMAIN_ID when set, else the config's)\n"
     "  --profile  Fast DDS XML profile file (tests use config/fastdds_loopback.xml)\n"
     "  --wait     seconds to wait for curbd (default 10)\n";
 
@@ -35,7 +35,8 @@ Result<client::ClientOptions> DdsOptionsFromArgs(const Args& args, const std::st
   CURB_ASSIGN_OR_RETURN(std::string config_path, args.Optional("config", "config/curbd.yaml"));
   CURB_ASSIGN_OR_RETURN(serving::CurbdConfig config, serving::LoadCurbdConfig(config_path));
   client::ClientOptions o;
-  CURB_ASSIGN_OR_RETURN(long long domain, args.Integer("domain", config.domain_id, 0, 232));
+  CURB_ASSIGN_OR_RETURN(std::optional<int> ros_domain, serving::RosDomainIdFromEnvironment());
+  CURB_ASSIGN_OR_RETURN(long long domain, args.Integer("domain", ros_domain.value_or(config.domain_id), 0, 232));
   o.domain_id = static_cast<int>(domain);
   CURB_ASSIGN_OR_RETURN(o.profile_file, args.Optional("profile", config.fastdds_profile_file));
   o.participant_profile = config.participant_profile;

@@ -7,7 +7,7 @@ target_compile_definitions(curb_test_support PRIVATE
   CURB_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CURB_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
 curb_add_gtest(NAME curb_integration_service SOURCES service_test.cpp
-               LIBS curb_test_support curb::client curb::planner LABELS integration)
+               LIBS curb_test_support curb::client curb::msgs curb::planner LABELS integration)
 add_dependencies(curb_integration_service curbd)
 
 # Malformed bytes from a raw writer on every topic curbd and the client read.

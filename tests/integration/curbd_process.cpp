@@ -50,7 +50,11 @@ Result<CurbdProcess> CurbdProcess::Start(int domain, const std::string& config_p
   CurbdProcess p;
   p.log_path_ = TempDir() + "/curbd_" + std::to_string(domain) + "_" + std::to_string(counter++) + ".log";
   std::vector<std::string> args = {std::string(CURB_BINARY_DIR) + "/bin/curbd", "--config", config_path,
-                                   "--domain", std::to_string(domain), "--profile", LoopbackProfile()};
+                                   "--profile", LoopbackProfile()};
+  if (domain >= 0) {
+    args.push_back("--domain");
+    args.push_back(std::to_string(domain));
+  }
   args.insert(args.end(), extra.begin(), extra.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());

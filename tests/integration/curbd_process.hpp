@@ -23,7 +23,8 @@ std::string LoopbackProfile();
 class CurbdProcess {
  public:
   /// Starts curbd with `--config config_path --domain domain --profile <loopback>` plus `extra`
-  /// arguments, in the source directory. kInternal when the process cannot be spawned.
+  /// arguments, in the source directory (`domain` < 0: no --domain flag). It inherits the test
+  /// process's environment. kInternal when the process cannot be spawned.
   static Result<CurbdProcess> Start(int domain, const std::string& config_path = "config/curbd.yaml",
                                     const std::vector<std::string>& extra = {});
   CurbdProcess(CurbdProcess&& other) noexcept;

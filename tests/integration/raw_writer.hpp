@@ -71,7 +71,9 @@ class RawWriters {
   }
   bool ok() const { return publisher_ != nullptr; }
 
-  fdds_raw::DataWriter* Writer(const std::string& topic_name, const std::string& type_name) {
+  /// The writer of `topic_name` (created on first use): reliable, transient local, keep all;
+  /// `best_effort`: best effort, volatile, keep last 1, as a sensor-style publisher.
+  fdds_raw::DataWriter* Writer(const std::string& topic_name, const std::string& type_name, bool best_effort = false) {
     auto it = writers_.find(topic_name);
     if (it != writers_.end()) return it->second;
     fdds_raw::TypeSupport type(new RawBytesType(type_name));
@@ -84,6 +86,12 @@ class RawWriters {
     wq.reliability().kind = fdds_raw::RELIABLE_RELIABILITY_QOS;
     wq.durability().kind = fdds_raw::TRANSIENT_LOCAL_DURABILITY_QOS;
     wq.history().kind = fdds_raw::KEEP_ALL_HISTORY_QOS;
+    if (best_effort) {
+      wq.reliability().kind = fdds_raw::BEST_EFFORT_RELIABILITY_QOS;
+      wq.durability().kind = fdds_raw::VOLATILE_DURABILITY_QOS;
+      wq.history().kind = fdds_raw::KEEP_LAST_HISTORY_QOS;
+      wq.history().depth = 1;
+    }
     wq.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
     wq.data_sharing().off();
     fdds_raw::DataWriter* w = publisher_->create_datawriter(topic, wq);

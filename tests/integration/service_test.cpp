@@ -17,7 +17,11 @@
 #include "curb/client/client.hpp"
 #include "curb/planner/frenet_planner.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
+#include "curb/msgs/convert.hpp"
+#include "curb/msgs/wire.hpp"
+#include "curb_msgs/msg/ScenePubSubTypes.h"
 #include "curbd_process.hpp"
+#include "raw_writer.hpp"
 
 namespace curb {
 namespace {
@@ -207,6 +211,55 @@ TEST_F(Service, AMaskArrivesForEveryPublishedScene) {
   ASSERT_TRUE(health.ok());
   EXPECT_EQ(health->backend, "rule_based");
   EXPECT_EQ(health->state, ServiceHealth::State::kActive);
+}
+
+TEST_F(Service, ABestEffortScenePublisherIsServed) {
+  // A sensor-style publisher: plain Fast DDS, best effort, volatile, keep last 1. curbd's scene
+  // reader asks best effort, so it matches (a reliable reader would not) and serves each scene.
+  StartServer(134);
+  RuleBasedOracle local = LocalOracle();
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<DrivableMask> received;
+  auto sub = client_->SubscribeDrivableArea([&](const DrivableMask& m) {
+    std::lock_guard<std::mutex> lock(mu);
+    received.push_back(m);
+    cv.notify_all();
+  });
+  ASSERT_TRUE(sub.ok());
+  testing::RawWriters sensor(domain_, "best_effort_scene_publisher");
+  ASSERT_TRUE(sensor.ok());
+  const msgs::EndpointInfo& info = msgs::Info(msgs::Endpoint::kScene);
+  auto* writer = sensor.Writer(info.topic, info.type_name, /*best_effort=*/true);
+  ASSERT_NE(writer, nullptr);
+  ASSERT_TRUE(testing::WaitMatched(writer, 1, 10s)) << "curbd's scene reader did not match a best-effort writer";
+  for (int i = 0; i < 5; ++i) {
+    const auto& c = Cases()[static_cast<size_t>(i * 3)];
+    msgs::wire::Scene wire;
+    msgs::ToWire(c.scene, &wire);
+    testing::Bytes bytes = testing::SerializeSample<curb_msgs::msg::dds_::Scene_PubSubType>(wire);
+    // Best effort: a scene lost on the way is replaced by the next publication, as a sensor's.
+    // (Scenes of different vehicles share stamps: only masks published after this write count.)
+    bool served = false;
+    for (int attempt = 0; attempt < 3 && !served; ++attempt) {
+      std::unique_lock<std::mutex> lock(mu);
+      const size_t before = received.size();
+      lock.unlock();
+      ASSERT_TRUE(writer->write(&bytes));
+      lock.lock();
+      served = cv.wait_for(lock, 2s, [&] { return received.size() > before; });
+    }
+    ASSERT_TRUE(served) << "no drivable area for best-effort scene " << i << "\n" << server_->Log();
+    std::lock_guard<std::mutex> lock(mu);
+    auto road = RoadModel::Create(c.scene.road);
+    ASSERT_TRUE(road.ok());
+    auto expected = local.DrivableArea(c.scene, *road);
+    ASSERT_TRUE(expected.ok());
+    ASSERT_EQ(received.back().slices.size(), expected->slices.size());
+    for (size_t k = 0; k < expected->slices.size(); ++k) {
+      EXPECT_EQ(received.back().slices[k].free_probability, expected->slices[k].free_probability) << "slice " << k;
+    }
+  }
 }
 
 TEST_F(Service, GetDrivableAreaEqualsInProcess) {
@@ -415,6 +468,31 @@ TEST(Curbd, NotifiesSystemdWhenReady) {
   EXPECT_NE(std::string(buf, static_cast<size_t>(m)).find("STOPPING=1"), std::string::npos);
   close(fd);
   unlink(path.c_str());
+}
+
+TEST(Curbd, FollowsRosDomainIdUnlessADomainIsGiven) {
+  // As a ROS 2 node: ROS_DOMAIN_ID when no --domain is given (config/curbd.yaml says 0).
+  setenv("ROS_DOMAIN_ID", "132", 1);
+  auto from_env = CurbdProcess::Start(-1);
+  auto from_flag = CurbdProcess::Start(133);
+  setenv("ROS_DOMAIN_ID", "13x", 1);
+  auto bad = CurbdProcess::Start(-1);
+  unsetenv("ROS_DOMAIN_ID");
+  ASSERT_TRUE(from_env.ok() && from_flag.ok() && bad.ok());
+  auto c = Connect(132);
+  ASSERT_TRUE(c->WaitForServer(10s).ok()) << from_env->Log();
+  const auto& sc = Cases()[0];
+  EXPECT_TRUE(c->Check(sc.scene, sc.candidates, 2s).ok());
+  EXPECT_NE(from_env->Log().find("active on domain 132"), std::string::npos) << from_env->Log();
+  auto d = Connect(133);
+  ASSERT_TRUE(d->WaitForServer(10s).ok()) << from_flag->Log();
+  EXPECT_NE(from_flag->Log().find("active on domain 133"), std::string::npos) << from_flag->Log();
+  EXPECT_EQ(bad->Wait(30s), 1) << bad->Log();
+  EXPECT_NE(bad->Log().find("ROS_DOMAIN_ID: '13x' is not an integer in 0..232"), std::string::npos) << bad->Log();
+  c.reset();
+  d.reset();
+  EXPECT_EQ(from_env->Stop(SIGTERM), 0);
+  EXPECT_EQ(from_flag->Stop(SIGTERM), 0);
 }
 
 TEST(Curbd, WithoutServerTheClientSaysUnavailable) {

@@ -7,6 +7,7 @@
 // missing, corrupt or incompatible model is reported on stderr and exits 1 BEFORE any DDS entity
 // exists), activate (create the DDS entities, serve, tell systemd READY=1 when NOTIFY_SOCKET is
 // set), and on SIGTERM/SIGINT stop serving, answer what is queued and exit 0.
+// Domain: --domain, else the environment's ROS_DOMAIN_ID (as a ROS 2 node), else domain_id.
 // Exit codes: 0 clean shutdown, 1 configuration/model/DDS error, 2 usage error.
 #include <signal.h>
 #include <systemd/sd-daemon.h>
@@ -29,7 +30,8 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: curbd --config FILE [--domain N] [--profile FILE] [--backend rule_based|learned|learned_dense]\n"
-    "             [--model-dir DIR] [--log-level debug|info|warning|error]\n";
+    "             [--model-dir DIR] [--log-level debug|info|warning|error]\n"
+    "  The DDS domain is --domain, else ROS_DOMAIN_ID when set, else the config's domain_id.\n";
 
 struct Flags {
   std::string config = "config/curbd.yaml";
@@ -129,6 +131,9 @@ int main(int argc, char** argv) {
   auto loaded = curb::serving::LoadCurbdConfig(flags.config);
   if (!loaded.ok()) return Fail(loaded.status().ToString());
   curb::serving::CurbdConfig config = std::move(loaded).value();
+  auto ros_domain = curb::serving::RosDomainIdFromEnvironment();
+  if (!ros_domain.ok()) return Fail(ros_domain.status().ToString());
+  if (ros_domain->has_value()) config.domain_id = **ros_domain;
   if (!flags.domain.empty()) {
     char* end = nullptr;
     const long d = std::strtol(flags.domain.c_str(), &end, 10);

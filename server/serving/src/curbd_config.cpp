@@ -1,5 +1,8 @@
 #include "curb/serving/curbd_config.hpp"
 
+#include <cerrno>
+#include <cstdlib>
+
 #include "curb/core/load_config.hpp"
 
 namespace curb::serving {
@@ -77,5 +80,20 @@ Status ValidateCurbdConfig(const CurbdConfig& c) {
   }
   return Status::Ok();
 }
+
+Result<std::optional<int>> RosDomainId(const char* value) {
+  if (value == nullptr || *value == '\0') return std::optional<int>();
+  bool digits = true;
+  for (const char* c = value; *c != '\0'; ++c) digits = digits && *c >= '0' && *c <= '9';
+  char* end = nullptr;
+  errno = 0;
+  const long d = digits ? std::strtol(value, &end, 10) : -1;
+  if (!digits || errno != 0 || d < 0 || d > 232) {
+    return InvalidArgumentError(std::string("ROS_DOMAIN_ID: '") + value + "' is not an integer in 0..232");
+  }
+  return std::optional<int>(static_cast<int>(d));
+}
+
+Result<std::optional<int>> RosDomainIdFromEnvironment() { return RosDomainId(std::getenv("ROS_DOMAIN_ID")); }
 
 }  // namespace curb::serving

@@ -73,7 +73,7 @@ TEST(Profiles, EndpointQosEqualsTheWireContract) {
       eprosima::fastrtps::SubscriberAttributes r;
       ASSERT_EQ(xml::XMLProfileManager::fillSubscriberAttributes(std::string(e.profile) + "_reader", r, false),
                 xml::XMLP_ret::XML_OK);
-      EXPECT_EQ(r.qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS, e.reliable);
+      EXPECT_EQ(r.qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS, e.reliable && !e.reader_best_effort);
       EXPECT_EQ(r.qos.m_durability.kind == fdds::TRANSIENT_LOCAL_DURABILITY_QOS, e.transient_local);
       EXPECT_EQ(r.topic.historyQos.depth, e.depth);
     }

@@ -32,6 +32,9 @@ struct EndpointInfo {
   bool reliable;          ///< RELIABLE (else BEST_EFFORT).
   bool transient_local;   ///< TRANSIENT_LOCAL (else VOLATILE).
   int depth;              ///< KEEP_LAST depth.
+  /// Readers ask BEST_EFFORT whatever `reliable` says, so that best-effort writers (sensor-style
+  /// publishers) match as well as reliable ones.
+  bool reader_best_effort = false;
 };
 
 /// The table of endpoints.

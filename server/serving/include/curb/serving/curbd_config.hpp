@@ -2,6 +2,7 @@
 // out-of-range values are errors naming the file and key.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "curb/core/config_reader.hpp"
@@ -43,5 +44,13 @@ Result<CurbdConfig> ParseCurbdConfig(const std::string& yaml_text, const std::st
 Result<CurbdConfig> LoadCurbdConfig(const std::string& path);
 /// Checks a config assembled or overridden in code (the same ranges as the reader).
 Status ValidateCurbdConfig(const CurbdConfig& config);
+
+/// The DDS domain a ROS 2 process on this machine would use: the environment variable
+/// ROS_DOMAIN_ID when it is set and not empty (as rcl reads it), nullopt otherwise. curbd and
+/// the `curb` commands use it over the config's domain_id, and a --domain flag over both.
+/// kInvalidArgument naming ROS_DOMAIN_ID when it is not an integer in 0..232.
+/// `value` is the variable's value (nullptr: unset); the overload reads the environment.
+Result<std::optional<int>> RosDomainId(const char* value);
+Result<std::optional<int>> RosDomainIdFromEnvironment();
 
 }  // namespace curb::serving
