@@ -72,6 +72,12 @@ curb_msgs_interface(nav_msgs msg MapMetaData ${ROS}/nav_msgs/msg/MapMetaData.msg
 curb_msgs_interface(nav_msgs msg OccupancyGrid ${ROS}/nav_msgs/msg/OccupancyGrid.msg
                     DEPENDS std_msgs/msg/Header nav_msgs/msg/MapMetaData builtin_interfaces/msg/Time
                             geometry_msgs/msg/Pose geometry_msgs/msg/Point geometry_msgs/msg/Quaternion)
+curb_msgs_interface(diagnostic_msgs msg KeyValue ${ROS}/diagnostic_msgs/msg/KeyValue.msg)
+curb_msgs_interface(diagnostic_msgs msg DiagnosticStatus ${ROS}/diagnostic_msgs/msg/DiagnosticStatus.msg
+                    DEPENDS diagnostic_msgs/msg/KeyValue)
+curb_msgs_interface(diagnostic_msgs msg DiagnosticArray ${ROS}/diagnostic_msgs/msg/DiagnosticArray.msg
+                    DEPENDS std_msgs/msg/Header builtin_interfaces/msg/Time diagnostic_msgs/msg/DiagnosticStatus
+                            diagnostic_msgs/msg/KeyValue)
 
 curb_msgs_interface(curb_msgs msg Point2 ${CM}/msg/Point2.msg)
 curb_msgs_interface(curb_msgs msg TrajectoryPoint ${CM}/msg/TrajectoryPoint.msg)
@@ -119,6 +125,7 @@ curb_add_library(NAME msgs PRIVATE_HEADERS SOURCES
   src/sample_decoder.cpp
   src/service.cpp
   src/service_mapping.cpp
+  src/diagnostics.cpp
   $<TARGET_OBJECTS:curb_msgs_types>)
 target_include_directories(curb_msgs PUBLIC $<BUILD_INTERFACE:${CURB_MSGS_CPP_DIR}>)
 target_link_libraries(curb_msgs PUBLIC curb::core fastcdr fastrtps Threads::Threads)

@@ -62,13 +62,15 @@ T_CHECK_RQ="rq/curb/check_trajectoriesRequest"
 T_CHECK_RR="rr/curb/check_trajectoriesReply"
 T_AREA_RQ="rq/curb/get_drivable_areaRequest"
 T_AREA_RR="rr/curb/get_drivable_areaReply"
-ALL_TOPICS=("$T_SCENE" "$T_AREA" "$T_GRID" "$T_HEALTH" "$T_CHECK_RQ" "$T_CHECK_RR" "$T_AREA_RQ" "$T_AREA_RR")
+T_DIAGNOSTICS="rt/diagnostics"
+ALL_TOPICS=("$T_SCENE" "$T_AREA" "$T_GRID" "$T_HEALTH" "$T_CHECK_RQ" "$T_CHECK_RR" "$T_AREA_RQ" "$T_AREA_RR"
+            "$T_DIAGNOSTICS")
 ROLES=(curbd planner monitor)
 
 # publish / subscribe lists per role (space separated)
 pub_of() {
   case "$1" in
-    curbd) echo "$T_AREA $T_GRID $T_HEALTH $T_CHECK_RR $T_AREA_RR" ;;
+    curbd) echo "$T_AREA $T_GRID $T_HEALTH $T_CHECK_RR $T_AREA_RR $T_DIAGNOSTICS" ;;
     planner) echo "$T_SCENE $T_CHECK_RQ $T_AREA_RQ" ;;
     monitor) echo "" ;;
     everything) echo "${ALL_TOPICS[*]}" ;;
@@ -77,8 +79,8 @@ pub_of() {
 sub_of() {
   case "$1" in
     curbd) echo "$T_SCENE $T_CHECK_RQ $T_AREA_RQ" ;;
-    planner) echo "$T_CHECK_RR $T_AREA_RR $T_AREA $T_GRID $T_HEALTH" ;;
-    monitor) echo "$T_AREA $T_GRID $T_HEALTH" ;;
+    planner) echo "$T_CHECK_RR $T_AREA_RR $T_AREA $T_GRID $T_HEALTH $T_DIAGNOSTICS" ;;
+    monitor) echo "$T_AREA $T_GRID $T_HEALTH $T_DIAGNOSTICS" ;;
     everything) echo "${ALL_TOPICS[*]}" ;;
   esac
 }

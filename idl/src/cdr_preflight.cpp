@@ -248,6 +248,29 @@ class Walker {
     return FixedSequence(p.Child("data"), limits_.max_grid_cells, 1, 1);
   }
 
+  // diagnostic_msgs/DiagnosticArray: statuses of level, name, message, hardware id and key-values.
+  Status DiagnosticArray(const Path& p) {
+    CURB_RETURN_IF_ERROR(Header(p.Child("header")));
+    const Path statuses = p.Child("status");
+    std::uint32_t n = 0;
+    CURB_RETURN_IF_ERROR(Count(statuses, kMaxDiagnosticStatuses, 17, &n));  // level + 3 strings + count
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const Path s = statuses.Element(i);
+      CURB_RETURN_IF_ERROR(U8(s.Child("level")));
+      CURB_RETURN_IF_ERROR(String(s.Child("name"), limits_.max_string_length));
+      CURB_RETURN_IF_ERROR(String(s.Child("message"), kMaxStatusMessageLength));
+      CURB_RETURN_IF_ERROR(String(s.Child("hardware_id"), limits_.max_string_length));
+      const Path values = s.Child("values");
+      std::uint32_t m = 0;
+      CURB_RETURN_IF_ERROR(Count(values, kMaxDiagnosticValues, 8, &m));  // two strings
+      for (std::uint32_t j = 0; j < m; ++j) {
+        CURB_RETURN_IF_ERROR(String(values.Element(j).Child("key"), limits_.max_string_length));
+        CURB_RETURN_IF_ERROR(String(values.Element(j).Child("value"), kMaxStatusMessageLength));
+      }
+    }
+    return Status::Ok();
+  }
+
  private:
   std::size_t Offset() const { return pos_ + 4; }  // in the sample, header included
 
@@ -322,6 +345,9 @@ Status PreflightSample(Endpoint endpoint, const std::uint8_t* data, std::size_t 
       break;
     case Endpoint::kGetAreaReply:
       status = w.AreaResponse(out);
+      break;
+    case Endpoint::kDiagnostics:
+      status = w.DiagnosticArray(root.Child("diagnostics"));
       break;
   }
   out->bytes_walked = w.position() + 4;

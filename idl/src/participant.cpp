@@ -23,6 +23,7 @@
 #include "curb_msgs/msg/ScenePubSubTypes.h"
 #include "curb_msgs/srv/CheckTrajectoriesPubSubTypes.h"
 #include "curb_msgs/srv/GetDrivableAreaPubSubTypes.h"
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
 
 namespace curb::msgs {
@@ -94,6 +95,9 @@ fdds::TypeSupport MakeType(Endpoint endpoint, const WireLimits* limits, std::ato
     case Endpoint::kGetAreaReply:
       return fdds::TypeSupport(
           new GuardedType<curb_msgs::srv::dds_::GetDrivableArea_Response_PubSubType>(endpoint, limits, rejected));
+    case Endpoint::kDiagnostics:
+      return fdds::TypeSupport(
+          new GuardedType<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(endpoint, limits, rejected));
   }
   return fdds::TypeSupport();
 }

@@ -11,6 +11,7 @@
 #include "curb_msgs/msg/Scene.h"
 #include "curb_msgs/srv/CheckTrajectories.h"
 #include "curb_msgs/srv/GetDrivableArea.h"
+#include "diagnostic_msgs/msg/DiagnosticArray.h"
 #include "nav_msgs/msg/OccupancyGrid.h"
 
 namespace curb::msgs {
@@ -36,6 +37,8 @@ void WithType(Endpoint endpoint, void* sample, Fn&& fn) {
       return fn(static_cast<curb_msgs::srv::dds_::GetDrivableArea_Request_*>(sample));
     case Endpoint::kGetAreaReply:
       return fn(static_cast<curb_msgs::srv::dds_::GetDrivableArea_Response_*>(sample));
+    case Endpoint::kDiagnostics:
+      return fn(static_cast<diagnostic_msgs::msg::dds_::DiagnosticArray_*>(sample));
   }
 }
 

@@ -21,6 +21,8 @@ const std::vector<EndpointInfo>& Endpoints() {
        "curb_msgs::srv::dds_::GetDrivableArea_Request_", "curb_service_request", true, false, 64},
       {Endpoint::kGetAreaReply, "rr/curb/get_drivable_areaReply",
        "curb_msgs::srv::dds_::GetDrivableArea_Response_", "curb_service_reply", true, false, 64},
+      {Endpoint::kDiagnostics, "rt/diagnostics", "diagnostic_msgs::msg::dds_::DiagnosticArray_", "curb_diagnostics",
+       true, false, 1},
   };
   return table;
 }

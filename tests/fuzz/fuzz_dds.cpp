@@ -82,7 +82,8 @@ void Handle(msgs::Endpoint endpoint, void* sample, bool backend) {
       break;
     }
     case msgs::Endpoint::kDrivableAreaGrid:
-      break;  // read by rviz only: decoding is all
+    case msgs::Endpoint::kDiagnostics:
+      break;  // read by ROS tools only: decoding is all (and the selector below never picks diagnostics)
     case msgs::Endpoint::kHealth: {
       curb::ServiceHealth health;
       (void)curb::fuzz::Stage("FromWire(health)",

@@ -46,6 +46,7 @@
 
 #include "curb/client/client.hpp"
 #include "curb/msgs/convert.hpp"
+#include "curb/msgs/diagnostics.hpp"
 #include "curb/msgs/participant.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
 #include "curb/road/road_model.hpp"
@@ -72,7 +73,8 @@ const std::vector<std::string> kRoles = {"curbd", "planner", "monitor"};
 const std::vector<Endpoint> kAllEndpoints = {Endpoint::kScene,         Endpoint::kDrivableArea,
                                              Endpoint::kDrivableAreaGrid, Endpoint::kHealth,
                                              Endpoint::kCheckRequest,  Endpoint::kCheckReply,
-                                             Endpoint::kGetAreaRequest, Endpoint::kGetAreaReply};
+                                             Endpoint::kGetAreaRequest, Endpoint::kGetAreaReply,
+                                             Endpoint::kDiagnostics};
 
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
@@ -297,6 +299,8 @@ class Probe {
         return Taker<curb_msgs::srv::dds_::GetDrivableArea_Request_>();
       case Endpoint::kGetAreaReply:
         return Taker<curb_msgs::srv::dds_::GetDrivableArea_Response_>();
+      case Endpoint::kDiagnostics:
+        return Taker<msgs::wire::DiagnosticArray>();
     }
     return {};
   }
@@ -696,7 +700,7 @@ TEST_F(Security, TheMonitorReadsMasksGridsAndHealthButCanWriteNothing) {
   Probe& m = **monitor;
   // Readers: granted on the three curbd topics, refused elsewhere (the planner's scenes and
   // requests, and the replies meant for planners).
-  for (Endpoint e : {Endpoint::kDrivableArea, Endpoint::kDrivableAreaGrid, Endpoint::kHealth}) {
+  for (Endpoint e : {Endpoint::kDrivableArea, Endpoint::kDrivableAreaGrid, Endpoint::kHealth, Endpoint::kDiagnostics}) {
     EXPECT_TRUE(m.HasReader(e)) << msgs::Info(e).topic << ": " << m.Refused(e).ToString();
   }
   for (Endpoint e : {Endpoint::kScene, Endpoint::kCheckRequest, Endpoint::kGetAreaRequest, Endpoint::kCheckReply,
@@ -748,6 +752,7 @@ TEST_F(Security, TheMonitorReadsMasksGridsAndHealthButCanWriteNothing) {
   EXPECT_GE(m.Samples(Endpoint::kDrivableArea), latched + 6);
   EXPECT_EQ(m.last_grid_frame_id(), Cases()[5].scene.frame_id);
   EXPECT_GE(m.Samples(Endpoint::kHealth), 1);
+  EXPECT_GE(m.Samples(Endpoint::kDiagnostics), 1);
   ASSERT_TRUE(m.last_health().has_value());
   EXPECT_EQ(m.last_health()->state, ServiceHealth::State::kActive);
   EXPECT_EQ(m.last_health()->backend, "rule_based");

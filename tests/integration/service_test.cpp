@@ -7,17 +7,24 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <cmath>
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <thread>
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "curb/client/client.hpp"
 #include "curb/planner/frenet_planner.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
 #include "curb/msgs/convert.hpp"
+#include "curb/msgs/diagnostics.hpp"
+#include "curb/msgs/participant.hpp"
+#include "curb/msgs/service.hpp"
 #include "curb/msgs/wire.hpp"
 #include "curb_msgs/msg/ScenePubSubTypes.h"
 #include "curbd_process.hpp"
@@ -260,6 +267,58 @@ TEST_F(Service, ABestEffortScenePublisherIsServed) {
       EXPECT_EQ(received.back().slices[k].free_probability, expected->slices[k].free_probability) << "slice " << k;
     }
   }
+}
+
+TEST_F(Service, PublishesRos2DiagnosticsBesideHealth) {
+  // /diagnostics as ROS 2's diagnostic tools read it: one DiagnosticStatus named after the node,
+  // level OK while serving in-distribution scenes, the health counters as key-values.
+  StartServer(135);
+  msgs::ParticipantOptions po;
+  po.domain_id = domain_;
+  po.profile_file = testing::LoopbackProfile();
+  po.name = "diagnostics_monitor";
+  auto monitor = msgs::Participant::Create(po);
+  ASSERT_TRUE(monitor.ok()) << monitor.status().ToString();
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<msgs::wire::DiagnosticArray> received;
+  msgs::ReaderListener listener([&](eprosima::fastdds::dds::DataReader* r) {
+    msgs::wire::DiagnosticArray d;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (msgs::TakeNextDecoded(r, &d, &info, [](const msgs::SampleRejection&) {})) {
+      if (!info.valid_data) continue;
+      std::lock_guard<std::mutex> lock(mu);
+      received.push_back(d);
+      cv.notify_all();
+    }
+  });
+  auto reader = (*monitor)->CreateReader(msgs::Endpoint::kDiagnostics, &listener);
+  ASSERT_TRUE(reader.ok()) << reader.status().ToString();
+  for (int i = 0; i < 3; ++i) {
+    const auto& c = Cases()[static_cast<size_t>(i)];
+    ASSERT_TRUE(client_->Check(c.scene, c.candidates, 2s).ok());
+  }
+  // Health and diagnostics come from one snapshot every health_period_s (1 s).
+  std::map<std::string, std::string> values;
+  std::unique_lock<std::mutex> lock(mu);
+  ASSERT_TRUE(cv.wait_for(lock, 5s, [&] {
+    if (received.empty() || received.back().status().size() != 1) return false;
+    values.clear();
+    for (const auto& kv : received.back().status()[0].values()) values[kv.key()] = kv.value();
+    return values.count("requests_ok") && std::stoull(values["requests_ok"]) >= 3;
+  })) << "no diagnostics counting the 3 checks\n" << server_->Log();
+  const auto& status = received.back().status()[0];
+  EXPECT_EQ(status.name(), "curbd");
+  EXPECT_EQ(status.level(), 0) << status.message();
+  EXPECT_EQ(status.message(), "serving rule_based");
+  char host[256] = {};
+  ASSERT_EQ(gethostname(host, sizeof(host) - 1), 0);
+  EXPECT_EQ(status.hardware_id(), host);
+  EXPECT_EQ(values["backend"], "rule_based");
+  EXPECT_EQ(values["state"], "active");
+  EXPECT_EQ(values["requests_failed"], "0");
+  lock.unlock();
+  (*monitor)->Delete(*reader);
 }
 
 TEST_F(Service, GetDrivableAreaEqualsInProcess) {

@@ -15,12 +15,14 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <unistd.h>
 
 #include "curb/dds/compute_cost.hpp"
 #include "curb/dds/log.hpp"
 #include "curb/dds/reply_match_tracker.hpp"
 #include "curb/dds/road_cache.hpp"
 #include "curb/dds/worker_pool.hpp"
+#include "curb/msgs/diagnostics.hpp"
 #include "curb/msgs/service.hpp"
 #include "curb/road/road_model.hpp"
 
@@ -86,6 +88,12 @@ struct DdsServer::Impl {
   fdds::DataWriter* area_writer = nullptr;
   fdds::DataWriter* grid_writer = nullptr;
   fdds::DataWriter* health_writer = nullptr;
+  fdds::DataWriter* diagnostics_writer = nullptr;
+  // Scenes whose drivable area the backend judged out of distribution, and the counts at the
+  // previous diagnostics publication (health thread only).
+  std::atomic<std::uint64_t> scenes_out_of_distribution{0};
+  std::uint64_t reported_areas = 0, reported_out_of_distribution = 0;
+  std::string host_name;
   fdds::DataWriter* check_reply_writer = nullptr;
   fdds::DataWriter* area_reply_writer = nullptr;
   std::mutex check_reply_mu, area_reply_mu;
@@ -517,6 +525,7 @@ struct DdsServer::Impl {
       } else {
         LogWarning(kComponent, "rt/curb/drivable_area/grid: " + grid_status.ToString());
       }
+      if (mask->out_of_distribution) ++scenes_out_of_distribution;
       ++areas_published;
       if (LogEnabled(LogLevel::kDebug)) {
         LogDebug(kComponent, "drivable area for the scene at t = " + std::to_string(scene.stamp_s) + " s in " +
@@ -549,10 +558,23 @@ struct DdsServer::Impl {
     return h;
   }
 
+  // Health on rt/curb/health and, from the same snapshot, ROS 2 diagnostics on rt/diagnostics.
   void PublishHealth() {
+    const ServiceHealth snapshot = Snapshot();
     msgs::wire::Health h;
-    msgs::ToWire(Snapshot(), &h);
+    msgs::ToWire(snapshot, &h);
     if (health_writer != nullptr) health_writer->write(&h);
+    msgs::DiagnosticsReport report;
+    report.name = options.participant.name;
+    report.hardware_id = host_name;
+    const std::uint64_t ood = scenes_out_of_distribution.load();
+    report.scenes_in_period = snapshot.areas_published - reported_areas;
+    report.out_of_distribution_in_period = ood - reported_out_of_distribution;
+    reported_areas = snapshot.areas_published;
+    reported_out_of_distribution = ood;
+    msgs::wire::DiagnosticArray d;
+    msgs::ToWire(snapshot, report, &d);
+    if (diagnostics_writer != nullptr) diagnostics_writer->write(&d);
   }
 
   void HealthLoop() {
@@ -599,6 +621,9 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   CURB_ASSIGN_OR_RETURN(s.area_writer, s.participant->CreateWriter(Endpoint::kDrivableArea));
   CURB_ASSIGN_OR_RETURN(s.grid_writer, s.participant->CreateWriter(Endpoint::kDrivableAreaGrid));
   CURB_ASSIGN_OR_RETURN(s.health_writer, s.participant->CreateWriter(Endpoint::kHealth));
+  CURB_ASSIGN_OR_RETURN(s.diagnostics_writer, s.participant->CreateWriter(Endpoint::kDiagnostics));
+  char host[256] = {};
+  if (gethostname(host, sizeof(host) - 1) == 0) s.host_name = host;
   CURB_ASSIGN_OR_RETURN(s.check_reply_writer, s.participant->CreateWriter(Endpoint::kCheckReply, &s.check_reply_tracker));
   CURB_ASSIGN_OR_RETURN(s.area_reply_writer, s.participant->CreateWriter(Endpoint::kGetAreaReply, &s.area_reply_tracker));
   Impl* impl = &s;

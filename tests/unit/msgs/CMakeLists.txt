@@ -1,5 +1,6 @@
 # Unit tests of the interfaces and the conversion layer (no DDS participant).
-curb_add_gtest(NAME curb_unit_msgs SOURCES convert_test.cpp msg2idl_test.cpp profile_test.cpp service_mapping_test.cpp
+curb_add_gtest(NAME curb_unit_msgs SOURCES convert_test.cpp diagnostics_test.cpp msg2idl_test.cpp profile_test.cpp
+               service_mapping_test.cpp
                LIBS curb::msgs LABELS unit)
 add_dependencies(curb_unit_msgs curb_msg2idl)
 # The preflight and the guarded decoder on real samples (real NGSIM scenes, the planner's
@@ -12,7 +13,7 @@ curb_add_gtest(NAME curb_unit_msgs_preflight SOURCES cdr_preflight_test.cpp
 # rosidl_parity_test.py). The IDL is built by `all` (curb::msgs -> curb_msgs_types ->
 # curb_msgs_idl); the test fails, naming the file, when it is missing.
 set(curb_upstream_ros_packages)
-foreach(pkg builtin_interfaces geometry_msgs nav_msgs std_msgs)
+foreach(pkg builtin_interfaces diagnostic_msgs geometry_msgs nav_msgs std_msgs)
   list(APPEND curb_upstream_ros_packages ${PROJECT_SOURCE_DIR}/idl/ros/${pkg})
 endforeach()
 add_test(NAME RosidlParity.curb_msgs

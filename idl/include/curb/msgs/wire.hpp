@@ -21,6 +21,7 @@ enum class Endpoint {
   kCheckReply,        ///< rr/curb/check_trajectoriesReply.
   kGetAreaRequest,    ///< rq/curb/get_drivable_areaRequest.
   kGetAreaReply,      ///< rr/curb/get_drivable_areaReply.
+  kDiagnostics,       ///< rt/diagnostics: curbd's health as diagnostic_msgs/DiagnosticArray.
 };
 
 /// Names and QoS of one endpoint.

@@ -27,5 +27,9 @@ struct WireLimits {
 /// Longest Status.message accepted in a reply, characters (server messages name field paths and
 /// causes; they are not bounded by max_string_length).
 inline constexpr int kMaxStatusMessageLength = 65536;
+/// Statuses of one diagnostic_msgs/DiagnosticArray and key-values of one status (fixed bounds:
+/// curbd publishes one status of 17 values; nothing of curb reads more).
+inline constexpr int kMaxDiagnosticStatuses = 256;
+inline constexpr int kMaxDiagnosticValues = 256;
 
 }  // namespace curb::msgs
