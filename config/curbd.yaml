@@ -36,6 +36,11 @@ reply_match_timeout_s: 1.0
 inline_max_compute_s: 0.015
 # debug | info | warning | error
 log_level: info
+# curbd in the ROS 2 graph (`ros2 node list` shows /curbd): the distribution of the ROS 2 tools
+# on the domain (humble | iron | jazzy: ros_discovery_info's GID layout differs between them)
+# and curbd's node namespace.
+ros_distribution: humble
+ros_namespace: /
 
 # Incoming message limits: larger messages are answered RESOURCE_EXHAUSTED naming the field.
 # Checked on the raw sample before anything is allocated for it (max_sample_bytes: its

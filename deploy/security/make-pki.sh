@@ -63,14 +63,15 @@ T_CHECK_RR="rr/curb/check_trajectoriesReply"
 T_AREA_RQ="rq/curb/get_drivable_areaRequest"
 T_AREA_RR="rr/curb/get_drivable_areaReply"
 T_DIAGNOSTICS="rt/diagnostics"
+T_ROS_GRAPH="ros_discovery_info"
 ALL_TOPICS=("$T_SCENE" "$T_AREA" "$T_GRID" "$T_HEALTH" "$T_CHECK_RQ" "$T_CHECK_RR" "$T_AREA_RQ" "$T_AREA_RR"
-            "$T_DIAGNOSTICS")
+            "$T_DIAGNOSTICS" "$T_ROS_GRAPH")
 ROLES=(curbd planner monitor)
 
 # publish / subscribe lists per role (space separated)
 pub_of() {
   case "$1" in
-    curbd) echo "$T_AREA $T_GRID $T_HEALTH $T_CHECK_RR $T_AREA_RR $T_DIAGNOSTICS" ;;
+    curbd) echo "$T_AREA $T_GRID $T_HEALTH $T_CHECK_RR $T_AREA_RR $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
     planner) echo "$T_SCENE $T_CHECK_RQ $T_AREA_RQ" ;;
     monitor) echo "" ;;
     everything) echo "${ALL_TOPICS[*]}" ;;
@@ -79,8 +80,8 @@ pub_of() {
 sub_of() {
   case "$1" in
     curbd) echo "$T_SCENE $T_CHECK_RQ $T_AREA_RQ" ;;
-    planner) echo "$T_CHECK_RR $T_AREA_RR $T_AREA $T_GRID $T_HEALTH $T_DIAGNOSTICS" ;;
-    monitor) echo "$T_AREA $T_GRID $T_HEALTH $T_DIAGNOSTICS" ;;
+    planner) echo "$T_CHECK_RR $T_AREA_RR $T_AREA $T_GRID $T_HEALTH $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
+    monitor) echo "$T_AREA $T_GRID $T_HEALTH $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
     everything) echo "${ALL_TOPICS[*]}" ;;
   esac
 }

@@ -9,8 +9,10 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/dds/topic/TopicDescription.hpp>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <set>
@@ -69,6 +71,33 @@ class GuardedType final : public Generated {
   Endpoint endpoint_;
   const WireLimits* limits_;
   std::atomic<std::uint64_t>* rejected_;
+};
+
+// A type support that writes the bytes it is given (a std::vector<std::uint8_t>: encapsulation
+// header and CDR) and reads nothing (CreateSerializedWriter has no reader).
+class SerializedBytesType final : public fdds::TopicDataType {
+ public:
+  static constexpr std::uint32_t kMaxBytes = 64 * 1024;
+  explicit SerializedBytesType(const std::string& type_name) {
+    setName(type_name.c_str());
+    m_typeSize = kMaxBytes;
+    m_isGetKeyDefined = false;
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    const auto* bytes = static_cast<const std::vector<std::uint8_t>*>(data);
+    if (bytes->size() < 4 || bytes->size() > payload->max_size) return false;
+    std::memcpy(payload->data, bytes->data(), bytes->size());
+    payload->length = static_cast<std::uint32_t>(bytes->size());
+    payload->encapsulation = (*bytes)[1] == 1 ? CDR_LE : CDR_BE;
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<std::uint32_t>(static_cast<std::vector<std::uint8_t>*>(data)->size()); };
+  }
+  void* createData() override { return new std::vector<std::uint8_t>(); }
+  void deleteData(void* data) override { delete static_cast<std::vector<std::uint8_t>*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
 };
 
 fdds::TypeSupport MakeType(Endpoint endpoint, const WireLimits* limits, std::atomic<std::uint64_t>* rejected) {
@@ -275,6 +304,28 @@ Result<fdds::DataReader*> Participant::CreateReaderOn(Endpoint endpoint, fdds::T
   fdds::DataReader* reader = subscriber_->create_datareader(topic, qos, listener);
   if (reader == nullptr) return UnavailableError(std::string("cannot create a reader on ") + info.topic);
   return reader;
+}
+
+Result<fdds::DataWriter*> Participant::CreateSerializedWriter(const std::string& topic_name,
+                                                             const std::string& type_name, bool transient_local) {
+  std::lock_guard<std::mutex> lock(mu_);
+  fdds::TypeSupport type(new SerializedBytesType(type_name));
+  type->auto_fill_type_information(false);
+  type->auto_fill_type_object(false);
+  if (participant_->register_type(type) != ReturnCode_t::RETCODE_OK) {
+    return UnavailableError("cannot register type " + type_name);
+  }
+  fdds::Topic* topic = participant_->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) return UnavailableError("cannot create topic " + topic_name);
+  fdds::DataWriterQos qos = publisher_->get_default_datawriter_qos();
+  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  qos.durability().kind = transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = 1;
+  ApplyMemoryPolicy(qos);
+  fdds::DataWriter* writer = publisher_->create_datawriter(topic, qos);
+  if (writer == nullptr) return UnavailableError("cannot create a writer on " + topic_name);
+  return writer;
 }
 
 void Participant::Delete(fdds::DataWriter* writer) {

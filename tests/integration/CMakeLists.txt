@@ -54,3 +54,8 @@ add_dependencies(curb_integration_security curbd)
 curb_add_gtest(NAME curb_integration_rmw_requester SOURCES rmw_fastrtps_requester_test.cpp
                LIBS curb_test_support curb::msgs curb::planner LABELS integration)
 add_dependencies(curb_integration_rmw_requester curbd)
+
+# curbd in the ROS 2 graph (ros_discovery_info, read by a plain Fast DDS reader).
+curb_add_gtest(NAME curb_integration_ros_graph SOURCES ros_graph_test.cpp
+               LIBS curb_test_support curb::msgs LABELS integration)
+add_dependencies(curb_integration_ros_graph curbd)

@@ -204,6 +204,10 @@ int main(int argc, char** argv) {
   options.shed_wait_factor = config.shed_wait_factor;
   options.oracle_thread_init = [config] { curb::serving::PrepareBackendThread(config); };
   options.backend = config.backend;
+  options.ros_namespace = config.ros_namespace;
+  auto distribution = curb::msgs::ParseRosDistribution(config.ros_distribution, "ros_distribution");
+  if (!distribution.ok()) return Fail(distribution.status().ToString());
+  options.ros_distribution = *distribution;
   options.model = config.backend == "rule_based" ? "" : config.model_dir;
   auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value(),
                                              std::move(inline_oracle));

@@ -11,6 +11,26 @@ namespace {
 
 const std::vector<std::string> kBackends = {"rule_based", "learned", "learned_dense"};
 const std::vector<std::string> kLogLevels = {"debug", "info", "warning", "error"};
+const std::vector<std::string> kRosDistributions = {"humble", "iron", "jazzy"};
+
+// A ROS 2 namespace: "/" or "/" followed by names of letters, digits and '_' separated by '/'
+// (no empty name, no trailing '/'), as rmw_validate_namespace accepts them.
+bool IsRosNamespace(const std::string& ns) {
+  if (ns == "/") return true;
+  if (ns.size() < 2 || ns.size() > 256 || ns[0] != '/' || ns.back() == '/') return false;
+  char previous = '/';
+  for (std::size_t i = 1; i < ns.size(); ++i) {
+    const char c = ns[i];
+    const bool word = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+    if (c == '/') {
+      if (previous == '/') return false;
+    } else if (!word || (previous == '/' && c >= '0' && c <= '9')) {
+      return false;
+    }
+    previous = c;
+  }
+  return true;
+}
 
 void Read(ConfigReader& r, CurbdConfig& c) {
   for (const char* key : {"backend", "model_dir", "rule_based_config", "domain_id", "fastdds_profile_file",
@@ -32,6 +52,8 @@ void Read(ConfigReader& r, CurbdConfig& c) {
   r.Get("reply_match_timeout_s", c.reply_match_timeout_s, 0.0, 60.0);
   r.Get("inline_max_compute_s", c.inline_max_compute_s, 0.0, 1.0);
   r.GetEnum("log_level", c.log_level, kLogLevels);
+  r.GetEnum("ros_distribution", c.ros_distribution, kRosDistributions);
+  r.Get("ros_namespace", c.ros_namespace);
   r.Section("limits", [&c](ConfigReader& l) {
     auto& m = c.limits;
     l.Get("max_objects", m.max_objects, 0, 100000);
@@ -70,6 +92,15 @@ Status ValidateCurbdConfig(const CurbdConfig& c) {
   }
   if (c.backend == "rule_based" && c.rule_based_config.empty()) {
     return InvalidArgumentError("rule_based_config: required by backend rule_based");
+  }
+  bool distribution = false;
+  for (const auto& d : kRosDistributions) distribution |= d == c.ros_distribution;
+  if (!distribution) {
+    return InvalidArgumentError("ros_distribution: '" + c.ros_distribution + "' is not humble, iron or jazzy");
+  }
+  if (!IsRosNamespace(c.ros_namespace)) {
+    return InvalidArgumentError("ros_namespace: '" + c.ros_namespace +
+                                "' is not a ROS 2 namespace (\"/\" or \"/name/name\": letters, digits, '_')");
   }
   if (!(c.shed_wait_factor >= 0.0 && c.shed_wait_factor <= 1000.0)) {
     return InvalidArgumentError("shed_wait_factor: " + std::to_string(c.shed_wait_factor) + " is outside 0..1000");

@@ -87,6 +87,13 @@ class Participant {
   /// requests' related_sample_identity.
   Result<eprosima::fastdds::dds::DataReader*> CreateReplyReader(
       Endpoint endpoint, eprosima::fastdds::dds::DataReaderListener* listener = nullptr);
+  /// A writer of pre-serialized samples (a std::vector<std::uint8_t> holding the encapsulation
+  /// header and the CDR bytes) on a topic outside Curb's endpoints, for samples whose layout is
+  /// chosen at run time (the ROS graph's ParticipantEntitiesInfo, curb/msgs/ros_graph.hpp).
+  /// Reliable, keep last 1; `transient_local` as asked. Payloads up to 64 KiB.
+  Result<eprosima::fastdds::dds::DataWriter*> CreateSerializedWriter(const std::string& topic,
+                                                                     const std::string& type_name,
+                                                                     bool transient_local);
   /// Deletes a writer or reader created here (no-op for nullptr).
   void Delete(eprosima::fastdds::dds::DataWriter* writer);
   void Delete(eprosima::fastdds::dds::DataReader* reader);

@@ -16,6 +16,7 @@
 #include "curb/core/status.hpp"
 #include "curb/msgs/convert.hpp"
 #include "curb/msgs/participant.hpp"
+#include "curb/msgs/ros_graph.hpp"
 #include "curb/planner/constraint_oracle.hpp"
 
 namespace curb::dds {
@@ -52,6 +53,10 @@ struct ServerOptions {
   /// pipeline), before its first call: per-thread settings of the backend's libraries (e.g.
   /// libtorch's OpenMP threads, which a new thread does not inherit). May be empty.
   std::function<void()> oracle_thread_init;
+  /// The ROS 2 graph curbd announces itself in on ros_discovery_info (curb/msgs/ros_graph.hpp):
+  /// the distribution's GID layout, and the node (name: participant.name) namespace.
+  msgs::RosDistribution ros_distribution = msgs::RosDistribution::kHumble;
+  std::string ros_namespace = "/";
   std::string backend;              ///< Reported in health.
   std::string model;                ///< Reported in health.
 };

@@ -35,6 +35,10 @@ struct CurbdConfig {
   /// 0..1 s; 0 = never.
   double inline_max_compute_s = 0.015;
   std::string log_level = "info";   ///< debug, info, warning, error.
+  /// ROS 2 distribution of the graph curbd announces itself in ("humble", "iron", "jazzy": the
+  /// GID layout of ros_discovery_info differs), and curbd's node namespace ("/" or "/a/b").
+  std::string ros_distribution = "humble";
+  std::string ros_namespace = "/";
   msgs::WireLimits limits;          ///< Section `limits`.
 };
 
