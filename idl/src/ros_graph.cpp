@@ -1,6 +1,11 @@
 #include "curb/msgs/ros_graph.hpp"
 
 #include <cstring>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/rtps/common/EntityId_t.hpp>
+
+#include "curb/msgs/participant.hpp"
 
 namespace curb::msgs {
 
@@ -166,6 +171,39 @@ Result<std::pair<Guid16, std::vector<RosNodeEntities>>> ParseParticipantEntities
   }
   if (!r.AtEnd()) return InvalidArgumentError("ParticipantEntitiesInfo: bytes after the last node");
   return out;
+}
+
+namespace {
+
+Guid16 ToGuid16(const eprosima::fastrtps::rtps::GUID_t& g) {
+  Guid16 out{};
+  std::memcpy(out.data(), g.guidPrefix.value, 12);
+  std::memcpy(out.data() + 12, g.entityId.value, 4);
+  return out;
+}
+
+}  // namespace
+
+Result<eprosima::fastdds::dds::DataWriter*> AnnounceRosNode(
+    Participant& participant, RosDistribution distribution, const std::string& node_namespace,
+    const std::string& node_name, const std::vector<eprosima::fastdds::dds::DataReader*>& readers,
+    const std::vector<eprosima::fastdds::dds::DataWriter*>& writers) {
+  if (readers.empty() && writers.empty()) return InvalidArgumentError("AnnounceRosNode: a node without entities");
+  RosNodeEntities node;
+  node.node_namespace = node_namespace;
+  node.node_name = node_name;
+  for (auto* r : readers) node.readers.push_back(ToGuid16(r->guid()));
+  for (auto* w : writers) node.writers.push_back(ToGuid16(w->guid()));
+  eprosima::fastrtps::rtps::GUID_t participant_guid;
+  participant_guid.guidPrefix = readers.empty() ? writers.front()->guid().guidPrefix : readers.front()->guid().guidPrefix;
+  participant_guid.entityId = eprosima::fastrtps::rtps::c_EntityId_RTPSParticipant;
+  CURB_ASSIGN_OR_RETURN(std::vector<std::uint8_t> sample,
+                        SerializeParticipantEntitiesInfo(distribution, ToGuid16(participant_guid), {node}));
+  CURB_ASSIGN_OR_RETURN(eprosima::fastdds::dds::DataWriter * writer,
+                        participant.CreateSerializedWriter(kRosDiscoveryInfoTopic, kParticipantEntitiesInfoType,
+                                                           /*transient_local=*/true));
+  if (!writer->write(&sample)) return UnavailableError(std::string(kRosDiscoveryInfoTopic) + ": write failed");
+  return writer;
 }
 
 }  // namespace curb::msgs

@@ -3,14 +3,12 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
-#include <cstring>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
-#include <fastdds/rtps/common/EntityId_t.hpp>
 #include <fastdds/rtps/common/InstanceHandle.h>
 #include <list>
 #include <map>
@@ -561,37 +559,6 @@ struct DdsServer::Impl {
     return h;
   }
 
-  // Publishes, once and latched, the ROS 2 graph's record of this participant: one node
-  // (options.participant.name in options.ros_namespace) owning every reader and writer above,
-  // so that `ros2 node list` shows it and `ros2 node info` lists its topics and services.
-  Status AnnounceInRosGraph() {
-    auto guid16 = [](const rtps::GUID_t& g) {
-      msgs::Guid16 out{};
-      std::memcpy(out.data(), g.guidPrefix.value, 12);
-      std::memcpy(out.data() + 12, g.entityId.value, 4);
-      return out;
-    };
-    msgs::RosNodeEntities node;
-    node.node_namespace = options.ros_namespace;
-    node.node_name = options.participant.name;
-    for (fdds::DataReader* r : {scene_reader, check_reader, area_reader}) node.readers.push_back(guid16(r->guid()));
-    for (fdds::DataWriter* w : {area_writer, grid_writer, health_writer, diagnostics_writer, check_reply_writer,
-                                area_reply_writer}) {
-      node.writers.push_back(guid16(w->guid()));
-    }
-    rtps::GUID_t participant_guid;
-    participant_guid.guidPrefix = scene_reader->guid().guidPrefix;
-    participant_guid.entityId = rtps::c_EntityId_RTPSParticipant;
-    CURB_ASSIGN_OR_RETURN(std::vector<std::uint8_t> sample,
-                          msgs::SerializeParticipantEntitiesInfo(options.ros_distribution, guid16(participant_guid),
-                                                                 {node}));
-    CURB_ASSIGN_OR_RETURN(ros_graph_writer, participant->CreateSerializedWriter(
-                                                msgs::kRosDiscoveryInfoTopic, msgs::kParticipantEntitiesInfoType,
-                                                /*transient_local=*/true));
-    if (!ros_graph_writer->write(&sample)) return UnavailableError("ros_discovery_info: write failed");
-    return Status::Ok();
-  }
-
   // Health on rt/curb/health and, from the same snapshot, ROS 2 diagnostics on rt/diagnostics.
   void PublishHealth() {
     const ServiceHealth snapshot = Snapshot();
@@ -674,7 +641,13 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   CURB_ASSIGN_OR_RETURN(s.check_reader, s.participant->CreateReader(Endpoint::kCheckRequest, s.check_listener.get()));
   CURB_ASSIGN_OR_RETURN(s.area_reader, s.participant->CreateReader(Endpoint::kGetAreaRequest, s.area_listener.get()));
   CURB_ASSIGN_OR_RETURN(s.scene_reader, s.participant->CreateReader(Endpoint::kScene, s.scene_listener.get()));
-  CURB_RETURN_IF_ERROR(s.AnnounceInRosGraph());
+  // The ROS 2 graph's record of curbd: one node owning every reader and writer above, so that
+  // `ros2 node list` shows it and `ros2 node info` lists its topics and services.
+  CURB_ASSIGN_OR_RETURN(s.ros_graph_writer,
+                        msgs::AnnounceRosNode(*s.participant, options.ros_distribution, options.ros_namespace,
+                                              options.participant.name, {s.scene_reader, s.check_reader, s.area_reader},
+                                              {s.area_writer, s.grid_writer, s.health_writer, s.diagnostics_writer,
+                                               s.check_reply_writer, s.area_reply_writer}));
   LogInfo(kComponent, "serving on domain " + std::to_string(options.participant.domain_id) + " with backend " +
                           options.backend + " (" + std::to_string(options.worker_threads) + " workers, queue " +
                           std::to_string(options.queue_capacity) + ")");

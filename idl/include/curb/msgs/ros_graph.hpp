@@ -14,7 +14,14 @@
 
 #include "curb/core/status.hpp"
 
+namespace eprosima::fastdds::dds {
+class DataReader;
+class DataWriter;
+}  // namespace eprosima::fastdds::dds
+
 namespace curb::msgs {
+
+class Participant;
 
 /// The ROS 2 distributions whose Gid layout curbd speaks.
 enum class RosDistribution {
@@ -56,5 +63,13 @@ Result<std::vector<std::uint8_t>> SerializeParticipantEntitiesInfo(RosDistributi
 /// 4,096 GIDs per list). kInvalidArgument naming the field when the bytes do not hold one.
 Result<std::pair<Guid16, std::vector<RosNodeEntities>>> ParseParticipantEntitiesInfo(
     RosDistribution distribution, const std::vector<std::uint8_t>& bytes);
+
+/// Publishes, latched, the ROS graph's record of `participant`: one node `node_name` in
+/// `node_namespace` owning `readers` and `writers` (entities of that participant). Returns the
+/// ros_discovery_info writer (owned by the participant).
+Result<eprosima::fastdds::dds::DataWriter*> AnnounceRosNode(
+    Participant& participant, RosDistribution distribution, const std::string& node_namespace,
+    const std::string& node_name, const std::vector<eprosima::fastdds::dds::DataReader*>& readers,
+    const std::vector<eprosima::fastdds::dds::DataWriter*>& writers);
 
 }  // namespace curb::msgs
