@@ -36,6 +36,11 @@ reply_match_timeout_s: 1.0
 inline_max_compute_s: 0.015
 # debug | info | warning | error
 log_level: info
+# The drivable area as Nav2 reads it: axis-aligned nav_msgs/OccupancyGrid in the scene frame
+# (-1 outside the mask, 0 free .. 100 occupied), cell size in m, and how many time slices are
+# published (slice 0 on rt/curb/drivable_area/grid, slice k on rt/curb/drivable_area/grid/t<k>).
+grid_resolution_m: 0.5
+grid_slices: 11
 # curbd in the ROS 2 graph (`ros2 node list` shows /curbd): the distribution of the ROS 2 tools
 # on the domain (humble | iron | jazzy: ros_discovery_info's GID layout differs between them)
 # and curbd's node namespace.

@@ -127,6 +127,7 @@ curb_add_library(NAME msgs PRIVATE_HEADERS SOURCES
   src/service_mapping.cpp
   src/diagnostics.cpp
   src/ros_graph.cpp
+  src/occupancy_grid.cpp
   $<TARGET_OBJECTS:curb_msgs_types>)
 target_include_directories(curb_msgs PUBLIC $<BUILD_INTERFACE:${CURB_MSGS_CPP_DIR}>)
 target_link_libraries(curb_msgs PUBLIC curb::core fastcdr fastrtps Threads::Threads)

@@ -57,6 +57,7 @@ umask 077
 T_SCENE="rt/curb/scene"
 T_AREA="rt/curb/drivable_area"
 T_GRID="rt/curb/drivable_area/grid"
+T_GRID_SLICES="rt/curb/drivable_area/grid/t*"  # the later slices (t1, t2, ...)
 T_HEALTH="rt/curb/health"
 T_CHECK_RQ="rq/curb/check_trajectoriesRequest"
 T_CHECK_RR="rr/curb/check_trajectoriesReply"
@@ -64,14 +65,14 @@ T_AREA_RQ="rq/curb/get_drivable_areaRequest"
 T_AREA_RR="rr/curb/get_drivable_areaReply"
 T_DIAGNOSTICS="rt/diagnostics"
 T_ROS_GRAPH="ros_discovery_info"
-ALL_TOPICS=("$T_SCENE" "$T_AREA" "$T_GRID" "$T_HEALTH" "$T_CHECK_RQ" "$T_CHECK_RR" "$T_AREA_RQ" "$T_AREA_RR"
+ALL_TOPICS=("$T_SCENE" "$T_AREA" "$T_GRID" "$T_GRID_SLICES" "$T_HEALTH" "$T_CHECK_RQ" "$T_CHECK_RR" "$T_AREA_RQ" "$T_AREA_RR"
             "$T_DIAGNOSTICS" "$T_ROS_GRAPH")
 ROLES=(curbd planner monitor)
 
 # publish / subscribe lists per role (space separated)
 pub_of() {
   case "$1" in
-    curbd) echo "$T_AREA $T_GRID $T_HEALTH $T_CHECK_RR $T_AREA_RR $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
+    curbd) echo "$T_AREA $T_GRID $T_GRID_SLICES $T_HEALTH $T_CHECK_RR $T_AREA_RR $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
     planner) echo "$T_SCENE $T_CHECK_RQ $T_AREA_RQ" ;;
     monitor) echo "" ;;
     everything) echo "${ALL_TOPICS[*]}" ;;
@@ -80,8 +81,8 @@ pub_of() {
 sub_of() {
   case "$1" in
     curbd) echo "$T_SCENE $T_CHECK_RQ $T_AREA_RQ" ;;
-    planner) echo "$T_CHECK_RR $T_AREA_RR $T_AREA $T_GRID $T_HEALTH $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
-    monitor) echo "$T_AREA $T_GRID $T_HEALTH $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
+    planner) echo "$T_CHECK_RR $T_AREA_RR $T_AREA $T_GRID $T_GRID_SLICES $T_HEALTH $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
+    monitor) echo "$T_AREA $T_GRID $T_GRID_SLICES $T_HEALTH $T_DIAGNOSTICS $T_ROS_GRAPH" ;;
     everything) echo "${ALL_TOPICS[*]}" ;;
   esac
 }
@@ -250,14 +251,18 @@ EOF
     if [ -n "$pub" ]; then
       echo "        <publish>"
       echo "          <topics>"
+      set -f  # topic names with wildcards (the grid slices' t*) are not file patterns
       for t in $pub; do echo "            <topic>$t</topic>"; done
+      set +f
       echo "          </topics>"
       echo "        </publish>"
     fi
     if [ -n "$sub" ]; then
       echo "        <subscribe>"
       echo "          <topics>"
+      set -f
       for t in $sub; do echo "            <topic>$t</topic>"; done
+      set +f
       echo "          </topics>"
       echo "        </subscribe>"
     fi

@@ -377,49 +377,4 @@ Status FromWire(const wire::Status& in) {
   return Status(code, in.message());
 }
 
-Status ToOccupancyGrid(const DrivableMask& mask, int slice_index, wire::OccupancyGrid* out) {
-  if (slice_index < 0 || slice_index >= static_cast<int>(mask.slices.size())) {
-    return InvalidArgumentError("slice " + std::to_string(slice_index) + " outside 0.." +
-                                std::to_string(static_cast<int>(mask.slices.size()) - 1));
-  }
-  const MaskSlice& s = mask.slices[slice_index];
-  const int rows = mask.spec.rows;
-  const int cols = mask.spec.cols;
-  if (rows <= 0 || cols <= 0 || s.free_probability.size() != static_cast<size_t>(rows) * cols) {
-    return InvalidArgumentError("slice " + std::to_string(slice_index) + ": " +
-                                std::to_string(s.free_probability.size()) + " cells for a " + std::to_string(rows) +
-                                " x " + std::to_string(cols) + " grid");
-  }
-  const double res = mask.spec.resolution_m;
-  out->header().stamp(TimeToWire(mask.stamp_s + s.t_s));
-  out->header().frame_id(mask.frame_id);
-  auto& info = out->info();
-  info.map_load_time(TimeToWire(mask.stamp_s));
-  info.resolution(static_cast<float>(res));
-  info.width(static_cast<uint32_t>(cols));
-  info.height(static_cast<uint32_t>(rows));
-  // Corner of cell (row rows-1, col 0): half the grid behind and half to the right of the centre.
-  const double c = std::cos(s.origin.yaw_rad);
-  const double sn = std::sin(s.origin.yaw_rad);
-  const double back = -0.5 * cols * res;
-  const double left = -0.5 * rows * res;
-  info.origin().position().x(s.origin.x_m + c * back - sn * left);
-  info.origin().position().y(s.origin.y_m + sn * back + c * left);
-  info.origin().position().z(0.0);
-  info.origin().orientation().x(0.0);
-  info.origin().orientation().y(0.0);
-  info.origin().orientation().z(std::sin(0.5 * s.origin.yaw_rad));
-  info.origin().orientation().w(std::cos(0.5 * s.origin.yaw_rad));
-  auto& data = out->data();
-  data.resize(static_cast<size_t>(rows) * cols);
-  for (int j = 0; j < rows; ++j) {
-    const int r = rows - 1 - j;
-    for (int i = 0; i < cols; ++i) {
-      const int free_pct = static_cast<int>(std::lround(s.free_probability[static_cast<size_t>(r) * cols + i] * 100.0 / 255.0));
-      data[static_cast<size_t>(j) * cols + i] = static_cast<int8_t>(100 - free_pct);
-    }
-  }
-  return Status::Ok();
-}
-
 }  // namespace curb::msgs

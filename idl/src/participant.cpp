@@ -239,6 +239,26 @@ Result<fdds::Topic*> Participant::TopicFor(Endpoint endpoint) {
 Result<fdds::DataWriter*> Participant::CreateWriter(Endpoint endpoint, fdds::DataWriterListener* listener) {
   std::lock_guard<std::mutex> lock(mu_);
   CURB_ASSIGN_OR_RETURN(fdds::Topic * topic, TopicFor(endpoint));
+  return CreateWriterFor(endpoint, topic, listener);
+}
+
+Result<fdds::DataWriter*> Participant::CreateWriterOn(Endpoint endpoint, const std::string& topic_name) {
+  std::lock_guard<std::mutex> lock(mu_);
+  CURB_ASSIGN_OR_RETURN(fdds::Topic * base, TopicFor(endpoint));  // registers the type
+  (void)base;
+  fdds::Topic*& topic = extra_topics_[topic_name];
+  if (topic == nullptr) {
+    topic = participant_->create_topic(topic_name, Info(endpoint).type_name, fdds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) {
+      extra_topics_.erase(topic_name);
+      return UnavailableError("cannot create topic " + topic_name);
+    }
+  }
+  return CreateWriterFor(endpoint, topic, nullptr);
+}
+
+Result<fdds::DataWriter*> Participant::CreateWriterFor(Endpoint endpoint, fdds::Topic* topic,
+                                                       fdds::DataWriterListener* listener) {
   const EndpointInfo& info = Info(endpoint);
   fdds::DataWriterQos qos = publisher_->get_default_datawriter_qos();
   ApplyDefaults(info, qos);
@@ -255,7 +275,7 @@ Result<fdds::DataWriter*> Participant::CreateWriter(Endpoint endpoint, fdds::Dat
         eprosima::fastrtps::ResourceLimitedContainerConfig(0, kMaxFilteredReplyReaders, 1);
   }
   fdds::DataWriter* writer = publisher_->create_datawriter(topic, qos, listener);
-  if (writer == nullptr) return UnavailableError(std::string("cannot create a writer on ") + info.topic);
+  if (writer == nullptr) return UnavailableError("cannot create a writer on " + topic->get_name());
   return writer;
 }
 

@@ -34,4 +34,6 @@ const EndpointInfo& Info(Endpoint endpoint) {
   return Endpoints().front();
 }
 
+std::string SliceGridTopic(int k) { return std::string(Info(Endpoint::kDrivableAreaGrid).topic) + "/t" + std::to_string(k); }
+
 }  // namespace curb::msgs

@@ -18,6 +18,7 @@
 #include "curb/data/demonstrations.hpp"
 #include "curb/data/recording.hpp"
 #include "curb/msgs/convert.hpp"
+#include "curb/msgs/occupancy_grid.hpp"
 #include "curb/msgs/sample_decoder.hpp"
 #include "curb/planner/frenet_planner.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
@@ -173,7 +174,7 @@ void DdsCorpus(const fs::path& out) {
       Write(out / "dds" / ("drivable_area_" + k), Sel(msgs::Endpoint::kDrivableArea),
             Serialize<curb_msgs::msg::dds_::DrivableArea_PubSubType>(area_reply.area()));
       msgs::wire::OccupancyGrid grid;
-      if (!msgs::ToOccupancyGrid(mask, 0, &grid).ok()) Die("occupancy grid");
+      if (!msgs::ToOccupancyGrid(mask, 0, 0.5, &grid).ok()) Die("occupancy grid");
       Write(out / "dds" / ("drivable_area_grid_" + k), Sel(msgs::Endpoint::kDrivableAreaGrid),
             Serialize<nav_msgs::msg::dds_::OccupancyGrid_PubSubType>(grid));
 

@@ -59,3 +59,8 @@ add_dependencies(curb_integration_rmw_requester curbd)
 curb_add_gtest(NAME curb_integration_ros_graph SOURCES ros_graph_test.cpp
                LIBS curb_test_support curb::msgs LABELS integration)
 add_dependencies(curb_integration_ros_graph curbd)
+
+# curbd's grids read as Nav2's static layer reads a map, on real scenes.
+curb_add_gtest(NAME curb_integration_nav2_grid SOURCES nav2_grid_test.cpp
+               LIBS curb_test_support curb::client curb::msgs curb::road LABELS integration)
+add_dependencies(curb_integration_nav2_grid curbd)

@@ -18,6 +18,7 @@
 
 #include "curb/client/client.hpp"
 #include "curb/msgs/convert.hpp"
+#include "curb/msgs/occupancy_grid.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
 #include "curbd_process.hpp"
 
@@ -117,7 +118,7 @@ TEST(CycloneInterop, CycloneReadsTheLatchedGridAndDrivableArea) {
   auto mask = oracle->DrivableArea(scene, *road);
   ASSERT_TRUE(mask.ok());
   msgs::wire::OccupancyGrid grid;
-  ASSERT_TRUE(msgs::ToOccupancyGrid(*mask, 0, &grid).ok());
+  ASSERT_TRUE(msgs::ToOccupancyGrid(*mask, 0, 0.5, &grid).ok());
   long long sum = 0;
   int occupied = 0;
   for (int8_t v : grid.data()) {
@@ -128,9 +129,9 @@ TEST(CycloneInterop, CycloneReadsTheLatchedGridAndDrivableArea) {
   const std::string g = LineStarting(out, "GRID");
   ASSERT_FALSE(g.empty()) << out;
   EXPECT_EQ(Field(g, "frame"), "map");
-  EXPECT_EQ(std::stoi(Field(g, "w")), mask->spec.cols);
-  EXPECT_EQ(std::stoi(Field(g, "h")), mask->spec.rows);
-  EXPECT_NEAR(std::stod(Field(g, "res")), mask->spec.resolution_m, 1e-6);
+  EXPECT_EQ(std::stoul(Field(g, "w")), grid.info().width());
+  EXPECT_EQ(std::stoul(Field(g, "h")), grid.info().height());
+  EXPECT_NEAR(std::stod(Field(g, "res")), grid.info().resolution(), 1e-6);
   EXPECT_NEAR(std::stod(Field(g, "ox")), grid.info().origin().position().x(), 1e-5);
   EXPECT_NEAR(std::stod(Field(g, "oy")), grid.info().origin().position().y(), 1e-5);
   EXPECT_NEAR(std::stod(Field(g, "qz")), grid.info().origin().orientation().z(), 1e-5);

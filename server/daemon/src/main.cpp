@@ -205,6 +205,8 @@ int main(int argc, char** argv) {
   options.oracle_thread_init = [config] { curb::serving::PrepareBackendThread(config); };
   options.backend = config.backend;
   options.ros_namespace = config.ros_namespace;
+  options.grid_resolution_m = config.grid_resolution_m;
+  options.grid_slices = config.grid_slices;
   auto distribution = curb::msgs::ParseRosDistribution(config.ros_distribution, "ros_distribution");
   if (!distribution.ok()) return Fail(distribution.status().ToString());
   options.ros_distribution = *distribution;

@@ -23,6 +23,7 @@
 #include "curb/dds/road_cache.hpp"
 #include "curb/dds/worker_pool.hpp"
 #include "curb/msgs/diagnostics.hpp"
+#include "curb/msgs/occupancy_grid.hpp"
 #include "curb/msgs/service.hpp"
 #include "curb/road/road_model.hpp"
 
@@ -87,6 +88,8 @@ struct DdsServer::Impl {
   fdds::DataReader* area_reader = nullptr;
   fdds::DataWriter* area_writer = nullptr;
   fdds::DataWriter* grid_writer = nullptr;
+  // The grids of the later slices, rt/curb/drivable_area/grid/t<k> for k = 1, 2, ...
+  std::vector<fdds::DataWriter*> slice_grid_writers;
   fdds::DataWriter* health_writer = nullptr;
   fdds::DataWriter* diagnostics_writer = nullptr;
   fdds::DataWriter* ros_graph_writer = nullptr;  // ros_discovery_info (transient local)
@@ -518,20 +521,32 @@ struct DdsServer::Impl {
       msgs::wire::DrivableArea area;
       msgs::ToWire(*mask, &area);
       if (!area_writer->write(&area)) LogError(kComponent, "rt/curb/drivable_area: write failed");
-      // The grid (for ROS tools) after the area, so that planners get the area first.
-      msgs::wire::OccupancyGrid grid;
-      const Status grid_status = msgs::ToOccupancyGrid(*mask, 0, &grid);
-      if (grid_status.ok()) {
-        if (!grid_writer->write(&grid)) LogError(kComponent, "rt/curb/drivable_area/grid: write failed");
-      } else {
-        LogWarning(kComponent, "rt/curb/drivable_area/grid: " + grid_status.ToString());
-      }
+      // The Nav2 grids (slice 0, then the later slices) after the area, so that planners get
+      // the area first.
+      PublishGrids(*mask);
       if (mask->out_of_distribution) ++scenes_out_of_distribution;
       ++areas_published;
       if (LogEnabled(LogLevel::kDebug)) {
         LogDebug(kComponent, "drivable area for the scene at t = " + std::to_string(scene.stamp_s) + " s in " +
                                  std::to_string(MillisSince(t0)) + " ms");
       }
+    }
+  }
+
+  // Every slice of `mask` as an axis-aligned nav_msgs/OccupancyGrid (msgs::ToOccupancyGrid):
+  // slice 0 on rt/curb/drivable_area/grid, slice k on .../grid/t<k> (as many as there are
+  // writers).
+  void PublishGrids(const DrivableMask& mask) {
+    for (size_t k = 0; k < mask.slices.size() && k <= slice_grid_writers.size(); ++k) {
+      fdds::DataWriter* writer = k == 0 ? grid_writer : slice_grid_writers[k - 1];
+      msgs::wire::OccupancyGrid grid;
+      const Status status = msgs::ToOccupancyGrid(mask, static_cast<int>(k), options.grid_resolution_m, &grid,
+                                                  options.limits.max_grid_cells);
+      if (!status.ok()) {
+        LogWarning(kComponent, "drivable area grid of slice " + std::to_string(k) + ": " + status.ToString());
+        continue;
+      }
+      if (!writer->write(&grid)) LogError(kComponent, "drivable area grid of slice " + std::to_string(k) + ": write failed");
     }
   }
 
@@ -557,6 +572,13 @@ struct DdsServer::Impl {
     h.uptime_s = std::chrono::duration<double>(now - started).count();
     h.stamp_s = std::chrono::duration<double>(now.time_since_epoch()).count();
     return h;
+  }
+
+  std::vector<fdds::DataWriter*> AllWriters() const {
+    std::vector<fdds::DataWriter*> all = {area_writer, grid_writer, health_writer, diagnostics_writer,
+                                          check_reply_writer, area_reply_writer};
+    all.insert(all.end(), slice_grid_writers.begin(), slice_grid_writers.end());
+    return all;
   }
 
   // Health on rt/curb/health and, from the same snapshot, ROS 2 diagnostics on rt/diagnostics.
@@ -621,6 +643,12 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   using msgs::Endpoint;
   CURB_ASSIGN_OR_RETURN(s.area_writer, s.participant->CreateWriter(Endpoint::kDrivableArea));
   CURB_ASSIGN_OR_RETURN(s.grid_writer, s.participant->CreateWriter(Endpoint::kDrivableAreaGrid));
+  for (int k = 1; k < options.grid_slices; ++k) {
+    CURB_ASSIGN_OR_RETURN(fdds::DataWriter * w,
+                          s.participant->CreateWriterOn(Endpoint::kDrivableAreaGrid,
+                                                        msgs::SliceGridTopic(k)));
+    s.slice_grid_writers.push_back(w);
+  }
   CURB_ASSIGN_OR_RETURN(s.health_writer, s.participant->CreateWriter(Endpoint::kHealth));
   CURB_ASSIGN_OR_RETURN(s.diagnostics_writer, s.participant->CreateWriter(Endpoint::kDiagnostics));
   char host[256] = {};
@@ -646,8 +674,7 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   CURB_ASSIGN_OR_RETURN(s.ros_graph_writer,
                         msgs::AnnounceRosNode(*s.participant, options.ros_distribution, options.ros_namespace,
                                               options.participant.name, {s.scene_reader, s.check_reader, s.area_reader},
-                                              {s.area_writer, s.grid_writer, s.health_writer, s.diagnostics_writer,
-                                               s.check_reply_writer, s.area_reply_writer}));
+                                              s.AllWriters()));
   LogInfo(kComponent, "serving on domain " + std::to_string(options.participant.domain_id) + " with backend " +
                           options.backend + " (" + std::to_string(options.worker_threads) + " workers, queue " +
                           std::to_string(options.queue_capacity) + ")");

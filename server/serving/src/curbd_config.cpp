@@ -54,6 +54,8 @@ void Read(ConfigReader& r, CurbdConfig& c) {
   r.GetEnum("log_level", c.log_level, kLogLevels);
   r.GetEnum("ros_distribution", c.ros_distribution, kRosDistributions);
   r.Get("ros_namespace", c.ros_namespace);
+  r.Get("grid_resolution_m", c.grid_resolution_m, 0.01, 10.0);
+  r.Get("grid_slices", c.grid_slices, 1, 64);
   r.Section("limits", [&c](ConfigReader& l) {
     auto& m = c.limits;
     l.Get("max_objects", m.max_objects, 0, 100000);
@@ -101,6 +103,12 @@ Status ValidateCurbdConfig(const CurbdConfig& c) {
   if (!IsRosNamespace(c.ros_namespace)) {
     return InvalidArgumentError("ros_namespace: '" + c.ros_namespace +
                                 "' is not a ROS 2 namespace (\"/\" or \"/name/name\": letters, digits, '_')");
+  }
+  if (!(c.grid_resolution_m >= 0.01 && c.grid_resolution_m <= 10.0)) {
+    return InvalidArgumentError("grid_resolution_m: " + std::to_string(c.grid_resolution_m) + " is outside 0.01..10 m");
+  }
+  if (c.grid_slices < 1 || c.grid_slices > 64) {
+    return InvalidArgumentError("grid_slices: " + std::to_string(c.grid_slices) + " is outside 1..64");
   }
   if (!(c.shed_wait_factor >= 0.0 && c.shed_wait_factor <= 1000.0)) {
     return InvalidArgumentError("shed_wait_factor: " + std::to_string(c.shed_wait_factor) + " is outside 0..1000");

@@ -1,6 +1,6 @@
 # Unit tests of the interfaces and the conversion layer (no DDS participant).
 curb_add_gtest(NAME curb_unit_msgs SOURCES convert_test.cpp diagnostics_test.cpp msg2idl_test.cpp profile_test.cpp
-               ros_graph_test.cpp service_mapping_test.cpp
+               occupancy_grid_test.cpp ros_graph_test.cpp service_mapping_test.cpp
                LIBS curb::msgs LABELS unit)
 add_dependencies(curb_unit_msgs curb_msg2idl)
 # The preflight and the guarded decoder on real samples (real NGSIM scenes, the planner's

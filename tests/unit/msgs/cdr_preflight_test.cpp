@@ -10,6 +10,7 @@
 
 #include "curb/msgs/cdr_preflight.hpp"
 #include "curb/msgs/convert.hpp"
+#include "curb/msgs/occupancy_grid.hpp"
 #include "curb/msgs/sample_decoder.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
 #include "curb/road/road_model.hpp"
@@ -99,7 +100,7 @@ const Samples& RealSamples() {
       s.all.emplace_back(Endpoint::kDrivableArea,
                          Serialize<curb_msgs::msg::dds_::DrivableArea_PubSubType>(area_reply.area()));
       wire::OccupancyGrid grid;
-      EXPECT_TRUE(ToOccupancyGrid(*mask, 0, &grid).ok());
+      EXPECT_TRUE(ToOccupancyGrid(*mask, 0, 0.5, &grid).ok());
       s.all.emplace_back(Endpoint::kDrivableAreaGrid, Serialize<nav_msgs::msg::dds_::OccupancyGrid_PubSubType>(grid));
     }
     ServiceHealth h;

@@ -215,36 +215,6 @@ TEST(Convert, DrivableAreaRoundTripsAndChecksSizes) {
   EXPECT_EQ(FromWire(w, small, "area", &out).code(), StatusCode::kResourceExhausted);
 }
 
-TEST(Convert, OccupancyGridFollowsRosConventions) {
-  DrivableMask mask = MakeMask();
-  mask.slices[0].origin = {10.0, -2.0, 0.0};
-  wire::OccupancyGrid g;
-  ASSERT_TRUE(ToOccupancyGrid(mask, 0, &g).ok());
-  EXPECT_EQ(g.header().frame_id(), "map");
-  EXPECT_EQ(g.info().width(), 6u);   // columns along the road
-  EXPECT_EQ(g.info().height(), 4u);  // rows across it
-  EXPECT_FLOAT_EQ(g.info().resolution(), 0.5f);
-  // Corner of the grid: 1.5 m behind and 1.0 m right of the centre.
-  EXPECT_DOUBLE_EQ(g.info().origin().position().x(), 8.5);
-  EXPECT_DOUBLE_EQ(g.info().origin().position().y(), -3.0);
-  EXPECT_DOUBLE_EQ(g.info().origin().orientation().w(), 1.0);
-  ASSERT_EQ(g.data().size(), 24u);
-  // ROS row j = 0 is the rightmost row (mask row 3); occupancy = 100 - free %.
-  for (int j = 0; j < 4; ++j) {
-    for (int i = 0; i < 6; ++i) {
-      const int free = mask.slices[0].free_probability[static_cast<size_t>((3 - j) * 6 + i)];
-      EXPECT_EQ(g.data()[static_cast<size_t>(j * 6 + i)], 100 - static_cast<int>(std::lround(free * 100.0 / 255.0)));
-    }
-  }
-  EXPECT_EQ(ToOccupancyGrid(mask, 3, &g).code(), StatusCode::kInvalidArgument);
-  // A rotated slice keeps the corner at the rotated offset.
-  mask.slices[0].origin = {0.0, 0.0, M_PI / 2};
-  ASSERT_TRUE(ToOccupancyGrid(mask, 0, &g).ok());
-  EXPECT_NEAR(g.info().origin().position().x(), 1.0, 1e-12);
-  EXPECT_NEAR(g.info().origin().position().y(), -1.5, 1e-12);
-  EXPECT_NEAR(g.info().origin().orientation().z(), std::sqrt(0.5), 1e-12);
-}
-
 TEST(Convert, VerdictsAndStatus) {
   std::vector<TrajectoryVerdict> v(2);
   v[1] = {false, 4, 0.4, ViolationReason::kCollision, -0.3};

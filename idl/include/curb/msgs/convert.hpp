@@ -74,10 +74,4 @@ Status FromWire(const wire::Health& in, const WireLimits& limits, const std::str
 void ToWire(const Status& status, wire::Status* out);
 Status FromWire(const wire::Status& in);
 
-/// One slice of a drivable area as a ROS nav_msgs/OccupancyGrid in frame "map" (the scene
-/// frame): width = cols (along the slice's yaw), height = rows, data[j * cols + i] = 100 -
-/// round(free% of cell (row rows-1-j, col i)), origin = the corner of cell (row rows-1, col 0).
-/// kInvalidArgument when `slice_index` is out of range or the slice is inconsistent.
-Status ToOccupancyGrid(const DrivableMask& mask, int slice_index, wire::OccupancyGrid* out);
-
 }  // namespace curb::msgs

@@ -77,6 +77,9 @@ class Participant {
   /// A writer on the endpoint's topic with the endpoint's QoS (XML profile or code default).
   Result<eprosima::fastdds::dds::DataWriter*> CreateWriter(
       Endpoint endpoint, eprosima::fastdds::dds::DataWriterListener* listener = nullptr);
+  /// A writer with the endpoint's type and QoS on the topic `topic_name` instead of the
+  /// endpoint's own (the time slices of the grid: rt/curb/drivable_area/grid/t<k>).
+  Result<eprosima::fastdds::dds::DataWriter*> CreateWriterOn(Endpoint endpoint, const std::string& topic_name);
   /// A reader on the endpoint's topic with the endpoint's QoS (XML profile or code default).
   Result<eprosima::fastdds::dds::DataReader*> CreateReader(
       Endpoint endpoint, eprosima::fastdds::dds::DataReaderListener* listener = nullptr);
@@ -106,6 +109,8 @@ class Participant {
  private:
   Participant() = default;
   Result<eprosima::fastdds::dds::Topic*> TopicFor(Endpoint endpoint);
+  Result<eprosima::fastdds::dds::DataWriter*> CreateWriterFor(Endpoint endpoint, eprosima::fastdds::dds::Topic* topic,
+                                                              eprosima::fastdds::dds::DataWriterListener* listener);
   Result<eprosima::fastdds::dds::DataReader*> CreateReaderOn(Endpoint endpoint,
                                                              eprosima::fastdds::dds::TopicDescription* topic,
                                                              eprosima::fastdds::dds::DataReaderListener* listener);
@@ -119,6 +124,7 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<Endpoint, eprosima::fastdds::dds::Topic*> topics_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> extra_topics_;  // CreateWriterOn's
   /// The content-filtered topic of each reply reader, deleted with it.
   std::map<eprosima::fastdds::dds::DataReader*, eprosima::fastdds::dds::ContentFilteredTopic*> reply_topics_;
   int next_reply_topic_ = 0;

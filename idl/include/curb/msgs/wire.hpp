@@ -38,6 +38,10 @@ struct EndpointInfo {
   bool reader_best_effort = false;
 };
 
+/// The topic of the grid of time slice k >= 1: "rt/curb/drivable_area/grid/t<k>" (slice 0 is
+/// Endpoint::kDrivableAreaGrid's own topic). Same type and QoS as that endpoint.
+std::string SliceGridTopic(int k);
+
 /// The table of endpoints.
 const std::vector<EndpointInfo>& Endpoints();
 /// The entry of one endpoint.

@@ -53,6 +53,11 @@ struct ServerOptions {
   /// pipeline), before its first call: per-thread settings of the backend's libraries (e.g.
   /// libtorch's OpenMP threads, which a new thread does not inherit). May be empty.
   std::function<void()> oracle_thread_init;
+  /// Cell size of the published Nav2 grids (msgs::ToOccupancyGrid), m, 0.01..10.
+  double grid_resolution_m = 0.5;
+  /// Grids published per scene: slice 0 on rt/curb/drivable_area/grid, slices 1.. on
+  /// rt/curb/drivable_area/grid/t<k> (msgs::SliceGridTopic), 1..64.
+  int grid_slices = 11;
   /// The ROS 2 graph curbd announces itself in on ros_discovery_info (curb/msgs/ros_graph.hpp):
   /// the distribution's GID layout, and the node (name: participant.name) namespace.
   msgs::RosDistribution ros_distribution = msgs::RosDistribution::kHumble;

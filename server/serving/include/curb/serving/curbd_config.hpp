@@ -38,6 +38,10 @@ struct CurbdConfig {
   /// ROS 2 distribution of the graph curbd announces itself in ("humble", "iron", "jazzy": the
   /// GID layout of ros_discovery_info differs), and curbd's node namespace ("/" or "/a/b").
   std::string ros_distribution = "humble";
+  /// Cell size of the Nav2 grids curbd publishes (axis-aligned), m, 0.01..10.
+  double grid_resolution_m = 0.5;
+  /// Slices published as grids (0 on rt/curb/drivable_area/grid, k on .../grid/t<k>), 1..64.
+  int grid_slices = 11;
   std::string ros_namespace = "/";
   msgs::WireLimits limits;          ///< Section `limits`.
 };
