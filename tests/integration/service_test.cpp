@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <map>
@@ -180,39 +181,51 @@ TEST_F(Service, RemotePlannerChoosesWhatTheLocalPlannerChooses) {
   }
 }
 
-TEST_F(Service, AMaskArrivesForEveryPublishedScene) {
-  StartServer(112);
-  RuleBasedOracle local = LocalOracle();
+// Collects the drivable areas a client's subscription receives.
+struct MaskCollector {
   std::mutex mu;
   std::condition_variable cv;
   std::vector<DrivableMask> received;
-  auto sub = client_->SubscribeDrivableArea([&](const DrivableMask& m) {
-    std::lock_guard<std::mutex> lock(mu);
-    received.push_back(m);
-    cv.notify_all();
-  });
+  std::function<void(const DrivableMask&)> Callback() {
+    return [this](const DrivableMask& m) {
+      std::lock_guard<std::mutex> lock(mu);
+      received.push_back(m);
+      cv.notify_all();
+    };
+  }
+};
+
+// Expects `got` to be the in-process rule-based drivable area of `scene`, slice by slice.
+void ExpectRuleBasedMaskOf(RuleBasedOracle& local, const Scene& scene, const DrivableMask& got) {
+  auto road = RoadModel::Create(scene.road);
+  ASSERT_TRUE(road.ok());
+  auto expected = local.DrivableArea(scene, *road);
+  ASSERT_TRUE(expected.ok());
+  EXPECT_EQ(got.spec.rows, expected->spec.rows);
+  EXPECT_EQ(got.spec.cols, expected->spec.cols);
+  ASSERT_EQ(got.slices.size(), expected->slices.size());
+  for (size_t k = 0; k < got.slices.size(); ++k) {
+    EXPECT_EQ(got.slices[k].free_probability, expected->slices[k].free_probability) << "slice " << k;
+    EXPECT_DOUBLE_EQ(got.slices[k].origin.x_m, expected->slices[k].origin.x_m);
+  }
+}
+
+TEST_F(Service, AMaskArrivesForEveryPublishedScene) {
+  StartServer(112);
+  RuleBasedOracle local = LocalOracle();
+  MaskCollector masks;
+  auto sub = client_->SubscribeDrivableArea(masks.Callback());
   ASSERT_TRUE(sub.ok());
   const int n = 25;
   for (int i = 0; i < n; ++i) {
     const auto& c = Cases()[static_cast<size_t>(i * 4)];
     ASSERT_TRUE(client_->PublishScene(c.scene).ok());
-    std::unique_lock<std::mutex> lock(mu);
-    ASSERT_TRUE(cv.wait_for(lock, 5s, [&] { return received.size() == static_cast<size_t>(i + 1); }))
+    std::unique_lock<std::mutex> lock(masks.mu);
+    ASSERT_TRUE(masks.cv.wait_for(lock, 5s, [&] { return masks.received.size() == static_cast<size_t>(i + 1); }))
         << "no drivable area for published scene " << i << "\ncurbd log:\n"
         << server_->Log();
-    const DrivableMask& got = received.back();
-    auto road = RoadModel::Create(c.scene.road);
-    ASSERT_TRUE(road.ok());
-    auto expected = local.DrivableArea(c.scene, *road);
-    ASSERT_TRUE(expected.ok());
-    EXPECT_NEAR(got.stamp_s, c.scene.stamp_s, 1e-6);
-    EXPECT_EQ(got.spec.rows, expected->spec.rows);
-    EXPECT_EQ(got.spec.cols, expected->spec.cols);
-    ASSERT_EQ(got.slices.size(), expected->slices.size());
-    for (size_t k = 0; k < got.slices.size(); ++k) {
-      EXPECT_EQ(got.slices[k].free_probability, expected->slices[k].free_probability) << "slice " << k;
-      EXPECT_DOUBLE_EQ(got.slices[k].origin.x_m, expected->slices[k].origin.x_m);
-    }
+    EXPECT_NEAR(masks.received.back().stamp_s, c.scene.stamp_s, 1e-6);
+    ExpectRuleBasedMaskOf(local, c.scene, masks.received.back());
   }
   auto health = client_->GetHealth(3s);
   ASSERT_TRUE(health.ok());
@@ -225,14 +238,8 @@ TEST_F(Service, ABestEffortScenePublisherIsServed) {
   // reader asks best effort, so it matches (a reliable reader would not) and serves each scene.
   StartServer(134);
   RuleBasedOracle local = LocalOracle();
-  std::mutex mu;
-  std::condition_variable cv;
-  std::vector<DrivableMask> received;
-  auto sub = client_->SubscribeDrivableArea([&](const DrivableMask& m) {
-    std::lock_guard<std::mutex> lock(mu);
-    received.push_back(m);
-    cv.notify_all();
-  });
+  MaskCollector masks;
+  auto sub = client_->SubscribeDrivableArea(masks.Callback());
   ASSERT_TRUE(sub.ok());
   testing::RawWriters sensor(domain_, "best_effort_scene_publisher");
   ASSERT_TRUE(sensor.ok());
@@ -249,23 +256,16 @@ TEST_F(Service, ABestEffortScenePublisherIsServed) {
     // (Scenes of different vehicles share stamps: only masks published after this write count.)
     bool served = false;
     for (int attempt = 0; attempt < 3 && !served; ++attempt) {
-      std::unique_lock<std::mutex> lock(mu);
-      const size_t before = received.size();
+      std::unique_lock<std::mutex> lock(masks.mu);
+      const size_t before = masks.received.size();
       lock.unlock();
       ASSERT_TRUE(writer->write(&bytes));
       lock.lock();
-      served = cv.wait_for(lock, 2s, [&] { return received.size() > before; });
+      served = masks.cv.wait_for(lock, 2s, [&] { return masks.received.size() > before; });
     }
     ASSERT_TRUE(served) << "no drivable area for best-effort scene " << i << "\n" << server_->Log();
-    std::lock_guard<std::mutex> lock(mu);
-    auto road = RoadModel::Create(c.scene.road);
-    ASSERT_TRUE(road.ok());
-    auto expected = local.DrivableArea(c.scene, *road);
-    ASSERT_TRUE(expected.ok());
-    ASSERT_EQ(received.back().slices.size(), expected->slices.size());
-    for (size_t k = 0; k < expected->slices.size(); ++k) {
-      EXPECT_EQ(received.back().slices[k].free_probability, expected->slices[k].free_probability) << "slice " << k;
-    }
+    std::lock_guard<std::mutex> lock(masks.mu);
+    ExpectRuleBasedMaskOf(local, c.scene, masks.received.back());
   }
 }
 
