@@ -1,7 +1,7 @@
 // curbd in the ROS 2 graph: what `ros2 node list` / `ros2 node info` read. A plain Fast DDS
 // reader of ros_discovery_info (reliable, transient local, as rmw_dds_common's graph cache
 // subscribes) receives curbd's ParticipantEntitiesInfo in the configured distribution's layout:
-// one node /curbd (or the configured namespace) owning curbd's 3 readers and 6 writers, all
+// one node /curbd (or the configured namespace) owning curbd's 3 readers and 16 writers, all
 // GUIDs of the participant that wrote the sample.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -108,10 +108,11 @@ void ExpectCurbdNode(const GraphSample& sample, msgs::RosDistribution distributi
   const msgs::RosNodeEntities& node = parsed->second[0];
   EXPECT_EQ(node.node_name, "curbd");
   EXPECT_EQ(node.node_namespace, ns);
-  // Readers: scene, two requests. Writers: area, grid, health, diagnostics, two replies, and not
-  // ros_discovery_info's own (rmw_fastrtps does not list it either).
+  // Readers: scene, two requests. Writers: area, grid, health, diagnostics, two replies and the
+  // 10 grids of the later slices (grid_slices 11), not ros_discovery_info's own (rmw_fastrtps
+  // does not list it either).
   EXPECT_EQ(node.readers.size(), 3u);
-  EXPECT_EQ(node.writers.size(), 6u);
+  EXPECT_EQ(node.writers.size(), 16u);
   for (const auto& g : node.readers) {
     EXPECT_EQ(std::memcmp(g.data(), sample.writer_prefix.value, 12), 0);
     EXPECT_NE(g[15] & 0x04, 0) << "a reader GID with a writer's entity kind";
@@ -135,7 +136,7 @@ TEST(RosGraph, CurbdIsANodeOfTheConfiguredDistributionAndNamespace) {
   auto h = ReadGraphSample(136, 15s);
   ASSERT_TRUE(h.has_value()) << "no ros_discovery_info from curbd\n" << humble->Log();
   ExpectCurbdNode(*h, msgs::RosDistribution::kHumble, "/", humble->Log());
-  EXPECT_EQ(h->bytes.size(), 4u + 24 + 4 + 8 + 12 + 4 + 3 * 24 + 4 + 6 * 24);
+  EXPECT_EQ(h->bytes.size(), 4u + 24 + 4 + 8 + 12 + 4 + 3 * 24 + 4 + 16 * 24);
   auto j = ReadGraphSample(137, 15s);
   ASSERT_TRUE(j.has_value()) << jazzy->Log();
   ExpectCurbdNode(*j, msgs::RosDistribution::kJazzy, "/vehicle_1", jazzy->Log());
