@@ -143,6 +143,14 @@ Status ValidateDenseArchitecture(const DenseArchitecture& arch) {
     return InvalidArgumentError("dense: in_channels, rows and cols must be positive");
   }
   if (arch.channels.empty()) return InvalidArgumentError("dense.channels: needs at least one layer");
+  // Each layer halves the grid: beyond 16 layers no grid of Curb's limits is left, and 2^layers
+  // must fit an int (a model.yaml with 39 layers made `1 << layers` undefined; found by fuzzing).
+  if (arch.channels.size() > 16) {
+    return InvalidArgumentError("dense.channels: " + std::to_string(arch.channels.size()) + " layers, at most 16");
+  }
+  if (arch.context_layers > 16) {
+    return InvalidArgumentError("dense.context_layers: " + std::to_string(arch.context_layers) + ", at most 16");
+  }
   for (int c : arch.channels) {
     if (c < 1) return InvalidArgumentError("dense.channels: every entry must be positive");
   }

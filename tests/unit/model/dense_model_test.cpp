@@ -120,6 +120,15 @@ TEST(DenseArchitectureTest, YamlRoundTripAndValidation) {
   bad.vd_bins_mps.clear();
   st = ValidateDenseArchitecture(bad);
   EXPECT_NE(st.message().find("vd_bins_mps"), std::string::npos) << st.message();
+  // 39 layers (the fuzzer's input: 2^39 overflowed the divisibility check) and too much context.
+  bad = a;
+  bad.channels.assign(39, 8);
+  st = ValidateDenseArchitecture(bad);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("dense.channels: 39 layers, at most 16"), std::string::npos) << st.message();
+  bad = a;
+  bad.context_layers = 40;
+  EXPECT_NE(ValidateDenseArchitecture(bad).message().find("dense.context_layers"), std::string::npos);
 }
 
 DenseArchitecture SmallDense() {
