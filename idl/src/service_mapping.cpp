@@ -30,10 +30,7 @@ ReplyAddress ReplyAddressOf(const fdds::SampleInfo& request_info) {
   ReplyAddress address;
   address.related = request_info.sample_identity;
   const rtps::GUID_t& named = request_info.related_sample_identity.writer_guid();
-  if (named != rtps::GUID_t::unknown() && IsReaderGuid(named)) {
-    address.related.writer_guid(named);
-    address.names_reader = true;
-  }
+  if (IsReaderGuid(named)) address.related.writer_guid(named);  // the unknown GUID is no reader
   return address;
 }
 

@@ -61,7 +61,7 @@ TEST(ServiceMapping, ARequestNamingItsReplyReaderIsAnsweredToThatReader) {
   info.sample_identity.sequence_number(Seq(0, 42));
   info.related_sample_identity.writer_guid(reply_reader);
   const ReplyAddress address = ReplyAddressOf(info);
-  EXPECT_TRUE(address.names_reader);
+  EXPECT_TRUE(address.names_reader());
   EXPECT_EQ(address.related.writer_guid(), reply_reader);
   EXPECT_EQ(address.related.sequence_number(), Seq(0, 42));
 }
@@ -73,13 +73,13 @@ TEST(ServiceMapping, ARequestWithoutAReaderIsAnsweredWithItsOwnIdentity) {
   info.sample_identity.sequence_number(Seq(1, 7));
   // No related identity (Fast DDS's default: GUID unknown).
   ReplyAddress address = ReplyAddressOf(info);
-  EXPECT_FALSE(address.names_reader);
+  EXPECT_FALSE(address.names_reader());
   EXPECT_EQ(address.related, info.sample_identity);
   // A related identity naming a writer (not a reply reader) is not an address either.
   info.related_sample_identity.writer_guid(Entity(kPrefixA, 0x20, 0x02));
   info.related_sample_identity.sequence_number(Seq(0, 3));
   address = ReplyAddressOf(info);
-  EXPECT_FALSE(address.names_reader);
+  EXPECT_FALSE(address.names_reader());
   EXPECT_EQ(address.related, info.sample_identity);
 }
 

@@ -34,7 +34,7 @@ struct ReplyAddress {
   eprosima::fastrtps::rtps::SampleIdentity related;
   /// True when `related.writer_guid()` is the requester's reply reader: the reply waits for that
   /// reader to match. False: for any reader of the requester's participant.
-  bool names_reader = false;
+  bool names_reader() const { return IsReaderGuid(related.writer_guid()); }
 };
 
 /// The address of the reply to a request received with `request_info`.

@@ -22,7 +22,7 @@ namespace curb::dds {
 
 // Tracks which remote readers a reply writer has matched, so that a reply is written only once
 // the requester's reply reader will receive it (as rmw_fastrtps does): the reader named by the
-// request (msgs::ReplyAddress::names_reader), or else any reader of the requester's participant.
+// request (msgs::ReplyAddress::names_reader()), or else any reader of the requester's participant.
 // A reply whose reader is not matched yet is deferred, not waited for: it is written from the
 // discovery thread when that reader matches, or dropped when its time runs out, so that no
 // request thread ever blocks on a requester (one that never reads its replies stalls nobody).
@@ -45,8 +45,7 @@ class ReplyMatchTracker : public eprosima::fastdds::dds::DataWriterListener {
       if (status.current_count_change > 0) {
         if (readers_.insert(guid).second) ++participants_[guid.guidPrefix];
         for (auto it = deferred_.begin(); it != deferred_.end();) {
-          if (it->address.names_reader ? it->address.related.writer_guid() == guid
-                                       : it->address.related.writer_guid().guidPrefix == guid.guidPrefix) {
+          if (msgs::IsAddressedTo(it->address.related, guid)) {
             ready.push_back(std::move(it->send));
             it = deferred_.erase(it);
           } else {
@@ -69,7 +68,7 @@ class ReplyMatchTracker : public eprosima::fastdds::dds::DataWriterListener {
                       std::function<void()> send) {
     {
       std::lock_guard<std::mutex> lock(mu_);
-      const bool matched = address.names_reader
+      const bool matched = address.names_reader()
                                ? readers_.count(address.related.writer_guid()) > 0
                                : participants_.count(address.related.writer_guid().guidPrefix) > 0;
       if (!matched) {
