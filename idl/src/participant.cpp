@@ -2,6 +2,7 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -12,6 +13,7 @@
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/dds/topic/TopicDescription.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -30,6 +32,46 @@
 
 namespace curb::msgs {
 namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+
+// The DDS vendor of every participant discovered (PID_VENDORID of its announcement), which
+// decides the service mapping of its requests.
+class VendorRegistry final : public fdds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    switch (info.status) {
+      case rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT:
+      case rtps::ParticipantDiscoveryInfo::CHANGED_QOS_PARTICIPANT:
+        vendors_[info.info.m_guid.guidPrefix] = info.info.m_VendorId;
+        break;
+      case rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT:
+      case rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT:
+        vendors_.erase(info.info.m_guid.guidPrefix);
+        break;
+      default:
+        break;
+    }
+  }
+
+  /// The mapping of the requests of `writer`: by its participant's announced vendor, or, for a
+  /// participant not (or no longer) known, by the vendor id RTPS 2.3 (9.3.1.5) puts in the first
+  /// two bytes of every GUID prefix.
+  ServiceMapping MappingOf(const rtps::GUID_t& writer) const {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (auto it = vendors_.find(writer.guidPrefix); it != vendors_.end()) return MappingOfVendor(it->second);
+    }
+    rtps::VendorId_t from_prefix;
+    from_prefix[0] = writer.guidPrefix.value[0];
+    from_prefix[1] = writer.guidPrefix.value[1];
+    return MappingOfVendor(from_prefix);
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::map<rtps::GuidPrefix_t, rtps::VendorId_t> vendors_;
+};
 
 namespace {
 
@@ -44,20 +86,68 @@ ThreadRejection& LastRejection() {
   return r;
 }
 
+bool IsRequest(Endpoint endpoint) {
+  return endpoint == Endpoint::kCheckRequest || endpoint == Endpoint::kGetAreaRequest;
+}
+bool IsReply(Endpoint endpoint) { return endpoint == Endpoint::kCheckReply || endpoint == Endpoint::kGetAreaReply; }
+
+// The last request sample this thread's take deserialized, kept until TakeNextSample knows its
+// writer: a request of a Cyclone DDS writer carries rmw_cyclonedds's header
+// (curb/msgs/service_mapping.hpp) and is decoded again without it.
+struct ThreadRequest {
+  bool pending = false;
+  Endpoint endpoint = Endpoint::kCheckRequest;
+  const WireLimits* limits = nullptr;
+  std::atomic<std::uint64_t>* rejected = nullptr;
+  const VendorRegistry* vendors = nullptr;
+  std::vector<std::uint8_t> bytes;
+  Status plain;            // the decode as an ordinary sample
+  std::string request_id;  // read by that decode's preflight
+};
+ThreadRequest& LastRequest() {
+  thread_local ThreadRequest r;
+  return r;
+}
+
+// The header the next reply this thread serializes starts with (WriteReply).
+struct ThreadReplyHeader {
+  bool pending = false;
+  RequestHeader header;
+};
+ThreadReplyHeader& NextReplyHeader() {
+  thread_local ThreadReplyHeader h;
+  return h;
+}
+
 // The generated type support with its deserializer replaced by DecodeSample: the generated one
 // lets fastcdr's exceptions escape into the reader's thread (aborting the process). A sample
 // that fails is reported as deserialized (a default-constructed value), with the rejection left
 // for TakeNextSample on this thread: Fast DDS would otherwise drop it without its SampleInfo, and
-// a request could not be answered with the reason.
+// a request could not be answered with the reason. A request is decoded as an ordinary sample and
+// its bytes kept for TakeNextSample, which decides by its writer's vendor; a reply is written with
+// the request header WriteReply put in front, if any.
 template <typename Generated>
 class GuardedType final : public Generated {
  public:
-  GuardedType(Endpoint endpoint, const WireLimits* limits, std::atomic<std::uint64_t>* rejected)
-      : endpoint_(endpoint), limits_(limits), rejected_(rejected) {}
+  GuardedType(Endpoint endpoint, const WireLimits* limits, std::atomic<std::uint64_t>* rejected,
+              const VendorRegistry* vendors)
+      : endpoint_(endpoint), limits_(limits), rejected_(rejected), vendors_(vendors) {}
 
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
     PreflightInfo info;
     Status status = DecodeSample(endpoint_, payload->data, payload->length, *limits_, data, &info);
+    if (IsRequest(endpoint_)) {
+      ThreadRequest& last = LastRequest();
+      last.pending = true;
+      last.endpoint = endpoint_;
+      last.limits = limits_;
+      last.rejected = rejected_;
+      last.vendors = vendors_;
+      last.bytes.assign(payload->data, payload->data + payload->length);
+      last.plain = std::move(status);
+      last.request_id = std::move(info.request_id);
+      return true;
+    }
     if (status.ok()) return true;
     rejected_->fetch_add(1);
     ThreadRejection& last = LastRejection();
@@ -67,10 +157,24 @@ class GuardedType final : public Generated {
     return true;
   }
 
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    if (!Generated::serialize(data, payload)) return false;
+    ThreadReplyHeader& next = NextReplyHeader();
+    if (!IsReply(endpoint_) || !next.pending) return true;
+    return InsertRequestHeader(next.header, payload->data, &payload->length, payload->max_size).ok();
+  }
+
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    std::function<std::uint32_t()> plain = Generated::getSerializedSizeProvider(data);
+    if (!IsReply(endpoint_) || !NextReplyHeader().pending) return plain;
+    return [plain] { return plain() + static_cast<std::uint32_t>(kRequestHeaderBytes); };
+  }
+
  private:
   Endpoint endpoint_;
   const WireLimits* limits_;
   std::atomic<std::uint64_t>* rejected_;
+  const VendorRegistry* vendors_;
 };
 
 // A type support that writes the bytes it is given (a std::vector<std::uint8_t>: encapsulation
@@ -100,33 +204,34 @@ class SerializedBytesType final : public fdds::TopicDataType {
   bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
 };
 
-fdds::TypeSupport MakeType(Endpoint endpoint, const WireLimits* limits, std::atomic<std::uint64_t>* rejected) {
+fdds::TypeSupport MakeType(Endpoint endpoint, const WireLimits* limits, std::atomic<std::uint64_t>* rejected,
+                           const VendorRegistry* vendors) {
   switch (endpoint) {
     case Endpoint::kScene:
-      return fdds::TypeSupport(new GuardedType<curb_msgs::msg::dds_::Scene_PubSubType>(endpoint, limits, rejected));
+      return fdds::TypeSupport(new GuardedType<curb_msgs::msg::dds_::Scene_PubSubType>(endpoint, limits, rejected, vendors));
     case Endpoint::kDrivableArea:
       return fdds::TypeSupport(
-          new GuardedType<curb_msgs::msg::dds_::DrivableArea_PubSubType>(endpoint, limits, rejected));
+          new GuardedType<curb_msgs::msg::dds_::DrivableArea_PubSubType>(endpoint, limits, rejected, vendors));
     case Endpoint::kDrivableAreaGrid:
       return fdds::TypeSupport(
-          new GuardedType<nav_msgs::msg::dds_::OccupancyGrid_PubSubType>(endpoint, limits, rejected));
+          new GuardedType<nav_msgs::msg::dds_::OccupancyGrid_PubSubType>(endpoint, limits, rejected, vendors));
     case Endpoint::kHealth:
-      return fdds::TypeSupport(new GuardedType<curb_msgs::msg::dds_::Health_PubSubType>(endpoint, limits, rejected));
+      return fdds::TypeSupport(new GuardedType<curb_msgs::msg::dds_::Health_PubSubType>(endpoint, limits, rejected, vendors));
     case Endpoint::kCheckRequest:
       return fdds::TypeSupport(
-          new GuardedType<curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType>(endpoint, limits, rejected));
+          new GuardedType<curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType>(endpoint, limits, rejected, vendors));
     case Endpoint::kCheckReply:
       return fdds::TypeSupport(
-          new GuardedType<curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType>(endpoint, limits, rejected));
+          new GuardedType<curb_msgs::srv::dds_::CheckTrajectories_Response_PubSubType>(endpoint, limits, rejected, vendors));
     case Endpoint::kGetAreaRequest:
       return fdds::TypeSupport(
-          new GuardedType<curb_msgs::srv::dds_::GetDrivableArea_Request_PubSubType>(endpoint, limits, rejected));
+          new GuardedType<curb_msgs::srv::dds_::GetDrivableArea_Request_PubSubType>(endpoint, limits, rejected, vendors));
     case Endpoint::kGetAreaReply:
       return fdds::TypeSupport(
-          new GuardedType<curb_msgs::srv::dds_::GetDrivableArea_Response_PubSubType>(endpoint, limits, rejected));
+          new GuardedType<curb_msgs::srv::dds_::GetDrivableArea_Response_PubSubType>(endpoint, limits, rejected, vendors));
     case Endpoint::kDiagnostics:
       return fdds::TypeSupport(
-          new GuardedType<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(endpoint, limits, rejected));
+          new GuardedType<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(endpoint, limits, rejected, vendors));
   }
   return fdds::TypeSupport();
 }
@@ -192,7 +297,9 @@ Result<std::unique_ptr<Participant>> Participant::Create(const ParticipantOption
     p->use_profiles_ = true;
   }
   qos.name(options.name);
-  p->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
+  p->vendors_ = std::make_unique<VendorRegistry>();
+  p->participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos,
+                                                p->vendors_.get(), fdds::StatusMask::none());
   if (p->participant_ == nullptr) {
     return UnavailableError("Fast DDS could not create a participant on domain " +
                             std::to_string(options.domain_id) + " (see Fast DDS log above)");
@@ -219,7 +326,7 @@ Result<fdds::Topic*> Participant::TopicFor(Endpoint endpoint) {
   auto it = topics_.find(endpoint);
   if (it != topics_.end()) return it->second;
   const EndpointInfo& info = Info(endpoint);
-  fdds::TypeSupport type = MakeType(endpoint, &limits_, &samples_rejected_);
+  fdds::TypeSupport type = MakeType(endpoint, &limits_, &samples_rejected_, vendors_.get());
   if (type.get_type_name() != info.type_name) {
     return InternalError(std::string("generated type name '") + type.get_type_name() + "' differs from '" +
                          info.type_name + "'");
@@ -385,10 +492,36 @@ std::string RejectionLog::Line(fdds::DataReader* reader, const fdds::SampleInfo&
   return os.str();
 }
 
-TakeResult TakeNextSample(fdds::DataReader* reader, void* data, fdds::SampleInfo* info, SampleRejection* rejection) {
+TakeResult TakeNextSample(fdds::DataReader* reader, void* data, fdds::SampleInfo* info, SampleRejection* rejection,
+                          ReplyAddress* reply_to) {
   ThreadRejection& last = LastRejection();
+  ThreadRequest& request = LastRequest();
   last.pending = false;
+  request.pending = false;
   if (reader->take_next_sample(data, info) != ReturnCode_t::RETCODE_OK) return TakeResult::kNone;
+  if (request.pending) {
+    request.pending = false;
+    const ServiceMapping mapping = request.vendors->MappingOf(info->sample_identity.writer_guid());
+    RequestHeader header;
+    Status status = std::move(request.plain);
+    std::string request_id = std::move(request.request_id);
+    if (mapping == ServiceMapping::kRequestHeader) {
+      status = SplitRequestHeader(request.bytes.data(), request.bytes.size(), &header);
+      if (status.ok()) {
+        PreflightInfo preflight;
+        status = DecodeSample(request.endpoint, request.bytes.data() + kRequestHeaderBytes,
+                              request.bytes.size() - kRequestHeaderBytes, *request.limits, data, &preflight);
+        request_id = std::move(preflight.request_id);
+      }
+    }
+    if (reply_to != nullptr) *reply_to = ReplyAddressOf(*info, mapping, header);
+    if (status.ok()) return TakeResult::kSample;
+    request.rejected->fetch_add(1);
+    rejection->status = std::move(status);
+    rejection->request_id = std::move(request_id);
+    return TakeResult::kRejected;
+  }
+  if (reply_to != nullptr) *reply_to = ReplyAddressOf(*info);
   if (!last.pending) return TakeResult::kSample;
   last.pending = false;
   *rejection = std::move(last.rejection);
@@ -396,10 +529,10 @@ TakeResult TakeNextSample(fdds::DataReader* reader, void* data, fdds::SampleInfo
 }
 
 bool TakeNextDecoded(fdds::DataReader* reader, void* data, fdds::SampleInfo* info,
-                     const std::function<void(const SampleRejection&)>& on_rejected) {
+                     const std::function<void(const SampleRejection&)>& on_rejected, ReplyAddress* reply_to) {
   for (;;) {
     SampleRejection rejection;
-    switch (TakeNextSample(reader, data, info, &rejection)) {
+    switch (TakeNextSample(reader, data, info, &rejection, reply_to)) {
       case TakeResult::kNone:
         return false;
       case TakeResult::kSample:
@@ -409,6 +542,17 @@ bool TakeNextDecoded(fdds::DataReader* reader, void* data, fdds::SampleInfo* inf
         break;
     }
   }
+}
+
+bool WriteReply(fdds::DataWriter* writer, void* reply, const ReplyAddress& address) {
+  rtps::WriteParams params;
+  params.related_sample_identity(address.related);
+  ThreadReplyHeader& next = NextReplyHeader();
+  next.pending = address.mapping == ServiceMapping::kRequestHeader;
+  next.header = address.header;
+  const bool written = writer->write(reply, params);
+  next.pending = false;
+  return written;
 }
 
 }  // namespace curb::msgs

@@ -5,8 +5,10 @@
 //
 // Input: byte 0 chooses the endpoint (bits 0-2, in the order of msgs::Endpoint: scene,
 // drivable_area, drivable_area/grid, health, check request, check reply, area request, area
-// reply; the other bits are ignored). The other bytes are the sample, copied to a fresh
-// allocation as Fast DDS's payload buffer is.
+// reply) and, with bit 3, the rmw_cyclonedds service mapping for a request (curbd's path for a
+// Cyclone DDS writer: SplitRequestHeader, then the rest as an ordinary sample); the other bits
+// are ignored. The other bytes are the sample, copied to a fresh allocation as Fast DDS's payload
+// buffer is.
 // Built twice: curb_fuzz_dds stops where curbd hands the request to its backend;
 // curb_fuzz_dds_backend (CURB_FUZZ_DDS_BACKEND=1, the same corpus) also runs the rule-based backend
 // (curbd's default) on every accepted scene: Check for a check request, DrivableArea for a scene
@@ -20,6 +22,7 @@
 
 #include "curb/msgs/convert.hpp"
 #include "curb/msgs/sample_decoder.hpp"
+#include "curb/msgs/service_mapping.hpp"
 #include "curb/planner/constraint_oracle.hpp"
 #include "curb/planner/rule_based_oracle.hpp"
 #include "curb/road/road_model.hpp"
@@ -142,9 +145,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::size_t n = size - 1;
   std::unique_ptr<std::uint8_t[]> bytes(new std::uint8_t[n > 0 ? n : 1]);
   if (n > 0) std::memcpy(bytes.get(), data + 1, n);
+  const bool with_header = (data[0] & 8) != 0 &&
+                           (endpoint == msgs::Endpoint::kCheckRequest || endpoint == msgs::Endpoint::kGetAreaRequest);
+  if (curb::fuzz::Verbose()) {
+    std::fprintf(stderr, "endpoint %d header %d backend %d, %zu bytes\n", data[0] & 7, with_header ? 1 : 0,
+                 backend ? 1 : 0, n);
+  }
+  std::size_t offset = 0;
+  if (with_header) {
+    msgs::RequestHeader header;
+    if (!curb::fuzz::Stage("SplitRequestHeader", msgs::SplitRequestHeader(bytes.get(), n, &header))) return 0;
+    offset = msgs::kRequestHeaderBytes;
+  }
   void* sample = msgs::NewSample(endpoint);
-  if (curb::fuzz::Verbose()) std::fprintf(stderr, "endpoint %d backend %d, %zu bytes\n", data[0] & 7, backend ? 1 : 0, n);
-  if (curb::fuzz::Stage("DecodeSample", msgs::DecodeSample(endpoint, bytes.get(), n, kLimits, sample))) {
+  if (curb::fuzz::Stage("DecodeSample", msgs::DecodeSample(endpoint, bytes.get() + offset, n - offset, kLimits, sample))) {
     Handle(endpoint, sample, backend);
   }
   msgs::DeleteSample(endpoint, sample);

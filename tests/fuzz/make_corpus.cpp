@@ -77,6 +77,17 @@ Bytes ReadFile(const fs::path& path) {
 // Selector byte of fuzz_dds.cpp: the endpoint's index.
 std::uint8_t Sel(msgs::Endpoint e) { return static_cast<std::uint8_t>(e); }
 
+// An ordinary little-endian sample with rmw_cyclonedds's request header (client id, sequence
+// number) put after its encapsulation, as its CDR writer does.
+Bytes WithRequestHeader(const Bytes& plain, std::uint64_t guid, std::int64_t seq) {
+  Bytes out(plain.begin(), plain.begin() + 4);
+  for (std::uint64_t v : {guid, static_cast<std::uint64_t>(seq)}) {
+    for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  }
+  out.insert(out.end(), plain.begin() + 4, plain.end());
+  return out;
+}
+
 // The road of a scene clipped to x in [ego - behind_m, ego + ahead_m] (the NGSIM frame: x along
 // the road), as a planner with a local map sends it: SceneAt gives the whole recording's road
 // (~600 m), whose road model costs the fuzzer most of its time per input.
@@ -146,6 +157,10 @@ void DdsCorpus(const fs::path& out) {
       check.relaxed(n == 2);
       const Bytes check_bytes = Serialize<curb_msgs::srv::dds_::CheckTrajectories_Request_PubSubType>(check);
       Write(out / "dds" / ("check_request_" + k), Sel(msgs::Endpoint::kCheckRequest), check_bytes);
+      // The same request as an rmw_cyclonedds client writes it (selector bit 3): the request
+      // header after the encapsulation.
+      Write(out / "dds" / ("check_request_rmw_cyclonedds_" + k), static_cast<std::uint8_t>(Sel(msgs::Endpoint::kCheckRequest) | 8),
+            WithRequestHeader(check_bytes, 0x1122334455667788ULL + n, n));
 
       curb_msgs::srv::dds_::GetDrivableArea_Request_ area_request;
       area_request.request_id("planner-42.1-a" + k);
@@ -153,6 +168,8 @@ void DdsCorpus(const fs::path& out) {
       area_request.deadline(msgs::TimeToWire(scene->stamp_s + 0.2));
       const Bytes area_request_bytes = Serialize<curb_msgs::srv::dds_::GetDrivableArea_Request_PubSubType>(area_request);
       Write(out / "dds" / ("area_request_" + k), Sel(msgs::Endpoint::kGetAreaRequest), area_request_bytes);
+      Write(out / "dds" / ("area_request_rmw_cyclonedds_" + k), static_cast<std::uint8_t>(Sel(msgs::Endpoint::kGetAreaRequest) | 8),
+            WithRequestHeader(area_request_bytes, 0x1122334455667788ULL + n, 100 + n));
 
       auto verdicts = OrDie(oracle.Check(*scene, *road, trajs, {}), "check");
       curb_msgs::srv::dds_::CheckTrajectories_Response_ check_reply;

@@ -8,7 +8,6 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fastdds/rtps/common/WriteParams.h>
 #include <fastdds/rtps/common/InstanceHandle.h>
 #include <list>
 #include <map>
@@ -145,13 +144,11 @@ struct DdsServer::Impl {
                                           std::chrono::duration<double>(options.reply_match_timeout_s));
     auto reply = std::make_shared<Response>(std::move(response));
     const auto outcome =
-        tracker.SendOrDefer(address, until, defer, [writer, &mu, reply, related = address.related, service] {
-          rtps::WriteParams wp;
-          wp.related_sample_identity(related);
+        tracker.SendOrDefer(address, until, defer, [writer, &mu, reply, address, service] {
           std::lock_guard<std::mutex> lock(mu);
-          if (!writer->write(reply.get(), wp)) {
-            LogError(kComponent, std::string(service) + ": writing the reply to " + GuidText(related.writer_guid()) +
-                                     " failed");
+          if (!msgs::WriteReply(writer, reply.get(), address)) {
+            LogError(kComponent, std::string(service) + ": writing the reply to " +
+                                     GuidText(address.related.writer_guid()) + " failed");
           }
         });
     if (outcome == ReplyMatchTracker::Outcome::kRefused && defer) {
@@ -355,26 +352,33 @@ struct DdsServer::Impl {
     Request* req = &buffers[0];
     Request* next = &buffers[1];
     fdds::SampleInfo info;
-    if (!TakeRequest<Response>(reader, req, &info)) return;
+    msgs::ReplyAddress address;
+    if (!TakeRequest<Response>(reader, req, &info, &address)) return;
     for (;;) {
       fdds::SampleInfo next_info;
-      const bool more = TakeRequest<Response>(reader, next, &next_info);
-      Dispatch<Request, Response>(*req, info, /*last=*/!more);
+      msgs::ReplyAddress next_address;
+      const bool more = TakeRequest<Response>(reader, next, &next_info, &next_address);
+      Dispatch<Request, Response>(*req, info, address, /*last=*/!more);
       if (!more) return;
       std::swap(req, next);
       info = next_info;
+      address = next_address;
     }
   }
 
-  // Takes the next decodable request; one that cannot be decoded is answered with the reason
-  // (its sample identity is known even when its bytes are not), counted and skipped. False when
-  // the reader holds no more.
+  // Takes the next decodable request and where its reply goes (in the requester's service
+  // mapping); one that cannot be decoded is answered with the reason (its sample identity, and
+  // its request header if it has one, are known even when its bytes are not), counted and
+  // skipped. False when the reader holds no more.
   template <typename Response, typename Request>
-  bool TakeRequest(fdds::DataReader* reader, Request* req, fdds::SampleInfo* info) {
-    return msgs::TakeNextDecoded(reader, req, info, [&](const msgs::SampleRejection& rejection) {
-      LogRejected(reader, *info, rejection.status);
-      ReplyFailure<Response>(rejection.request_id, rejection.status, msgs::ReplyAddressOf(*info), false, /*decoded=*/false);
-    });
+  bool TakeRequest(fdds::DataReader* reader, Request* req, fdds::SampleInfo* info, msgs::ReplyAddress* address) {
+    return msgs::TakeNextDecoded(
+        reader, req, info,
+        [&](const msgs::SampleRejection& rejection) {
+          LogRejected(reader, *info, rejection.status);
+          ReplyFailure<Response>(rejection.request_id, rejection.status, *address, false, /*decoded=*/false);
+        },
+        address);
   }
 
   // One warning line per rejected sample, at most one per second; the others are counted in the
@@ -387,9 +391,8 @@ struct DdsServer::Impl {
   // Answers a handshake at once, a cheap last request inline, and queues the others (answering
   // RESOURCE_EXHAUSTED when the queue is full).
   template <typename Request, typename Response>
-  void Dispatch(const Request& req, const fdds::SampleInfo& info, bool last) {
+  void Dispatch(const Request& req, const fdds::SampleInfo& info, const msgs::ReplyAddress& id, bool last) {
     if (!info.valid_data) return;
-    const msgs::ReplyAddress id = msgs::ReplyAddressOf(info);
     if (msgs::IsHandshake(req.deadline())) {
       // A handshake (msgs::HandshakeDeadline): answered at once, neither queued nor counted.
       Response resp;

@@ -3,9 +3,9 @@ curb_add_gtest(NAME curb_unit_msgs SOURCES convert_test.cpp diagnostics_test.cpp
                occupancy_grid_test.cpp ros_graph_test.cpp service_mapping_test.cpp
                LIBS curb::msgs LABELS unit)
 add_dependencies(curb_unit_msgs curb_msg2idl)
-# The preflight and the guarded decoder on real samples (real NGSIM scenes, the planner's
-# candidates, the rule-based drivable area).
-curb_add_gtest(NAME curb_unit_msgs_preflight SOURCES cdr_preflight_test.cpp
+# The preflight, the guarded decoder and the rmw_cyclonedds request header on real samples (real
+# NGSIM scenes, the planner's candidates, the rule-based drivable area and verdicts).
+curb_add_gtest(NAME curb_unit_msgs_preflight SOURCES cdr_preflight_test.cpp request_header_test.cpp
                LIBS curb::msgs curb_test_support curb::planner curb::road LABELS unit)
 # ROS 2 parity of the generated IDL: Debian's rosidl (python3-rosidl, run with /usr/bin/python3,
 # not a pyenv python3) reads each .msg/.srv as a ROS 2 build does and each IDL file curb_msg2idl

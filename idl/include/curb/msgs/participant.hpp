@@ -34,6 +34,9 @@ struct SampleInfo;
 
 namespace curb::msgs {
 
+struct ReplyAddress;
+class VendorRegistry;
+
 /// How to create a participant.
 struct ParticipantOptions {
   int domain_id = 0;               ///< DDS domain, 0..232.
@@ -123,6 +126,7 @@ class Participant {
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::unique_ptr<VendorRegistry> vendors_;  // the participant's listener: outlives it
   std::map<Endpoint, eprosima::fastdds::dds::Topic*> topics_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> extra_topics_;  // CreateWriterOn's
   /// The content-filtered topic of each reply reader, deleted with it.
@@ -149,13 +153,25 @@ class RejectionLog {
 /// Takes the next sample of `reader` (created by a Participant) into `data`, an object of the
 /// endpoint's generated type. kRejected: the sample was removed from the reader but could not be
 /// decoded; `data` is default-constructed, `info` describes the sample (its writer in
-/// info->sample_identity), `rejection` says why. Never throws.
+/// info->sample_identity), `rejection` says why. With `reply_to`, also where the reply to the
+/// sample goes (curb/msgs/service_mapping.hpp): for a request, in its writer's service mapping,
+/// whose request header, if any, was stripped before decoding (so requests must be taken through
+/// this function: a plain take_next_sample decodes every request as an ordinary sample). Never
+/// throws.
 TakeResult TakeNextSample(eprosima::fastdds::dds::DataReader* reader, void* data,
-                          eprosima::fastdds::dds::SampleInfo* info, SampleRejection* rejection);
+                          eprosima::fastdds::dds::SampleInfo* info, SampleRejection* rejection,
+                          ReplyAddress* reply_to = nullptr);
 
 /// Takes samples of `reader` into `data` until one decodes (true) or none is left (false);
-/// `on_rejected` runs for each sample that could not be decoded (`info` describes it).
+/// `on_rejected` runs for each sample that could not be decoded (`info` describes it, `reply_to`
+/// its reply's address).
 bool TakeNextDecoded(eprosima::fastdds::dds::DataReader* reader, void* data, eprosima::fastdds::dds::SampleInfo* info,
-                     const std::function<void(const SampleRejection&)>& on_rejected);
+                     const std::function<void(const SampleRejection&)>& on_rejected,
+                     ReplyAddress* reply_to = nullptr);
+
+/// Writes `reply` (of the writer's reply type) with `address`: its related_sample_identity is
+/// address.related and, in the kRequestHeader mapping, its payload starts with address.header.
+/// False when Fast DDS refused the write.
+bool WriteReply(eprosima::fastdds::dds::DataWriter* writer, void* reply, const ReplyAddress& address);
 
 }  // namespace curb::msgs

@@ -18,6 +18,12 @@ worker_threads: 2
 queue_capacity: 64
 # Deadline of requests that carry none (deadline 0), s.
 default_deadline_s: 1.0
+# Admission by expected wait: a request that would wait for a worker longer than this many
+# recent compute times of its service (the jobs ahead of it, shared by the workers), or whose
+# expected wait plus compute ends past its deadline, is answered RESOURCE_EXHAUSTED at once,
+# before any conversion. Admitted requests then finish within about (1 + this) compute times
+# under any load. 0 = shed only when queue_capacity is reached.
+shed_wait_factor: 1.0
 # Period of rt/curb/health, s.
 health_period_s: 1.0
 # How long a reply waits for the requester's reply reader to be discovered, s (deferred: no
@@ -30,6 +36,16 @@ reply_match_timeout_s: 1.0
 inline_max_compute_s: 0.015
 # debug | info | warning | error
 log_level: info
+# The drivable area as Nav2 reads it: axis-aligned nav_msgs/OccupancyGrid in the scene frame
+# (-1 outside the mask, 0 free .. 100 occupied), cell size in m, and how many time slices are
+# published (slice 0 on rt/curb/drivable_area/grid, slice k on rt/curb/drivable_area/grid/t<k>).
+grid_resolution_m: 0.5
+grid_slices: 11
+# curbd in the ROS 2 graph (`ros2 node list` shows /curbd): the distribution of the ROS 2 tools
+# on the domain (humble | iron | jazzy: ros_discovery_info's GID layout differs between them)
+# and curbd's node namespace.
+ros_distribution: humble
+ros_namespace: /
 
 # Incoming message limits: larger messages are answered RESOURCE_EXHAUSTED naming the field.
 # Checked on the raw sample before anything is allocated for it (max_sample_bytes: its
