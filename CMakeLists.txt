@@ -66,3 +66,17 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/curbConfigVersion.cmake C
 install(FILES ${PROJECT_BINARY_DIR}/curbConfig.cmake ${PROJECT_BINARY_DIR}/curbConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curb)
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/curb/config)
+# The shipped model, which config/curbd.yaml serves (model_dir: models/default, resolved against
+# <prefix>/share/curb by an installed curbd: curb/serving/install_paths.hpp); its figures stay out.
+install(DIRECTORY models/default DESTINATION ${CMAKE_INSTALL_DATADIR}/curb/models PATTERN figures EXCLUDE)
+# curbd's systemd unit (deploy/systemd/curbd.service.in) with the paths of the prefix installed
+# to, which `cmake --install --prefix` knows only at install time.
+install(CODE "
+  set(CMAKE_INSTALL_FULL_BINDIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}\")
+  set(CMAKE_INSTALL_FULL_LIBDIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}\")
+  set(CURB_INSTALL_FULL_DATADIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/curb\")
+  configure_file(\"${PROJECT_SOURCE_DIR}/deploy/systemd/curbd.service.in\"
+                 \"${PROJECT_BINARY_DIR}/deploy/systemd/curbd.service\" @ONLY)
+  file(INSTALL \"${PROJECT_BINARY_DIR}/deploy/systemd/curbd.service\"
+       DESTINATION \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/systemd/system\")
+")

@@ -1,8 +1,13 @@
 # curbd: the constraint server (docs/service.md has the full reference).
-# Relative paths are relative to curbd's working directory (the repository root).
+# Relative paths are resolved against the data root: CURB_DATA_DIR, else <prefix>/share/curb for
+# an installed curbd, else the working directory (a checkout: the repository root).
 
 # Constraint backend: rule_based | learned | learned_dense.
-backend: rule_based
+# learned_dense is the learned backend that fits a planner's cycle on 2 cores (a check of 91
+# candidates x 11 poses within the 15 ms target, README "Topics and services"); learned (g, the
+# paper's model) is better (README "Results") but takes about 30 ms per check; rule_based needs
+# no model.
+backend: learned_dense
 # Model directory of the learned backends (written by `curb train`).
 model_dir: models/default
 # Config of the rule_based backend.

@@ -14,7 +14,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread
   cyclonedds-dev cyclonedds-tools
   python3 python3-rosidl python3-lark python3-empy
-  libsystemd-dev
+  libsystemd-dev systemd
   iproute2
   openssl
   clang libclang-rt-14-dev llvm

@@ -10,10 +10,11 @@ add_executable(curb
   cmd_replay.cpp
   cmd_query.cpp
   cmd_check.cpp
+  cmd_health.cpp
   dds_options.cpp
 )
 target_include_directories(curb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(curb PRIVATE curb::core curb::data curb::grid curb::learning curb_warnings)
-# replay, query, check: talk to curbd through the client library.
+# replay, query, check, health: talk to curbd through the client library.
 target_link_libraries(curb PRIVATE curb::client curb::serving curb::planner)
 install(TARGETS curb RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

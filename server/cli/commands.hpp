@@ -28,5 +28,6 @@ int RunFigures(const std::vector<std::string>& args);
 int RunReplay(const std::vector<std::string>& args);
 int RunQuery(const std::vector<std::string>& args);
 int RunCheck(const std::vector<std::string>& args);
+int RunHealth(const std::vector<std::string>& args);
 
 }  // namespace curb::cli

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "curb/serving/curbd_config.hpp"
+#include "curb/serving/install_paths.hpp"
 #include "curb/data/demonstrations.hpp"
 
 namespace curb::cli {
@@ -11,7 +12,7 @@ std::vector<std::string> DdsFlags() { return {"config", "domain", "profile", "wa
 
 const char* const kDdsUsage =
     "  --config   curbd config whose domain_id and fastdds_profile_file are the defaults\n"
-    "             (default config/curbd.yaml)\n"
+    "             (default: /etc/curb/curbd.yaml when it exists, else <data root>/config/curbd.yaml)\n"
     "  --domain   DDS domain id, 0..232 (default: ROS_DOMAIN_ID when set, else the config's)\n"
     "  --profile  Fast DDS XML profile file (tests use config/fastdds_loopback.xml)\n"
     "  --wait     seconds to wait for curbd (default 10)\n";
@@ -32,8 +33,10 @@ int CommandErrors::Fail(const Status& status) const {
 }
 
 Result<client::ClientOptions> DdsOptionsFromArgs(const Args& args, const std::string& client_name) {
-  CURB_ASSIGN_OR_RETURN(std::string config_path, args.Optional("config", "config/curbd.yaml"));
+  const std::filesystem::path data_root = serving::DataRootOfThisProcess();
+  CURB_ASSIGN_OR_RETURN(std::string config_path, args.Optional("config", serving::DefaultCurbdConfigPath(data_root)));
   CURB_ASSIGN_OR_RETURN(serving::CurbdConfig config, serving::LoadCurbdConfig(config_path));
+  serving::ResolveConfigPaths(data_root, &config);
   client::ClientOptions o;
   CURB_ASSIGN_OR_RETURN(std::optional<int> ros_domain, serving::RosDomainIdFromEnvironment());
   CURB_ASSIGN_OR_RETURN(long long domain, args.Integer("domain", ros_domain.value_or(config.domain_id), 0, 232));

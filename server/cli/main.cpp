@@ -32,6 +32,8 @@ const std::vector<Command>& Commands() {
        RunQuery},
       {"check", "check the 91 planner candidates of a scene against the running curbd; print the verdicts",
        "curb check --data FILE --vehicle ID --frame N [--relaxed] [--domain N] [--profile FILE]", RunCheck},
+      {"health", "print the running curbd's health; exit 0 only when it is serving (container and k8s probes)",
+       "curb health [--max-age-s S] [--wait S] [--domain N] [--profile FILE]", RunHealth},
   };
   return commands;
 }

@@ -27,7 +27,9 @@ curb_add_gtest(NAME curb_integration_atomic SOURCES atomic_write_test.cpp
 add_dependencies(curb_integration_atomic curb)
 
 # find_package(curb) from an install prefix: a separate planner project built and run against the
-# installed curbd (needs the whole tree built, as after deploy/build.sh).
+# installed curbd, which finds its config, model and profiles under <prefix>/share/curb from any
+# working directory; the installed systemd unit passes `systemd-analyze verify`; `curb health`
+# (needs the whole tree built, as after deploy/build.sh).
 add_test(NAME curb_integration_install
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} 121)
 set_tests_properties(curb_integration_install PROPERTIES LABELS integration TIMEOUT 300)
@@ -59,6 +61,11 @@ add_dependencies(curb_integration_rmw_requester curbd)
 curb_add_gtest(NAME curb_integration_ros_graph SOURCES ros_graph_test.cpp
                LIBS curb_test_support curb::msgs LABELS integration)
 add_dependencies(curb_integration_ros_graph curbd)
+
+# curbd under systemd's notify protocol: READY=1, watchdog pings, STOPPING=1 (the test is systemd).
+curb_add_gtest(NAME curb_integration_systemd SOURCES systemd_notify_test.cpp
+               LIBS curb_test_support LABELS integration)
+add_dependencies(curb_integration_systemd curbd)
 
 # curbd's grids read as Nav2's static layer reads a map, on real scenes.
 curb_add_gtest(NAME curb_integration_nav2_grid SOURCES nav2_grid_test.cpp

@@ -49,8 +49,9 @@ Result<CurbdProcess> CurbdProcess::Start(int domain, const std::string& config_p
   static int counter = 0;
   CurbdProcess p;
   p.log_path_ = TempDir() + "/curbd_" + std::to_string(domain) + "_" + std::to_string(counter++) + ".log";
-  std::vector<std::string> args = {std::string(CURB_BINARY_DIR) + "/bin/curbd", "--config", config_path,
-                                   "--profile", LoopbackProfile()};
+  std::vector<std::string> args = {std::string(CURB_BINARY_DIR) + "/bin/curbd", "--config",
+                                   config_path.empty() ? RuleBasedCurbdConfig() : config_path, "--profile",
+                                   LoopbackProfile()};
   if (domain >= 0) {
     args.push_back("--domain");
     args.push_back(std::to_string(domain));
@@ -146,7 +147,9 @@ std::string WriteTempFile(const std::string& name, const std::string& text) {
   return path;
 }
 
-std::string CurbdConfigWith(const std::map<std::string, std::string>& overrides) {
+std::string CurbdConfigWith(const std::map<std::string, std::string>& given) {
+  std::map<std::string, std::string> overrides = given;
+  overrides.emplace("backend", "rule_based");
   std::string text = ReadFile(std::string(CURB_SOURCE_DIR) + "/config/curbd.yaml");
   for (const auto& [key, value] : overrides) {
     const std::regex line("(^|\n)" + key + ":[^\n]*");
@@ -157,6 +160,11 @@ std::string CurbdConfigWith(const std::map<std::string, std::string>& overrides)
     }
   }
   return text;
+}
+
+std::string RuleBasedCurbdConfig() {
+  static const std::string path = WriteTempFile("curbd_rule_based.yaml", CurbdConfigWith({}));
+  return path;
 }
 
 Result<std::vector<SceneCase>> LoadSceneCases(int count, int frame_step) {

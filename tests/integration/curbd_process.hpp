@@ -24,8 +24,10 @@ class CurbdProcess {
  public:
   /// Starts curbd with `--config config_path --domain domain --profile <loopback>` plus `extra`
   /// arguments, in the source directory (`domain` < 0: no --domain flag). It inherits the test
-  /// process's environment. kInternal when the process cannot be spawned.
-  static Result<CurbdProcess> Start(int domain, const std::string& config_path = "config/curbd.yaml",
+  /// process's environment. `config_path` "" is RuleBasedCurbdConfig(): tests compare with the
+  /// in-process rule-based oracle, whatever backend config/curbd.yaml ships. kInternal when the
+  /// process cannot be spawned.
+  static Result<CurbdProcess> Start(int domain, const std::string& config_path = "",
                                     const std::vector<std::string>& extra = {});
   CurbdProcess(CurbdProcess&& other) noexcept;
   CurbdProcess& operator=(CurbdProcess&&) = delete;
@@ -53,8 +55,12 @@ class CurbdProcess {
 /// Writes `text` to a fresh file in the test's temporary directory and returns its path.
 std::string WriteTempFile(const std::string& name, const std::string& text);
 
-/// config/curbd.yaml with the given top-level keys replaced (values as YAML text).
+/// config/curbd.yaml with the given top-level keys replaced (values as YAML text), and the
+/// backend rule_based unless `overrides` names another.
 std::string CurbdConfigWith(const std::map<std::string, std::string>& overrides);
+
+/// The path of a file holding CurbdConfigWith({}): the shipped config with the rule-based backend.
+std::string RuleBasedCurbdConfig();
 
 /// A real scene and the reference planner's candidates for it.
 struct SceneCase {

@@ -527,7 +527,7 @@ TEST(Faults, StartUpFaultsExitNonZeroNamingTheCause) {
   }
   std::vector<CurbdProcess> procs;
   for (const auto& c : cases) {
-    auto p = CurbdProcess::Start(kDomain, "config/curbd.yaml", c.args);
+    auto p = CurbdProcess::Start(kDomain, "", c.args);
     ASSERT_TRUE(p.ok());
     procs.push_back(std::move(p).value());
   }

@@ -83,7 +83,7 @@ void ExpectSameVerdicts(const std::vector<TrajectoryVerdict>& remote, const std:
 
 class Service : public ::testing::Test {
  protected:
-  void StartServer(int domain, const std::string& config = "config/curbd.yaml",
+  void StartServer(int domain, const std::string& config = "",
                    const std::vector<std::string>& extra = {}) {
     domain_ = domain;
     std::vector<std::string> args = extra;

@@ -1,19 +1,29 @@
 // curbd: serves Curb's driving constraints over DDS.
 //
-//   curbd --config config/curbd.yaml [--domain N] [--profile FILE] [--backend NAME]
+//   curbd [--config FILE] [--domain N] [--profile FILE] [--backend NAME]
 //         [--model-dir DIR] [--log-level LEVEL]
+//
+// Files (curb/serving/install_paths.hpp): without --config, /etc/curb/curbd.yaml when it exists,
+// else <data root>/config/curbd.yaml; relative paths inside the config file are resolved against
+// the data root (CURB_DATA_DIR, else <prefix>/share/curb for an installed curbd, else the working
+// directory); paths given as flags are relative to the working directory.
 //
 // Lifecycle (like a ROS 2 lifecycle node): configure (read the config, load the backend: a
 // missing, corrupt or incompatible model is reported on stderr and exits 1 BEFORE any DDS entity
 // exists), activate (create the DDS entities, serve, tell systemd READY=1 when NOTIFY_SOCKET is
-// set), and on SIGTERM/SIGINT stop serving, answer what is queued and exit 0.
+// set, and, when systemd's watchdog is on (WATCHDOG_USEC), WATCHDOG=1 every half period for as
+// long as the health thread keeps publishing), and on SIGTERM/SIGINT stop serving, answer what is
+// queued and exit 0.
 // Domain: --domain, else the environment's ROS_DOMAIN_ID (as a ROS 2 node), else domain_id.
 // Exit codes: 0 clean shutdown, 1 configuration/model/DDS error, 2 usage error.
+#include <poll.h>
 #include <signal.h>
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <cstdlib>
 #include <cerrno>
@@ -23,18 +33,22 @@
 
 #include "curb/serving/backends.hpp"
 #include "curb/serving/curbd_config.hpp"
+#include "curb/serving/install_paths.hpp"
 #include "curb/dds/log.hpp"
 #include "curb/dds/server.hpp"
 
 namespace {
 
 constexpr const char* kUsage =
-    "usage: curbd --config FILE [--domain N] [--profile FILE] [--backend rule_based|learned|learned_dense]\n"
+    "usage: curbd [--config FILE] [--domain N] [--profile FILE] [--backend rule_based|learned|learned_dense]\n"
     "             [--model-dir DIR] [--log-level debug|info|warning|error]\n"
+    "  The config is --config, else /etc/curb/curbd.yaml when it exists, else <data root>/config/curbd.yaml;\n"
+    "  its relative paths are resolved against the data root (CURB_DATA_DIR, else <prefix>/share/curb\n"
+    "  when installed, else the working directory).\n"
     "  The DDS domain is --domain, else ROS_DOMAIN_ID when set, else the config's domain_id.\n";
 
 struct Flags {
-  std::string config = "config/curbd.yaml";
+  std::string config;  // "": curb::serving::DefaultCurbdConfigPath
   std::string domain, profile, backend, model_dir, log_level;
   bool help = false;
 };
@@ -96,9 +110,23 @@ bool InstallSignalHandlers() {
   return sigaction(SIGTERM, &sa, nullptr) == 0 && sigaction(SIGINT, &sa, nullptr) == 0;
 }
 
-int WaitForSignal() {
-  unsigned char b = 0;
+// The signal received, or 0 when `timeout_ms` (>= 0) passed first.
+int WaitForSignal(int timeout_ms) {
+  pollfd fd{g_signal_pipe[0], POLLIN, 0};
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   for (;;) {
+    int wait_ms = -1;
+    if (timeout_ms >= 0) {
+      wait_ms = static_cast<int>(std::max<long long>(
+          0, std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now()).count()));
+    }
+    const int r = poll(&fd, 1, wait_ms);
+    if (r == 0) return 0;
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      return SIGTERM;
+    }
+    unsigned char b = 0;
     const ssize_t n = read(g_signal_pipe[0], &b, 1);
     if (n == 1) return b;
     if (n < 0 && errno != EINTR) return SIGTERM;
@@ -128,9 +156,12 @@ int main(int argc, char** argv) {
   }
 
   // ---- configure ------------------------------------------------------------------------
+  const std::filesystem::path data_root = curb::serving::DataRootOfThisProcess();
+  if (flags.config.empty()) flags.config = curb::serving::DefaultCurbdConfigPath(data_root);
   auto loaded = curb::serving::LoadCurbdConfig(flags.config);
   if (!loaded.ok()) return Fail(loaded.status().ToString());
   curb::serving::CurbdConfig config = std::move(loaded).value();
+  curb::serving::ResolveConfigPaths(data_root, &config);
   auto ros_domain = curb::serving::RosDomainIdFromEnvironment();
   if (!ros_domain.ok()) return Fail(ros_domain.status().ToString());
   if (ros_domain->has_value()) config.domain_id = **ros_domain;
@@ -221,7 +252,26 @@ int main(int argc, char** argv) {
   sd_notifyf(0, "READY=1\nSTATUS=serving %s on domain %d", config.backend.c_str(), config.domain_id);
 
   // ---- serve until a signal -------------------------------------------------------------
-  const int sig = WaitForSignal();
+  // systemd's watchdog (WatchdogSec=): a ping every half period while the health thread still
+  // publishes (within 3 health periods); a stalled curbd stops pinging and systemd restarts it.
+  std::uint64_t watchdog_usec = 0;
+  const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0 && watchdog_usec > 0;
+  const int ping_ms = watchdog ? static_cast<int>(std::max<std::uint64_t>(1, watchdog_usec / 2000)) : -1;
+  const double stall_s = 3.0 * config.health_period_s;
+  if (watchdog) LogInfo("curbd", "systemd watchdog on: a ping every " + std::to_string(ping_ms) + " ms");
+  bool stalled = false;
+  int sig = 0;
+  while ((sig = WaitForSignal(ping_ms)) == 0) {
+    const double age_s = (*server)->health_report_age_s();
+    if (age_s <= stall_s) {
+      sd_notify(0, "WATCHDOG=1");
+      stalled = false;
+    } else if (!stalled) {
+      stalled = true;
+      curb::dds::LogError("curbd", "no health report for " + std::to_string(age_s) +
+                                       " s: withholding systemd watchdog pings");
+    }
+  }
   LogInfo("curbd", std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down");
   sd_notify(0, "STOPPING=1");
   (*server)->Stop();

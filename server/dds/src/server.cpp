@@ -117,6 +117,7 @@ struct DdsServer::Impl {
   std::mutex health_mu;
   std::condition_variable health_cv;
   std::thread health_thread;
+  std::atomic<std::chrono::steady_clock::rep> last_health_published{0};  // by HealthLoop
   std::atomic<bool> stopped{false};
 
   // ---- requests -------------------------------------------------------------------------
@@ -609,6 +610,7 @@ struct DdsServer::Impl {
     std::unique_lock<std::mutex> lock(health_mu);
     for (;;) {
       PublishHealth();
+      last_health_published = std::chrono::steady_clock::now().time_since_epoch().count();
       if (health_cv.wait_for(lock, period, [this] { return stopped.load(); })) return;
     }
   }
@@ -685,6 +687,12 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
 }
 
 DdsServer::~DdsServer() { Stop(); }
+
+double DdsServer::health_report_age_s() const {
+  using Steady = std::chrono::steady_clock;
+  const Steady::time_point last(Steady::duration(impl_->last_health_published.load()));
+  return std::chrono::duration<double>(Steady::now() - last).count();
+}
 
 void DdsServer::Stop() {
   if (!impl_ || impl_->stopped.exchange(true)) return;

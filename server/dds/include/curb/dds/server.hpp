@@ -90,6 +90,10 @@ class DdsServer {
   /// once Stop() has begun; stamp_s = now).
   ServiceHealth health() const;
 
+  /// Seconds since the health thread last published a report on rt/curb/health: what curbd's
+  /// systemd watchdog pings are conditioned on (a stalled serving loop stops them).
+  double health_report_age_s() const;
+
   struct Impl;
 
  private:

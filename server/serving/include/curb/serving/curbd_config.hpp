@@ -14,7 +14,8 @@ namespace curb::serving {
 struct CurbdConfig {
   /// Constraint backend: "rule_based", "learned" or "learned_dense".
   std::string backend = "rule_based";
-  /// Model directory of the learned backends (relative paths: to the working directory).
+  /// Model directory of the learned backends (a relative path in a config file is resolved
+  /// against the data root: curb/serving/install_paths.hpp).
   std::string model_dir = "models/default";
   /// Config of the rule_based backend.
   std::string rule_based_config = "config/rule_based.yaml";
