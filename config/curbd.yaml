@@ -16,6 +16,10 @@ rule_based_config: config/rule_based.yaml
 # DDS domain (overridden by --domain) and Fast DDS XML profile file (overridden by --profile).
 domain_id: 0
 fastdds_profile_file: config/fastdds_production.xml
+# DDS partition of every endpoint ("" = the default partition, where ROS 2 tools look): curbd
+# replicas in different partitions of one domain serve disjoint sets of planners, each planner
+# naming its partition (ClientOptions::partition, `curb --partition`).
+partition: ""
 
 # Request workers (each owns one backend instance) and the bound of the request queue:
 # a request arriving at a full queue is answered RESOURCE_EXHAUSTED.

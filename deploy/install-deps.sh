@@ -1,8 +1,20 @@
 #!/usr/bin/env bash
 # Installs every system package Curb needs on Debian 12 (bookworm).
-# The one place that installs packages: quickstart.sh, test.sh and .ci/run all call it.
+# The one place that installs packages: quickstart.sh, test.sh, .ci/run and the container image
+# (deploy/docker/Dockerfile) all call it.
 # Idempotent and non-interactive: packages already present are not downloaded again.
+#   install-deps.sh            what building, testing and running Curb need
+#   install-deps.sh --runtime  only what the installed curbd and curb load at run time (the
+#                              shared libraries they link, checked by DeploymentFiles.*) and the
+#                              Fast DDS Discovery Server: the runtime stage of the image
 set -euo pipefail
+
+RUNTIME_PACKAGES=(
+  libfastrtps2.9 libfastcdr1 fastdds-tools
+  libtorch1.13 libopenblas0-pthread
+  libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406
+  libyaml-cpp0.7 libtinyxml2-9 libsystemd0
+)
 
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
@@ -19,6 +31,12 @@ PACKAGES=(
   openssl
   clang libclang-rt-14-dev llvm
 )
+
+case "${1:-}" in
+  "") ;;
+  --runtime) PACKAGES=("${RUNTIME_PACKAGES[@]}") ;;
+  *) echo "usage: install-deps.sh [--runtime]" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -283,6 +283,10 @@ Result<std::unique_ptr<Participant>> Participant::Create(const ParticipantOption
   if (options.domain_id < 0 || options.domain_id > 232) {
     return InvalidArgumentError("domain id " + std::to_string(options.domain_id) + " is outside 0..232");
   }
+  if (!options.partition.empty() && !IsPartitionName(options.partition)) {
+    return InvalidArgumentError("partition '" + options.partition +
+                                "' is not 1..64 letters, digits, '_', '-', '.' or '/'");
+  }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
   std::unique_ptr<Participant> p(new Participant());
@@ -308,12 +312,28 @@ Result<std::unique_ptr<Participant>> Participant::Create(const ParticipantOption
       ReturnCode_t::RETCODE_OK) {
     return UnavailableError(std::string("Fast DDS refused the content filter factory ") + kReplyFilterClass);
   }
-  p->publisher_ = p->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  p->subscriber_ = p->participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  fdds::PublisherQos publisher_qos = p->participant_->get_default_publisher_qos();
+  fdds::SubscriberQos subscriber_qos = p->participant_->get_default_subscriber_qos();
+  if (!options.partition.empty()) {
+    publisher_qos.partition().push_back(options.partition.c_str());
+    subscriber_qos.partition().push_back(options.partition.c_str());
+  }
+  p->publisher_ = p->participant_->create_publisher(publisher_qos);
+  p->subscriber_ = p->participant_->create_subscriber(subscriber_qos);
   if (p->publisher_ == nullptr || p->subscriber_ == nullptr) {
     return UnavailableError("Fast DDS could not create a publisher or subscriber");
   }
   return p;
+}
+
+bool IsPartitionName(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+                    c == '-' || c == '.' || c == '/';
+    if (!ok) return false;
+  }
+  return true;
 }
 
 Participant::~Participant() {

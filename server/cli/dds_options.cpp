@@ -8,13 +8,14 @@
 
 namespace curb::cli {
 
-std::vector<std::string> DdsFlags() { return {"config", "domain", "profile", "wait"}; }
+std::vector<std::string> DdsFlags() { return {"config", "domain", "profile", "partition", "wait"}; }
 
 const char* const kDdsUsage =
     "  --config   curbd config whose domain_id and fastdds_profile_file are the defaults\n"
     "             (default: /etc/curb/curbd.yaml when it exists, else <data root>/config/curbd.yaml)\n"
     "  --domain   DDS domain id, 0..232 (default: ROS_DOMAIN_ID when set, else the config's)\n"
     "  --profile  Fast DDS XML profile file (tests use config/fastdds_loopback.xml)\n"
+    "  --partition  DDS partition of the curbd replicas to talk to (default: the config's)\n"
     "  --wait     seconds to wait for curbd (default 10)\n";
 
 std::vector<std::string> WithDdsFlags(std::vector<std::string> flags) {
@@ -43,6 +44,7 @@ Result<client::ClientOptions> DdsOptionsFromArgs(const Args& args, const std::st
   o.domain_id = static_cast<int>(domain);
   CURB_ASSIGN_OR_RETURN(o.profile_file, args.Optional("profile", config.fastdds_profile_file));
   o.participant_profile = config.participant_profile;
+  CURB_ASSIGN_OR_RETURN(o.partition, args.Optional("partition", config.partition));
   o.name = client_name;
   return o;
 }

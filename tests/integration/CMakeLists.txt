@@ -67,6 +67,18 @@ curb_add_gtest(NAME curb_integration_systemd SOURCES systemd_notify_test.cpp
                LIBS curb_test_support LABELS integration)
 add_dependencies(curb_integration_systemd curbd)
 
+# Two curbd replicas in different DDS partitions of one domain, each serving its own clients.
+curb_add_gtest(NAME curb_integration_partition SOURCES partition_test.cpp
+               LIBS curb_test_support curb::client curb::planner curb::road LABELS integration)
+add_dependencies(curb_integration_partition curbd)
+
+# A fleet across network namespaces (198.18.0.0/24, multicast off): two Fast DDS Discovery
+# Servers, curbd replicas in two partitions, clients on hosts of their own (root only; skipped
+# otherwise).
+add_test(NAME curb_integration_fleet_netns
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fleet_netns_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} 142)
+set_tests_properties(curb_integration_fleet_netns PROPERTIES LABELS integration TIMEOUT 240 SKIP_RETURN_CODE 77)
+
 # curbd's grids read as Nav2's static layer reads a map, on real scenes.
 curb_add_gtest(NAME curb_integration_nav2_grid SOURCES nav2_grid_test.cpp
                LIBS curb_test_support curb::client curb::msgs curb::road LABELS integration)

@@ -348,6 +348,7 @@ Result<std::unique_ptr<Client>> Client::Create(const ClientOptions& options) {
   po.profile_file = options.profile_file;
   po.participant_profile = options.participant_profile;
   po.name = options.name;
+  po.partition = options.partition;
   po.limits = s.limits;
   CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(po));
   const msgs::WireLimits limits = s.limits;

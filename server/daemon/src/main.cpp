@@ -224,6 +224,7 @@ int main(int argc, char** argv) {
   options.participant.domain_id = config.domain_id;
   options.participant.profile_file = config.fastdds_profile_file;
   options.participant.participant_profile = config.participant_profile;
+  options.participant.partition = config.partition;
   options.participant.name = "curbd";
   options.limits = config.limits;
   options.worker_threads = config.worker_threads;
@@ -245,7 +246,8 @@ int main(int argc, char** argv) {
   auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value(),
                                              std::move(inline_oracle));
   if (!server.ok()) return Fail("cannot activate: " + server.status().ToString());
-  LogInfo("curbd", "active on domain " + std::to_string(config.domain_id) + " (profile " +
+  LogInfo("curbd", "active on domain " + std::to_string(config.domain_id) +
+                       (config.partition.empty() ? std::string() : ", partition " + config.partition) + " (profile " +
                        (config.fastdds_profile_file.empty() ? std::string("Fast DDS defaults")
                                                             : config.fastdds_profile_file) +
                        ")");

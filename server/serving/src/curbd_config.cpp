@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "curb/core/load_config.hpp"
+#include "curb/msgs/participant.hpp"
 
 namespace curb::serving {
 
@@ -44,6 +45,7 @@ void Read(ConfigReader& r, CurbdConfig& c) {
   r.Get("domain_id", c.domain_id, 0, 232);
   r.Get("fastdds_profile_file", c.fastdds_profile_file);
   r.Get("participant_profile", c.participant_profile);
+  r.Get("partition", c.partition);
   r.Get("worker_threads", c.worker_threads, 1, 64);
   r.Get("queue_capacity", c.queue_capacity, 1, 100000);
   r.Get("shed_wait_factor", c.shed_wait_factor, 0.0, 1000.0);
@@ -94,6 +96,9 @@ Status ValidateCurbdConfig(const CurbdConfig& c) {
   }
   if (c.backend == "rule_based" && c.rule_based_config.empty()) {
     return InvalidArgumentError("rule_based_config: required by backend rule_based");
+  }
+  if (!c.partition.empty() && !msgs::IsPartitionName(c.partition)) {
+    return InvalidArgumentError("partition: '" + c.partition + "' is not 1..64 letters, digits, '_', '-', '.' or '/'");
   }
   bool distribution = false;
   for (const auto& d : kRosDistributions) distribution |= d == c.ros_distribution;

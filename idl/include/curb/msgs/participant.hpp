@@ -46,9 +46,17 @@ struct ParticipantOptions {
   /// Participant profile within the file; ignored when profile_file is "".
   std::string participant_profile = kParticipantProfile;
   std::string name = "curb";       ///< Participant name seen by discovery tools.
+  /// DDS partition of every reader and writer ("" = the default partition): endpoints meet only
+  /// endpoints of the same partition, so replicas of curbd on one domain serve disjoint sets of
+  /// planners. A name (IsPartitionName), never a wildcard pattern.
+  std::string partition;
   /// Limits every received sample is decoded under (sample size, counts, strings).
   WireLimits limits;
 };
+
+/// True when `name` may be a partition: 1..64 characters of letters, digits, '_', '-', '.' and
+/// '/' (no DDS wildcard '*', '?', '[', so that a partition matches itself alone).
+bool IsPartitionName(const std::string& name);
 
 /// What TakeNextSample found.
 enum class TakeResult {

@@ -32,6 +32,9 @@ struct ClientOptions {
   /// Participant profile within profile_file.
   std::string participant_profile = "curb_participant";
   std::string name = "curb_client";  ///< Participant name seen by discovery tools.
+  /// DDS partition ("" = the default one): the client is served by the curbd replicas of this
+  /// partition only (curbd's `partition` key). Letters, digits, '_', '-', '.', '/'; 1..64.
+  std::string partition;
   /// A reply is awaited until the request's deadline plus this grace, so that the server's own
   /// DEADLINE_EXCEEDED answer (which names the cause) arrives before the client gives up.
   std::chrono::milliseconds deadline_grace{50};

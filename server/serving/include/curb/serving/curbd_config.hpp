@@ -23,6 +23,9 @@ struct CurbdConfig {
   /// Fast DDS XML profile file ("" for Fast DDS's defaults).
   std::string fastdds_profile_file = "config/fastdds_production.xml";
   std::string participant_profile = "curb_participant";  ///< Profile name within the file.
+  /// DDS partition of all of curbd's endpoints ("" = the default partition): replicas in
+  /// different partitions serve different planners (msgs::ParticipantOptions::partition).
+  std::string partition;
   int worker_threads = 2;           ///< Request workers, 1..64.
   int queue_capacity = 64;          ///< Waiting requests, 1..100000.
   /// Admission by expected wait (dds::ServerOptions::shed_wait_factor), in recent compute times
