@@ -5,8 +5,9 @@
 # Idempotent and non-interactive: packages already present are not downloaded again.
 #   install-deps.sh            what building, testing and running Curb need
 #   install-deps.sh --runtime  only what the installed curbd and curb load at run time (the
-#                              shared libraries they link, checked by DeploymentFiles.*) and the
-#                              Fast DDS Discovery Server: the runtime stage of the image
+#                              shared libraries they link; DeploymentFiles in tests/integration
+#                              checks it) and the Fast DDS Discovery Server: the runtime stage
+#                              of the image
 set -euo pipefail
 
 RUNTIME_PACKAGES=(
@@ -25,7 +26,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libtorch-dev libopenblas0-pthread
   cyclonedds-dev cyclonedds-tools
-  python3 python3-rosidl python3-lark python3-empy
+  python3 python3-rosidl python3-lark python3-empy python3-yaml binutils
   libsystemd-dev systemd
   iproute2
   openssl

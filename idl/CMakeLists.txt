@@ -125,6 +125,7 @@ curb_add_library(NAME msgs PRIVATE_HEADERS SOURCES
   src/sample_decoder.cpp
   src/service.cpp
   src/service_mapping.cpp
+  src/replica_choice.cpp
   src/diagnostics.cpp
   src/ros_graph.cpp
   src/occupancy_grid.cpp

@@ -79,6 +79,15 @@ add_test(NAME curb_integration_fleet_netns
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fleet_netns_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} 142)
 set_tests_properties(curb_integration_fleet_netns PROPERTIES LABELS integration TIMEOUT 240 SKIP_RETURN_CODE 77)
 
+# The deployment files (Dockerfile, compose, Kubernetes manifests, systemd unit) against the code:
+# programs, flags, installed paths, the ConfigMap's copies of the shipped files, the runtime
+# packages (no container engine runs here).
+add_test(NAME DeploymentFiles
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deployment_files_test.py ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR}
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(DeploymentFiles PROPERTIES LABELS integration TIMEOUT 120)
+
 # curbd's grids read as Nav2's static layer reads a map, on real scenes.
 curb_add_gtest(NAME curb_integration_nav2_grid SOURCES nav2_grid_test.cpp
                LIBS curb_test_support curb::client curb::msgs curb::road LABELS integration)

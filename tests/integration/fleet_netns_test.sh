@@ -9,7 +9,10 @@
 #     another host: a client without ROS_DISCOVERY_SERVER finds nothing) and each is answered by
 #     its partition's replica only (health counters);
 #   - with the first discovery server killed, a new client still discovers and is served;
-#   - both replicas give the same verdicts for the same scene.
+#   - both replicas give the same verdicts for the same scene;
+#   - ROS_DISCOVERY_SERVER may name the servers by host name (fleet_b's replica resolves them
+#     through /etc/netns/<namespace>/hosts, which `ip netns exec` mounts over /etc/hosts), as the
+#     compose file and the Kubernetes manifests do.
 # Exit 0 pass, 1 fail, 77 skipped (no root or no `ip netns`: ctest's SKIP_RETURN_CODE).
 # Everything it made (namespaces, processes) is removed on exit, also on SIGINT/SIGTERM.
 # usage: fleet_netns_test.sh SOURCE_DIR BINARY_DIR DOMAIN
@@ -26,7 +29,7 @@ made=()
 cleanup() {
   for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done
   for p in "${pids[@]}"; do wait "$p" 2>/dev/null; done
-  for h in "${made[@]}"; do ip netns del "$tag$h" 2>/dev/null; done
+  for h in "${made[@]}"; do ip netns del "$tag$h" 2>/dev/null; rm -rf "/etc/netns/$tag$h"; done
   rm -rf "$tmp"
 }
 trap cleanup EXIT
@@ -80,7 +83,10 @@ config() {  # config PARTITION QUEUE_CAPACITY: a rule-based curbd config
 }
 cd "$src"
 run a1 curbd_a1 "$bin/bin/curbd" --config "$(config fleet_a 11)" --profile "$profile" --domain "$domain"
-run b1 curbd_b1 "$bin/bin/curbd" --config "$(config fleet_b 21)" --profile "$profile" --domain "$domain"
+mkdir -p "/etc/netns/${tag}b1"
+printf '%s ds1.curb.test\n%s ds2.curb.test\n' "${addr[ds1]}" "${addr[ds2]}" > "/etc/netns/${tag}b1/hosts"
+ROS_DISCOVERY_SERVER="ds1.curb.test:11811;ds2.curb.test:11811" \
+  run b1 curbd_b1 "$bin/bin/curbd" --config "$(config fleet_b 21)" --profile "$profile" --domain "$domain"
 
 health() {  # health HOST PARTITION: curb health's line, through the discovery servers
   ip netns exec "$tag$1" "$bin/bin/curb" health --partition "$2" --profile "$profile" --domain "$domain" --wait 20

@@ -1,11 +1,18 @@
-// Two curbd replicas on one domain in different DDS partitions (curbd's `partition` key, the
-// client's ClientOptions::partition): each client is served by its partition's replica only, a
-// client of the default partition by neither, and a client whose replica died is not served by
-// the other partition's. Replicas are told apart by the queue capacity their health reports.
+// curbd replicas on one domain (replicas are told apart by the queue capacity their health
+// reports):
+// - in different DDS partitions (curbd's `partition` key, the client's ClientOptions::partition):
+//   each client is served by its partition's replica only, a client of the default partition by
+//   neither, and a client whose replica died is not served by the other partition's;
+// - in one partition: the clients spread over the replicas (each chooses one by rendezvous
+//   hashing, curb/msgs/replica_choice.hpp), every request is computed and answered once, and when
+//   a replica is SIGKILLed its clients move to the other one.
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <map>
 #include <thread>
 
 #include "curb/client/client.hpp"
@@ -19,9 +26,9 @@ namespace {
 using namespace std::chrono_literals;
 constexpr int kDomain = 141;
 
-std::unique_ptr<client::Client> Connect(const std::string& partition) {
+std::unique_ptr<client::Client> Connect(const std::string& partition, int domain = kDomain) {
   client::ClientOptions o;
-  o.domain_id = kDomain;
+  o.domain_id = domain;
   o.profile_file = testing::LoopbackProfile();
   o.partition = partition;
   auto c = client::Client::Create(o);
@@ -96,6 +103,91 @@ TEST(Partitions, AWildcardOrMalformedPartitionIsAnErrorNamingTheKey) {
   ASSERT_FALSE(c.ok());
   EXPECT_EQ(c.status().code(), StatusCode::kInvalidArgument);
   EXPECT_NE(c.status().message().find("partition 'fleet?'"), std::string::npos) << c.status().ToString();
+}
+
+TEST(Replicas, ClientsSpreadOverAPartitionsReplicasAndMoveWhenOneDies) {
+  constexpr int kReplicaDomain = 143;
+  constexpr int kClients = 12;
+  auto r1 = testing::CurbdProcess::Start(
+      kReplicaDomain, testing::WriteTempFile("curbd_r1.yaml", testing::CurbdConfigWith(
+                                                                  {{"partition", "fleet"}, {"queue_capacity", "31"}})));
+  auto r2 = testing::CurbdProcess::Start(
+      kReplicaDomain, testing::WriteTempFile("curbd_r2.yaml", testing::CurbdConfigWith(
+                                                                  {{"partition", "fleet"}, {"queue_capacity", "32"}})));
+  ASSERT_TRUE(r1.ok() && r2.ok());
+  auto cases = testing::LoadSceneCases(1);
+  ASSERT_TRUE(cases.ok());
+  const testing::SceneCase& sc = cases->front();
+  auto cfg = LoadRuleBasedConfig(std::string(CURB_SOURCE_DIR) + "/config/rule_based.yaml");
+  ASSERT_TRUE(cfg.ok());
+  auto oracle = RuleBasedOracle::Create(*cfg);
+  auto road = RoadModel::Create(sc.scene.road);
+  ASSERT_TRUE(oracle.ok() && road.ok());
+  auto expected = oracle->Check(sc.scene, *road, sc.candidates, CheckOptions{});
+  ASSERT_TRUE(expected.ok());
+  auto check = [&](client::Client& c, std::chrono::milliseconds timeout) -> Status {
+    auto reply = c.Check(sc.scene, sc.candidates, timeout);
+    if (!reply.ok()) return reply.status();
+    EXPECT_EQ(reply->verdicts.size(), expected->size());
+    for (size_t j = 0; j < expected->size() && j < reply->verdicts.size(); ++j) {
+      EXPECT_EQ(reply->verdicts[j].is_valid, (*expected)[j].is_valid) << "candidate " << j;
+    }
+    return Status::Ok();
+  };
+
+  std::vector<std::unique_ptr<client::Client>> clients;
+  for (int i = 0; i < kClients; ++i) {
+    clients.push_back(Connect("fleet", kReplicaDomain));
+    ASSERT_NE(clients.back(), nullptr);
+  }
+  // Both replicas known to every client before it chooses for good (a client that saw one
+  // replica's health first may move once the other's arrives).
+  std::this_thread::sleep_for(1500ms);
+  std::map<std::uint32_t, std::vector<client::Client*>> by_replica;  // queue capacity -> clients
+  for (auto& c : clients) {
+    ASSERT_TRUE(c->WaitForServer(30s).ok()) << r1->Log() << r2->Log();
+    for (int k = 0; k < 3; ++k) {
+      const Status st = check(*c, 5s);
+      ASSERT_TRUE(st.ok()) << st.ToString();
+    }
+    auto h = c->GetHealth(5s);
+    ASSERT_TRUE(h.ok());
+    by_replica[h->queue_capacity].push_back(c.get());
+  }
+  ASSERT_EQ(by_replica.size(), 2u) << "12 clients all chose one replica (probability 2^-11)";
+  std::this_thread::sleep_for(1200ms);  // a health report after the checks
+  for (auto& [capacity, members] : by_replica) {
+    auto h = members.front()->GetHealth(5s);
+    ASSERT_TRUE(h.ok());
+    EXPECT_EQ(h->requests_ok, 3 * members.size()) << "replica " << capacity << ": each request computed once";
+  }
+  std::uint64_t unmatched = 0;
+  for (auto& c : clients) unmatched += c->unmatched_replies();
+  EXPECT_EQ(unmatched, 0u) << "a request was answered twice";
+
+  // r1 (queue capacity 31) dies: its clients move to r2.
+  const auto killed = std::chrono::steady_clock::now();
+  ASSERT_EQ(r1->Stop(SIGKILL), -1);
+  double worst_s = 0;
+  for (client::Client* c : by_replica[31]) {
+    Status last = UnavailableError("not tried");
+    while (std::chrono::steady_clock::now() - killed < 10s) {
+      last = check(*c, 500ms);
+      if (last.ok()) break;
+      EXPECT_TRUE(last.code() == StatusCode::kUnavailable || last.code() == StatusCode::kDeadlineExceeded)
+          << last.ToString();
+      std::this_thread::sleep_for(20ms);
+    }
+    ASSERT_TRUE(last.ok()) << "a client of the killed replica was not served again: " << last.ToString();
+    worst_s = std::max(worst_s, std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count());
+    auto h = c->GetHealth(5s);
+    ASSERT_TRUE(h.ok());
+    EXPECT_EQ(h->queue_capacity, 32u);
+  }
+  std::printf("failover: the last client of the killed replica was served again %.2f s after SIGKILL\n", worst_s);
+  EXPECT_LT(worst_s, 3.0) << "documented failover bound (docs/deployment.md)";
+  for (client::Client* c : by_replica[32]) EXPECT_TRUE(check(*c, 5s).ok());
+  EXPECT_EQ(r2->Stop(SIGTERM), 0) << r2->Log();
 }
 
 }  // namespace

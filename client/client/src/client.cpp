@@ -16,6 +16,7 @@
 
 #include "curb/msgs/convert.hpp"
 #include "curb/msgs/participant.hpp"
+#include "curb/msgs/replica_choice.hpp"
 #include "curb/msgs/service.hpp"
 #include "curb/msgs/wire.hpp"
 
@@ -63,7 +64,8 @@ class Requester {
             const char* service)
       : participant_(participant), request_ep_(request_ep), reply_ep_(reply_ep), decode_(std::move(decode)),
         service_(service),
-        listener_([this](fdds::DataReader* r) { OnReplies(r); }, [this] { OnServerLost(); }) {}
+        listener_([this](fdds::DataReader* r) { OnReplies(r); },
+                  [this](const rtps::GUID_t& writer, int still_matched) { OnWriterLost(writer, still_matched); }) {}
 
   ~Requester() { Close(); }
 
@@ -89,8 +91,25 @@ class Requester {
     for (auto& [id, p] : left) p.promise.set_value(AbortedError(std::string(service_) + ": the client was closed"));
   }
 
-  // The last server's reply writer went away (curbd stopped, or its lease expired after a
-  // crash): the pending requests will get no reply, so they fail now with kUnavailable.
+  // The requests go to the replica whose participant has GUID prefix `replica`, or nowhere (none
+  // known: Send answers kUnavailable).
+  void SetReplica(const std::optional<rtps::GuidPrefix_t>& replica) {
+    std::lock_guard<std::mutex> lock(mu_);
+    replica_ = replica;
+    if (replica) replica_tag_ = msgs::ReplicaTag(*replica);
+  }
+
+  // A server's reply writer went away (curbd stopped, or its lease expired after a crash): when it
+  // was the chosen replica's or the last one, the pending requests will get no reply, so they fail
+  // now with kUnavailable.
+  void OnWriterLost(const rtps::GUID_t& writer, int still_matched) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (still_matched > 0 && (!replica_ || writer.guidPrefix != *replica_)) return;
+    }
+    OnServerLost();
+  }
+
   void OnServerLost() {
     std::map<rtps::SequenceNumber_t, Pending> left;
     {
@@ -106,6 +125,9 @@ class Requester {
 
   // Replies that matched no pending request (another client's, or one whose caller gave up).
   std::uint64_t unmatched_replies() const { return unmatched_replies_.load(); }
+
+  // The GUID of the reply reader, which the requests name (after Open).
+  const rtps::GUID_t& reader_guid() const { return reader_guid_; }
 
   bool Matched() const {
     if (writer_ == nullptr || reader_ == nullptr) return false;
@@ -133,6 +155,12 @@ class Requester {
     wp.related_sample_identity().writer_guid(reader_guid_);
     // Held across the write so that a fast reply cannot arrive before the request is pending.
     std::lock_guard<std::mutex> lock(mu_);
+    if (!replica_) {
+      p.promise.set_value(UnavailableError(std::string(service_) + ": no curbd replica has reported its health on domain " +
+                                           std::to_string(participant_->domain_id()) + " yet"));
+      return future;
+    }
+    wp.related_sample_identity().sequence_number(replica_tag_);
     if (!writer_->write(&request, wp)) {
       p.promise.set_value(UnavailableError(std::string(service_) + ": writing the request failed"));
       return future;
@@ -211,6 +239,8 @@ class Requester {
   fdds::DataReader* reader_ = nullptr;
   std::mutex mu_;
   rtps::GUID_t reader_guid_, writer_guid_;
+  std::optional<rtps::GuidPrefix_t> replica_;  // where requests go (RendezvousChoice)
+  rtps::SequenceNumber_t replica_tag_;          // ReplicaTag(*replica_)
   std::map<rtps::SequenceNumber_t, Pending> pending_;
   std::atomic<std::uint64_t> unmatched_replies_{0};
 };
@@ -242,12 +272,15 @@ struct Client::Impl {
   fdds::DataReader* area_reader = nullptr;
   std::unique_ptr<ReaderListener> area_listener;
 
-  // Health.
+  // Health, per curbd replica (participant GUID prefix of the health writer), and the replica
+  // this client's requests go to (RendezvousChoice among those whose health writer is matched).
   fdds::DataReader* health_reader = nullptr;
   std::unique_ptr<ReaderListener> health_listener;
   std::mutex health_mu;
   std::condition_variable health_cv;
-  std::optional<ServiceHealth> health;
+  std::map<rtps::GuidPrefix_t, ServiceHealth> replicas;
+  std::optional<rtps::GuidPrefix_t> chosen;
+  std::optional<ServiceHealth> latest_health;  // of any replica: for a read-only client
 
   // Deadline reaper.
   std::mutex reaper_mu;
@@ -264,6 +297,11 @@ struct Client::Impl {
            std::to_string(next_request++);
   }
   int instance = 0;
+
+  bool HasReplica() {
+    std::lock_guard<std::mutex> lock(health_mu);
+    return chosen.has_value();
+  }
 
   SteadyClock::time_point GiveUp(std::chrono::nanoseconds timeout) const {
     return SteadyClock::now() + timeout + options.deadline_grace;
@@ -326,10 +364,37 @@ struct Client::Impl {
       if (!msgs::FromWire(w, limits, "health", &h).ok()) continue;
       {
         std::lock_guard<std::mutex> lock(health_mu);
-        health = h;
+        const bool known = replicas.count(info.sample_identity.writer_guid().guidPrefix) > 0;
+        replicas[info.sample_identity.writer_guid().guidPrefix] = h;
+        latest_health = h;
+        if (!known) Rechoose();
       }
       health_cv.notify_all();
     }
+  }
+
+  // A health writer went away: its replica serves no more.
+  void OnHealthWriterLost(const rtps::GUID_t& writer) {
+    {
+      std::lock_guard<std::mutex> lock(health_mu);
+      if (replicas.erase(writer.guidPrefix) == 0) return;
+      Rechoose();
+    }
+    health_cv.notify_all();
+  }
+
+  // Chooses the replica of this client's requests anew among the known ones (health_mu held).
+  void Rechoose() {
+    std::optional<rtps::GuidPrefix_t> next;
+    if (!replicas.empty() && check && !options.read_only) {
+      std::vector<rtps::GuidPrefix_t> known;
+      for (const auto& [prefix, h] : replicas) known.push_back(prefix);
+      next = msgs::RendezvousChoice(check->reader_guid(), known);
+    }
+    if (next == chosen) return;
+    chosen = next;
+    if (check) check->SetReplica(chosen);
+    if (area) area->SetReplica(chosen);
   }
 };
 
@@ -386,7 +451,9 @@ Result<std::unique_ptr<Client>> Client::Create(const ClientOptions& options) {
     CURB_ASSIGN_OR_RETURN(s.scene_writer, s.participant->CreateWriter(msgs::Endpoint::kScene));
   }
   Impl* impl = &s;
-  s.health_listener = std::make_unique<ReaderListener>([impl](fdds::DataReader* r) { impl->OnHealth(r); });
+  s.health_listener = std::make_unique<ReaderListener>(
+      [impl](fdds::DataReader* r) { impl->OnHealth(r); },
+      [impl](const rtps::GUID_t& writer, int) { impl->OnHealthWriterLost(writer); });
   CURB_ASSIGN_OR_RETURN(s.health_reader,
                         s.participant->CreateReader(msgs::Endpoint::kHealth, s.health_listener.get()));
   s.reaper = std::thread([impl] { impl->ReaperLoop(); });
@@ -424,8 +491,8 @@ Status Client::WaitForServer(std::chrono::nanoseconds timeout) {
     return UnavailableError("no curbd server answered on domain " + std::to_string(impl_->options.domain_id) +
                             " within " + std::to_string(std::chrono::duration<double>(timeout).count()) + " s");
   };
-  // 1. Both services matched from this side.
-  while (!(impl_->check->Matched() && impl_->area->Matched())) {
+  // 1. Both services matched from this side, and a replica chosen (from its health reports).
+  while (!(impl_->check->Matched() && impl_->area->Matched() && impl_->HasReplica())) {
     if (SteadyClock::now() >= until) return unavailable();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
@@ -540,11 +607,20 @@ std::uint64_t Client::unmatched_replies() const {
 }
 
 Result<ServiceHealth> Client::GetHealth(std::chrono::nanoseconds timeout) {
-  std::unique_lock<std::mutex> lock(impl_->health_mu);
-  if (!impl_->health_cv.wait_for(lock, timeout, [this] { return impl_->health.has_value(); })) {
-    return UnavailableError("no health report from curbd on domain " + std::to_string(impl_->options.domain_id));
+  // The chosen replica's latest report (a read-only client, which chooses none: any replica's).
+  Impl& s = *impl_;
+  std::unique_lock<std::mutex> lock(s.health_mu);
+  const auto report = [&s]() -> const ServiceHealth* {
+    if (s.chosen) {
+      auto it = s.replicas.find(*s.chosen);
+      return it == s.replicas.end() ? nullptr : &it->second;
+    }
+    return s.options.read_only && s.latest_health ? &*s.latest_health : nullptr;
+  };
+  if (!s.health_cv.wait_for(lock, timeout, [&] { return report() != nullptr; })) {
+    return UnavailableError("no health report from curbd on domain " + std::to_string(s.options.domain_id));
   }
-  return *impl_->health;
+  return *report();
 }
 
 RemoteOracle::RemoteOracle(std::shared_ptr<Client> client, std::chrono::nanoseconds timeout)

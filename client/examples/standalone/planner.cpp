@@ -2,7 +2,7 @@
 // slower car ahead in its lane) that asks curbd which of its candidates are allowed, through the
 // installed curb::client. Prints the verdicts, exits 0 when curbd answered.
 //
-//   planner --domain N --profile FILE
+//   planner [--domain N] [--profile FILE] [--partition NAME]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--domain") options.domain_id = std::atoi(argv[i + 1]);
     else if (a == "--profile") options.profile_file = argv[i + 1];
+    else if (a == "--partition") options.partition = argv[i + 1];
   }
   auto client = curb::client::Client::Create(options);
   if (!client.ok()) {

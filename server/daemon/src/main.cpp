@@ -1,7 +1,7 @@
 // curbd: serves Curb's driving constraints over DDS.
 //
 //   curbd [--config FILE] [--domain N] [--profile FILE] [--backend NAME]
-//         [--model-dir DIR] [--log-level LEVEL]
+//         [--model-dir DIR] [--log-level LEVEL] [--partition NAME]
 //
 // Files (curb/serving/install_paths.hpp): without --config, /etc/curb/curbd.yaml when it exists,
 // else <data root>/config/curbd.yaml; relative paths inside the config file are resolved against
@@ -41,7 +41,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: curbd [--config FILE] [--domain N] [--profile FILE] [--backend rule_based|learned|learned_dense]\n"
-    "             [--model-dir DIR] [--log-level debug|info|warning|error]\n"
+    "             [--model-dir DIR] [--log-level debug|info|warning|error] [--partition NAME]\n"
     "  The config is --config, else /etc/curb/curbd.yaml when it exists, else <data root>/config/curbd.yaml;\n"
     "  its relative paths are resolved against the data root (CURB_DATA_DIR, else <prefix>/share/curb\n"
     "  when installed, else the working directory).\n"
@@ -49,7 +49,8 @@ constexpr const char* kUsage =
 
 struct Flags {
   std::string config;  // "": curb::serving::DefaultCurbdConfigPath
-  std::string domain, profile, backend, model_dir, log_level;
+  std::string domain, profile, backend, model_dir, log_level, partition;
+  bool partition_given = false;
   bool help = false;
 };
 
@@ -75,6 +76,10 @@ bool ParseFlags(int argc, char** argv, Flags* f, std::string* error) {
     else if (a == "--backend") target = &f->backend;
     else if (a == "--model-dir") target = &f->model_dir;
     else if (a == "--log-level") target = &f->log_level;
+    else if (a == "--partition") {
+      target = &f->partition;
+      f->partition_given = true;
+    }
     if (target == nullptr) {
       *error = "unknown argument '" + a + "'";
       return false;
@@ -178,6 +183,7 @@ int main(int argc, char** argv) {
   if (!flags.backend.empty()) config.backend = flags.backend;
   if (!flags.model_dir.empty()) config.model_dir = flags.model_dir;
   if (!flags.log_level.empty()) config.log_level = flags.log_level;
+  if (flags.partition_given) config.partition = flags.partition;
   if (auto st = curb::serving::ValidateCurbdConfig(config); !st.ok()) return Fail(st.ToString());
   curb::dds::LogLevel level;
   if (!curb::dds::ParseLogLevel(config.log_level, &level)) {

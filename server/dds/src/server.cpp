@@ -23,6 +23,7 @@
 #include "curb/dds/worker_pool.hpp"
 #include "curb/msgs/diagnostics.hpp"
 #include "curb/msgs/occupancy_grid.hpp"
+#include "curb/msgs/replica_choice.hpp"
 #include "curb/msgs/service.hpp"
 #include "curb/road/road_model.hpp"
 
@@ -371,15 +372,22 @@ struct DdsServer::Impl {
   // mapping); one that cannot be decoded is answered with the reason (its sample identity, and
   // its request header if it has one, are known even when its bytes are not), counted and
   // skipped. False when the reader holds no more.
+  // A request a client addressed to another replica of the partition (curb/msgs/replica_choice.hpp)
+  // is dropped unanswered.
   template <typename Response, typename Request>
   bool TakeRequest(fdds::DataReader* reader, Request* req, fdds::SampleInfo* info, msgs::ReplyAddress* address) {
-    return msgs::TakeNextDecoded(
-        reader, req, info,
-        [&](const msgs::SampleRejection& rejection) {
-          LogRejected(reader, *info, rejection.status);
-          ReplyFailure<Response>(rejection.request_id, rejection.status, *address, false, /*decoded=*/false);
-        },
-        address);
+    for (;;) {
+      const bool taken = msgs::TakeNextDecoded(
+          reader, req, info,
+          [&](const msgs::SampleRejection& rejection) {
+            LogRejected(reader, *info, rejection.status);
+            ReplyFailure<Response>(rejection.request_id, rejection.status, *address, false, /*decoded=*/false);
+          },
+          address);
+      if (!taken || !info->valid_data || msgs::IsForReplica(info->related_sample_identity, reader->guid())) {
+        return taken;
+      }
+    }
   }
 
   // One warning line per rejected sample, at most one per second; the others are counted in the

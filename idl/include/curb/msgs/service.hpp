@@ -5,6 +5,7 @@
 
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/rtps/common/Guid.h>
+#include <fastdds/rtps/common/InstanceHandle.h>
 
 #include <functional>
 #include <string>
@@ -32,19 +33,21 @@ bool IsHandshake(const wire::Time& deadline);
 /// A GUID as Fast DDS prints it ("01.0f.…|0.0.1.3"), for logs and messages.
 std::string GuidText(const eprosima::fastrtps::rtps::GUID_t& guid);
 
-/// Forwards a reader's on_data_available to `on_data`, and (when given) the loss of its last
-/// matched writer to `on_unmatched`. Both run on the DDS thread that reports the event.
+/// Forwards a reader's on_data_available to `on_data`, and (when given) the loss of a matched
+/// writer to `on_unmatched` with that writer's GUID and the number of writers still matched.
+/// Both run on the DDS thread that reports the event.
 class ReaderListener : public eprosima::fastdds::dds::DataReaderListener {
  public:
+  using WriterLost = std::function<void(const eprosima::fastrtps::rtps::GUID_t& writer, int still_matched)>;
   explicit ReaderListener(std::function<void(eprosima::fastdds::dds::DataReader*)> on_data,
-                          std::function<void()> on_unmatched = {});
+                          WriterLost on_unmatched = {});
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override;
   void on_subscription_matched(eprosima::fastdds::dds::DataReader* reader,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override;
 
  private:
   std::function<void(eprosima::fastdds::dds::DataReader*)> on_data_;
-  std::function<void()> on_unmatched_;
+  WriterLost on_unmatched_;
 };
 
 }  // namespace curb::msgs
