@@ -29,3 +29,9 @@ curb_add_bench(NAME curb_bench_learning SOURCES learning_bench.cpp LIBS curb::le
 curb_add_bench(NAME curb_bench_load SOURCES load_bench.cpp load_bench_support.cpp load_bench_parts.cpp
                LIBS curb_test_support curb::client curb::serving)
 add_dependencies(curb_bench_load curbd)
+
+# Scale-out: 1, 2 and 4 curbd replicas of one partition behind one Fast DDS Discovery Server, 16
+# clients (GitHub issue 18).
+curb_add_bench(NAME curb_bench_fleet SOURCES fleet_bench.cpp load_bench_support.cpp
+               LIBS curb_test_support curb::client curb::serving)
+add_dependencies(curb_bench_fleet curbd)

@@ -67,10 +67,11 @@ curb_add_gtest(NAME curb_integration_systemd SOURCES systemd_notify_test.cpp
                LIBS curb_test_support LABELS integration)
 add_dependencies(curb_integration_systemd curbd)
 
-# Two curbd replicas in different DDS partitions of one domain, each serving its own clients.
-curb_add_gtest(NAME curb_integration_partition SOURCES partition_test.cpp
+# Deployment shapes on loopback: curbd replicas in different DDS partitions of one domain, replicas
+# sharing one partition's clients (and their failover), the local shared-memory profile.
+curb_add_gtest(NAME curb_integration_deployment SOURCES deployment_test.cpp
                LIBS curb_test_support curb::client curb::planner curb::road LABELS integration)
-add_dependencies(curb_integration_partition curbd)
+add_dependencies(curb_integration_deployment curbd)
 
 # A fleet across network namespaces (198.18.0.0/24, multicast off): two Fast DDS Discovery
 # Servers, curbd replicas in two partitions, clients on hosts of their own (root only; skipped

@@ -59,7 +59,8 @@ TEST(Profiles, LoopbackProfileStaysOnThisHost) {
 
 TEST(Profiles, EndpointQosEqualsTheWireContract) {
   for (const char* file :
-       {"config/fastdds_loopback.xml", "config/fastdds_production.xml", "config/fastdds_discovery_client.xml"}) {
+       {"config/fastdds_loopback.xml", "config/fastdds_production.xml", "config/fastdds_discovery_client.xml",
+        "config/fastdds_local.xml"}) {
     SCOPED_TRACE(file);
     LoadParticipant(file);
     for (const EndpointInfo& e : Endpoints()) {

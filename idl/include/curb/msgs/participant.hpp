@@ -96,8 +96,10 @@ class Participant {
       Endpoint endpoint, eprosima::fastdds::dds::DataReaderListener* listener = nullptr);
   /// A reader of a service's replies (kCheckReply, kGetAreaReply) that receives only the replies
   /// addressed to it (curb/msgs/service_mapping.hpp): its topic is a content-filtered topic of
-  /// class kReplyFilterClass, so a Fast DDS curbd sends it no other requester's reply and the
-  /// reader drops those of writers that do not filter. The requester names this reader in its
+  /// class kReplyFilterClass, so a Fast DDS curbd sends it no other requester's reply. Writers
+  /// that do not filter send it every reply: the requester must check the related identity
+  /// itself (curb's client does), as Fast DDS 2.9 did not evaluate the filter on the reader's
+  /// side when measured (curb/msgs/replica_choice.hpp). The requester names this reader in its
   /// requests' related_sample_identity.
   Result<eprosima::fastdds::dds::DataReader*> CreateReplyReader(
       Endpoint endpoint, eprosima::fastdds::dds::DataReaderListener* listener = nullptr);

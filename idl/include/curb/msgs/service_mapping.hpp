@@ -113,7 +113,8 @@ bool IsAddressedTo(const eprosima::fastrtps::rtps::SampleIdentity& related,
 /// A reply reader created with it (Participant::CreateReplyReader) announces the filter in
 /// discovery; a Fast DDS writer whose participant has the factory registered (every
 /// msgs::Participant) evaluates it per reader and sends each reply only to its requester. A
-/// writer without the factory sends every reply, and the reader evaluates the filter itself.
+/// writer without the factory sends every reply, which the requester drops by its related
+/// identity (curb's client checks it itself).
 inline constexpr char kReplyFilterClass[] = "CURB_REPLY_ADDRESSED_TO_READER";
 /// The start of that filter's expression, which is this text followed by the participant's GUID
 /// prefix and a counter. The filter reads neither: the expression only makes each reader's

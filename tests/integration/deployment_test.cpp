@@ -1,11 +1,13 @@
-// curbd replicas on one domain (replicas are told apart by the queue capacity their health
-// reports):
+// Deployment shapes on loopback. curbd replicas on one domain (told apart by the queue capacity
+// their health reports):
 // - in different DDS partitions (curbd's `partition` key, the client's ClientOptions::partition):
 //   each client is served by its partition's replica only, a client of the default partition by
 //   neither, and a client whose replica died is not served by the other partition's;
 // - in one partition: the clients spread over the replicas (each chooses one by rendezvous
 //   hashing, curb/msgs/replica_choice.hpp), every request is computed and answered once, and when
 //   a replica is SIGKILLed its clients move to the other one.
+// And one curbd next to its planner with config/fastdds_local.xml (shared memory + UDP on
+// 127.0.0.1).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -188,6 +190,39 @@ TEST(Replicas, ClientsSpreadOverAPartitionsReplicasAndMoveWhenOneDies) {
   EXPECT_LT(worst_s, 3.0) << "documented failover bound (docs/deployment.md)";
   for (client::Client* c : by_replica[32]) EXPECT_TRUE(check(*c, 5s).ok());
   EXPECT_EQ(r2->Stop(SIGTERM), 0) << r2->Log();
+}
+
+TEST(LocalProfile, SharedMemoryAndLoopbackServeAPlanner) {
+  constexpr int kLocalDomain = 146;
+  const std::string profile = std::string(CURB_SOURCE_DIR) + "/config/fastdds_local.xml";
+  auto server = testing::CurbdProcess::Start(kLocalDomain, "", {"--profile", profile});
+  ASSERT_TRUE(server.ok());
+  client::ClientOptions o;
+  o.domain_id = kLocalDomain;
+  o.profile_file = profile;
+  auto c = client::Client::Create(o);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  ASSERT_TRUE((*c)->WaitForServer(30s).ok()) << server->Log();
+  auto cases = testing::LoadSceneCases(3);
+  ASSERT_TRUE(cases.ok());
+  auto cfg = LoadRuleBasedConfig(std::string(CURB_SOURCE_DIR) + "/config/rule_based.yaml");
+  ASSERT_TRUE(cfg.ok());
+  auto oracle = RuleBasedOracle::Create(*cfg);
+  ASSERT_TRUE(oracle.ok());
+  for (const auto& sc : *cases) {
+    auto road = RoadModel::Create(sc.scene.road);
+    ASSERT_TRUE(road.ok());
+    auto expected = oracle->Check(sc.scene, *road, sc.candidates, CheckOptions{});
+    auto reply = (*c)->Check(sc.scene, sc.candidates, 5s);
+    ASSERT_TRUE(expected.ok() && reply.ok()) << reply.status().ToString();
+    ASSERT_EQ(reply->verdicts.size(), expected->size());
+    for (size_t j = 0; j < expected->size(); ++j) {
+      EXPECT_EQ(reply->verdicts[j].is_valid, (*expected)[j].is_valid);
+      EXPECT_EQ(reply->verdicts[j].first_violation_index, (*expected)[j].first_violation_index);
+    }
+  }
+  EXPECT_NE(server->Log().find("fastdds_local.xml"), std::string::npos) << server->Log();
+  EXPECT_EQ(server->Stop(SIGTERM), 0) << server->Log();
 }
 
 }  // namespace
