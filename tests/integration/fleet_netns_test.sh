@@ -9,6 +9,8 @@
 #     another host: a client without ROS_DISCOVERY_SERVER finds nothing) and each is answered by
 #     its partition's replica only (health counters);
 #   - with the first discovery server killed, a new client still discovers and is served;
+#   - a second replica of fleet_a joins, the first is SIGKILLed: fleet_a's clients are served by
+#     the second within 10 s (the time is printed; the lease is 1 s);
 #   - both replicas give the same verdicts for the same scene;
 #   - ROS_DISCOVERY_SERVER may name the servers by host name (fleet_b's replica resolves them
 #     through /etc/netns/<namespace>/hosts, which `ip netns exec` mounts over /etc/hosts), as the
@@ -19,8 +21,8 @@
 set -uo pipefail
 src="$1"; bin="$2"; domain="$3"
 tag="cf$$"  # namespace prefix, unique per run
-hosts=(sw ds1 ds2 a1 b1 c1 c2 c3)
-declare -A addr=([ds1]=198.18.0.1 [ds2]=198.18.0.2 [a1]=198.18.0.11 [b1]=198.18.0.21
+hosts=(sw ds1 ds2 a1 a2 b1 c1 c2 c3)
+declare -A addr=([ds1]=198.18.0.1 [ds2]=198.18.0.2 [a1]=198.18.0.11 [a2]=198.18.0.12 [b1]=198.18.0.21
                  [c1]=198.18.0.101 [c2]=198.18.0.102 [c3]=198.18.0.103)
 pids=()
 tmp="$(mktemp -d)"
@@ -104,9 +106,9 @@ echo "fleet_b: $h_b"
 echo "$h_b" | grep -q "queue 0/21;" || fail "fleet_b's client was not answered by fleet_b's replica: $h_b"
 
 scene=(--data data/ngsim/us101_crwin_02.csv --vehicle 493 --frame 5)
-check() {  # check HOST PARTITION: the verdict table of curb check, without the timing line
+check() {  # check HOST PARTITION [WAIT_S]: the verdict table of curb check, without the timing line
   ip netns exec "$tag$1" "$bin/bin/curb" check "${scene[@]}" --partition "$2" --profile "$profile" \
-     --domain "$domain" --wait 20 > "$tmp/check_$2.out" 2> "$tmp/check_$2.log" || return 1
+     --domain "$domain" --wait "${3:-20}" > "$tmp/check_$2.out" 2> "$tmp/check_$2.log" || return 1
   grep -q " of 91 candidates allowed" "$tmp/check_$2.out" || return 1
   grep -v "candidates allowed" "$tmp/check_$2.out" > "$tmp/verdicts_$2.txt"
 }
@@ -127,4 +129,23 @@ sleep 0.5
 h_a="$(health c3 fleet_a)" || fail "after losing discovery server 0, a new client found no curbd: $h_a"
 echo "without discovery server 0: $h_a"
 check c3 fleet_a || fail "after losing discovery server 0, curb check failed"
+
+# fleet_a gets a second replica; the first dies: its partition is served by the second.
+run a2 curbd_a2 "$bin/bin/curbd" --config "$(config fleet_a 12)" --profile "$profile" --domain "$domain"
+a2_pid="${pids[-1]}"
+for _ in $(seq 1 300); do grep -q "active on domain" "$tmp/curbd_a2.log" && break; sleep 0.1; done
+grep -q "active on domain" "$tmp/curbd_a2.log" || fail "fleet_a's second replica did not start"
+a1_pid="${pids[2]}"
+kill -KILL "$a1_pid"
+wait "$a1_pid" 2> /dev/null
+killed_ms=$(( $(date +%s%N) / 1000000 ))
+served_ms=""
+while [ $(( $(date +%s%N) / 1000000 - killed_ms )) -lt 10000 ]; do
+  if check c1 fleet_a 3; then served_ms=$(( $(date +%s%N) / 1000000 )); break; fi
+done
+[ -n "$served_ms" ] || fail "fleet_a was not served within 10 s of its replica's SIGKILL"
+h_a="$(health c1 fleet_a)" || fail "health of fleet_a after the failover"
+echo "$h_a" | grep -q "queue 0/12;" || fail "fleet_a's client is not served by the second replica: $h_a"
+echo "failover: fleet_a served by its second replica $((served_ms - killed_ms)) ms after the first was SIGKILLed"
+kill -0 "$a2_pid" || fail "the second replica died"
 echo "fleet_netns_test: OK"
