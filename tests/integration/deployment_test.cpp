@@ -37,6 +37,14 @@ std::unique_ptr<client::Client> Connect(const std::string& partition, int domain
   return c.ok() ? std::move(c).value() : nullptr;
 }
 
+// The rule-based oracle's verdicts for `sc`: what every curbd of these tests answers.
+Result<std::vector<TrajectoryVerdict>> OracleVerdicts(const testing::SceneCase& sc) {
+  CURB_ASSIGN_OR_RETURN(auto cfg, LoadRuleBasedConfig(std::string(CURB_SOURCE_DIR) + "/config/rule_based.yaml"));
+  CURB_ASSIGN_OR_RETURN(auto oracle, RuleBasedOracle::Create(cfg));
+  CURB_ASSIGN_OR_RETURN(auto road, RoadModel::Create(sc.scene.road));
+  return oracle.Check(sc.scene, road, sc.candidates, CheckOptions{});
+}
+
 TEST(Partitions, EachClientIsServedByItsPartitionsReplicaOnly) {
   auto a = testing::CurbdProcess::Start(
       kDomain, testing::WriteTempFile("curbd_fleet_a.yaml",
@@ -63,13 +71,8 @@ TEST(Partitions, EachClientIsServedByItsPartitionsReplicaOnly) {
   auto cases = testing::LoadSceneCases(1);
   ASSERT_TRUE(cases.ok());
   const testing::SceneCase& sc = cases->front();
-  auto cfg = LoadRuleBasedConfig(std::string(CURB_SOURCE_DIR) + "/config/rule_based.yaml");
-  ASSERT_TRUE(cfg.ok());
-  auto oracle = RuleBasedOracle::Create(*cfg);
-  auto road = RoadModel::Create(sc.scene.road);
-  ASSERT_TRUE(oracle.ok() && road.ok());
-  auto expected = oracle->Check(sc.scene, *road, sc.candidates, CheckOptions{});
-  ASSERT_TRUE(expected.ok());
+  auto expected = OracleVerdicts(sc);
+  ASSERT_TRUE(expected.ok()) << expected.status().ToString();
   for (client::Client* c : {client_a.get(), client_b.get()}) {
     auto reply = c->Check(sc.scene, sc.candidates, 5s);
     ASSERT_TRUE(reply.ok()) << reply.status().ToString();
@@ -120,13 +123,8 @@ TEST(Replicas, ClientsSpreadOverAPartitionsReplicasAndMoveWhenOneDies) {
   auto cases = testing::LoadSceneCases(1);
   ASSERT_TRUE(cases.ok());
   const testing::SceneCase& sc = cases->front();
-  auto cfg = LoadRuleBasedConfig(std::string(CURB_SOURCE_DIR) + "/config/rule_based.yaml");
-  ASSERT_TRUE(cfg.ok());
-  auto oracle = RuleBasedOracle::Create(*cfg);
-  auto road = RoadModel::Create(sc.scene.road);
-  ASSERT_TRUE(oracle.ok() && road.ok());
-  auto expected = oracle->Check(sc.scene, *road, sc.candidates, CheckOptions{});
-  ASSERT_TRUE(expected.ok());
+  auto expected = OracleVerdicts(sc);
+  ASSERT_TRUE(expected.ok()) << expected.status().ToString();
   auto check = [&](client::Client& c, std::chrono::milliseconds timeout) -> Status {
     auto reply = c.Check(sc.scene, sc.candidates, timeout);
     if (!reply.ok()) return reply.status();
@@ -205,14 +203,8 @@ TEST(LocalProfile, SharedMemoryAndLoopbackServeAPlanner) {
   ASSERT_TRUE((*c)->WaitForServer(30s).ok()) << server->Log();
   auto cases = testing::LoadSceneCases(3);
   ASSERT_TRUE(cases.ok());
-  auto cfg = LoadRuleBasedConfig(std::string(CURB_SOURCE_DIR) + "/config/rule_based.yaml");
-  ASSERT_TRUE(cfg.ok());
-  auto oracle = RuleBasedOracle::Create(*cfg);
-  ASSERT_TRUE(oracle.ok());
   for (const auto& sc : *cases) {
-    auto road = RoadModel::Create(sc.scene.road);
-    ASSERT_TRUE(road.ok());
-    auto expected = oracle->Check(sc.scene, *road, sc.candidates, CheckOptions{});
+    auto expected = OracleVerdicts(sc);
     auto reply = (*c)->Check(sc.scene, sc.candidates, 5s);
     ASSERT_TRUE(expected.ok() && reply.ok()) << reply.status().ToString();
     ASSERT_EQ(reply->verdicts.size(), expected->size());

@@ -75,6 +75,16 @@ std::pair<int, std::string> RunCycloneListener(int domain, double timeout_s) {
   return RunCycloneProgram("curb_cyclone_listener", {std::to_string(domain), std::to_string(timeout_s)});
 }
 
+// A curb client on `domain` (loopback profile) that has reached curbd.
+Result<std::unique_ptr<client::Client>> ConnectedClient(int domain) {
+  client::ClientOptions o;
+  o.domain_id = domain;
+  o.profile_file = testing::LoopbackProfile();
+  CURB_ASSIGN_OR_RETURN(auto client, client::Client::Create(o));
+  CURB_RETURN_IF_ERROR(client->WaitForServer(10s));
+  return client;
+}
+
 std::string Field(const std::string& line, const std::string& key) {
   const auto at = line.find(" " + key + "=");
   if (at == std::string::npos) return "";
@@ -95,12 +105,8 @@ TEST(CycloneInterop, CycloneReadsTheLatchedGridAndDrivableArea) {
   const int domain = 130;
   auto server = testing::CurbdProcess::Start(domain);
   ASSERT_TRUE(server.ok());
-  client::ClientOptions o;
-  o.domain_id = domain;
-  o.profile_file = testing::LoopbackProfile();
-  auto client = client::Client::Create(o);
-  ASSERT_TRUE(client.ok());
-  ASSERT_TRUE((*client)->WaitForServer(10s).ok()) << server->Log();
+  auto client = ConnectedClient(domain);
+  ASSERT_TRUE(client.ok()) << client.status().ToString() << "\n" << server->Log();
 
   auto cases = testing::LoadSceneCases(1);
   ASSERT_TRUE(cases.ok()) << cases.status().ToString();
@@ -190,12 +196,8 @@ TEST(CycloneInterop, AnRmwCycloneddsClientAndItsSceneAreServedBesideACurbClient)
   const int domain = 139;
   auto server = testing::CurbdProcess::Start(domain);
   ASSERT_TRUE(server.ok()) << server.status().ToString();
-  client::ClientOptions o;
-  o.domain_id = domain;
-  o.profile_file = testing::LoopbackProfile();
-  auto client = client::Client::Create(o);
-  ASSERT_TRUE(client.ok());
-  ASSERT_TRUE((*client)->WaitForServer(10s).ok()) << server->Log();
+  auto client = ConnectedClient(domain);
+  ASSERT_TRUE(client.ok()) << client.status().ToString() << "\n" << server->Log();
 
   auto cases = testing::LoadSceneCases(2);
   ASSERT_TRUE(cases.ok()) << cases.status().ToString();
