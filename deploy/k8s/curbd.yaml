@@ -17,9 +17,9 @@ data:
 
     # Constraint backend: rule_based | learned | learned_dense.
     # learned_dense is the learned backend that fits a planner's cycle on 2 cores (a check of 91
-    # candidates x 11 poses within the 15 ms target, README "Topics and services"); learned (g, the
-    # paper's model) is better (README "Results") but takes about 30 ms per check; rule_based needs
-    # no model.
+    # candidates x 11 poses: 10.97 ms p99 end to end, target 15 ms; README "Topics and services");
+    # learned (g, the paper's model) is better (README "Results") but takes 41 ms p99 per check;
+    # rule_based needs no model.
     backend: learned_dense
     # Model directory of the learned backends (written by `curb train`).
     model_dir: models/default

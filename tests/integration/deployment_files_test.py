@@ -113,7 +113,7 @@ configmap = next(d for d in docs if d["kind"] == "ConfigMap")
 etc_files = set(configmap["data"])
 for key, shipped in (("curbd.yaml", "config/curbd.yaml"), ("fastdds_discovery_client.xml", "config/fastdds_discovery_client.xml")):
     if configmap["data"].get(key) != read(shipped):
-        fail(f"k8s ConfigMap: {key} differs from {shipped}")
+        fail(f"k8s ConfigMap: {key} differs from {shipped} (run deploy/k8s/sync_configmap.py)")
 service = next(d for d in docs if d["kind"] == "Service")
 svc_port = service["spec"]["ports"][0]["port"]
 for d in docs:
