@@ -14,6 +14,11 @@
 # CdrPreflight.BogusCountsAllocateNothing bounds the peak RSS growth of 14,572 decodes by 64 MiB;
 # ASan's quarantine (256 MiB of freed memory held back to catch use-after-free) alone exceeds
 # that (measured: +564 MiB): it runs again afterwards with quarantine_size_mb=0.
+# Timing-bound tests (TIMING_BOUND below) assert latencies, deadlines or RSS growth that ASan's
+# slowdown and quarantine change (measured in session 14: a rule-based check over 15 ms so never
+# answered inline, a call 775 ms past its deadline while curbd restarts, +152 MiB RSS): they run
+# under the sanitizers too, but only a sanitizer report fails them there (the plain suite checks
+# their timing).
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 BUILD_DIR="${CURB_ASAN_BUILD_DIR:-build-asan}"
@@ -36,9 +41,21 @@ cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 cmake --build "$BUILD_DIR" -j"$JOBS"
 built=$(date +%s)
 echo "test_sanitized: build took $(( built - start )) s"
+TIMING_BOUND='Service\.VerdictsEqualTheInProcessOracleOnRealScenes|Faults\.KilledAndRestartedTenTimesWithoutAHungCallOrAWrongReply|Faults\.KilledClientsAndARequesterThatNeverReadsLeaveTheOthersServed'
 rc=0
 ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 \
-  -E '^(curb_integration_install|CdrPreflight\.BogusCountsAllocateNothing)$' "$@" || rc=$?
+  -E "^(curb_integration_install|CdrPreflight\.BogusCountsAllocateNothing|$TIMING_BOUND)\$" "$@" || rc=$?
+# The timing-bound tests: a sanitizer report (ASan, LSan, UBSan) fails them, an assertion does not.
+for t in ${TIMING_BOUND//|/ }; do
+  out="$(ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 -R "^$t\$" 2>&1 || true)"
+  if echo "$out" | grep -qE "ERROR: (Address|Leak)Sanitizer|runtime error:|SUMMARY: UndefinedBehaviorSanitizer"; then
+    echo "$out"
+    echo "test_sanitized: $t: sanitizer report" >&2
+    rc=1
+  else
+    echo "test_sanitized: $t: no sanitizer report ($(echo "$out" | grep -cE 'Failure$') timing assertions not checked here)"
+  fi
+done
 ASAN_OPTIONS="$ASAN_OPTIONS:quarantine_size_mb=0:thread_local_quarantine_size_kb=0" \
   ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 -R '^CdrPreflight\.BogusCountsAllocateNothing$' || rc=1
 echo "test_sanitized: tests took $(( $(date +%s) - built )) s (exit $rc)"
