@@ -412,32 +412,26 @@ Result<fdds::DataReader*> Participant::CreateReader(Endpoint endpoint, fdds::Dat
   return CreateReaderOn(endpoint, topic, listener);
 }
 
-Result<fdds::DataReader*> Participant::CreateFilteredReader(Endpoint endpoint, fdds::Topic* topic,
-                                                            const char* filter_class, const char* expression,
-                                                            fdds::DataReaderListener* listener) {
-  // A content-filtered topic's name is local to this participant; the filter travels in discovery
-  // with the related topic's name.
-  const std::string reader_id = GuidText(participant_->guid()) + "/" + std::to_string(next_filtered_topic_++);
-  const std::string name = std::string(Info(endpoint).topic) + "/filtered_" + reader_id;
-  fdds::ContentFilteredTopic* filtered =
-      participant_->create_contentfilteredtopic(name, topic, expression + reader_id, {}, filter_class);
-  if (filtered == nullptr) return UnavailableError("cannot create the content-filtered topic " + name);
-  Result<fdds::DataReader*> reader = CreateReaderOn(endpoint, filtered, listener);
-  if (!reader.ok()) {
-    participant_->delete_contentfilteredtopic(filtered);
-    return reader;
-  }
-  filtered_topics_[*reader] = filtered;
-  return reader;
-}
-
 Result<fdds::DataReader*> Participant::CreateReplyReader(Endpoint endpoint, fdds::DataReaderListener* listener) {
   if (endpoint != Endpoint::kCheckReply && endpoint != Endpoint::kGetAreaReply) {
     return InvalidArgumentError(std::string("CreateReplyReader: ") + Info(endpoint).topic + " is not a reply topic");
   }
   std::lock_guard<std::mutex> lock(mu_);
   CURB_ASSIGN_OR_RETURN(fdds::Topic * topic, TopicFor(endpoint));
-  return CreateFilteredReader(endpoint, topic, kReplyFilterClass, kReplyFilterExpression, listener);
+  // A content-filtered topic's name is local to this participant; the filter travels in discovery
+  // with the related topic's name.
+  const std::string reader_id = GuidText(participant_->guid()) + "/" + std::to_string(next_reply_topic_++);
+  const std::string name = std::string(Info(endpoint).topic) + "/addressed_to_reader_" + reader_id;
+  fdds::ContentFilteredTopic* filtered = participant_->create_contentfilteredtopic(
+      name, topic, kReplyFilterExpression + reader_id, {}, kReplyFilterClass);
+  if (filtered == nullptr) return UnavailableError("cannot create the content-filtered topic " + name);
+  Result<fdds::DataReader*> reader = CreateReaderOn(endpoint, filtered, listener);
+  if (!reader.ok()) {
+    participant_->delete_contentfilteredtopic(filtered);
+    return reader;
+  }
+  reply_topics_[*reader] = filtered;
+  return reader;
 }
 
 Result<fdds::DataReader*> Participant::CreateReaderOn(Endpoint endpoint, fdds::TopicDescription* topic,
@@ -492,9 +486,9 @@ void Participant::Delete(fdds::DataReader* reader) {
   std::lock_guard<std::mutex> lock(mu_);
   reader->set_listener(nullptr);
   subscriber_->delete_datareader(reader);
-  if (auto it = filtered_topics_.find(reader); it != filtered_topics_.end()) {
+  if (auto it = reply_topics_.find(reader); it != reply_topics_.end()) {
     participant_->delete_contentfilteredtopic(it->second);
-    filtered_topics_.erase(it);
+    reply_topics_.erase(it);
   }
 }
 

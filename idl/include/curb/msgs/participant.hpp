@@ -127,12 +127,6 @@ class Participant {
   Result<eprosima::fastdds::dds::DataReader*> CreateReaderOn(Endpoint endpoint,
                                                              eprosima::fastdds::dds::TopicDescription* topic,
                                                              eprosima::fastdds::dds::DataReaderListener* listener);
-  // A reader on a content-filtered topic of `topic` with the filter class and an expression that
-  // starts with `expression` and is unique to the reader (caller holds mu_).
-  Result<eprosima::fastdds::dds::DataReader*> CreateFilteredReader(Endpoint endpoint,
-                                                                   eprosima::fastdds::dds::Topic* topic,
-                                                                   const char* filter_class, const char* expression,
-                                                                   eprosima::fastdds::dds::DataReaderListener* listener);
 
   std::mutex mu_;
   int domain_id_ = 0;
@@ -145,9 +139,9 @@ class Participant {
   std::unique_ptr<VendorRegistry> vendors_;  // the participant's listener: outlives it
   std::map<Endpoint, eprosima::fastdds::dds::Topic*> topics_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> extra_topics_;  // CreateWriterOn's
-  /// The content-filtered topic of each reply and request reader, deleted with it.
-  std::map<eprosima::fastdds::dds::DataReader*, eprosima::fastdds::dds::ContentFilteredTopic*> filtered_topics_;
-  int next_filtered_topic_ = 0;
+  /// The content-filtered topic of each reply reader, deleted with it.
+  std::map<eprosima::fastdds::dds::DataReader*, eprosima::fastdds::dds::ContentFilteredTopic*> reply_topics_;
+  int next_reply_topic_ = 0;
 };
 
 /// The rate limit of the log lines about rejected samples (curbd's and the client's): at most one

@@ -9,10 +9,10 @@
 // wants). Every replica of the partition receives the request; curbd takes it (decoding it, as
 // Fast DDS deserializes inside take) and drops it unanswered unless IsForReplica says it is its
 // own: untagged requests (ROS 2 clients, other vendors) are answered by every replica, as before.
-// A content filter would spare the others the bytes, but Fast DDS 2.9 evaluates a reader's custom
-// filter only on the writer's side, and its writer-side filtering fails on fragmented samples
-// (checks are) once two filtered readers match ("Cannot add RTPS submessage ... Buffer too
-// small"): measured while building this, hence the check in curbd's code.
+// A content filter would spare the others the bytes, but in our measurement Fast DDS 2.9 never
+// evaluated a custom filter on curbd's (the reader's) side, and its writer-side filtering failed
+// on fragmented samples (check requests are) once two filtered readers matched ("Cannot add RTPS
+// submessage ... Buffer too small"), hence the check in curbd's code.
 #pragma once
 
 #include <fastdds/rtps/common/Guid.h>
