@@ -15,7 +15,8 @@ data:
     # Relative paths are resolved against the data root: CURB_DATA_DIR, else <prefix>/share/curb for
     # an installed curbd, else the working directory (a checkout: the repository root).
 
-    # Constraint backend: rule_based | learned | learned_dense.
+    # Constraint backend: rule_based | learned | learned_dense | learned_distilled (g's distilled
+    # student, in model directories `curb distill` extended, as models/default).
     # learned_dense is the learned backend that fits a planner's cycle on 2 cores (a check of 91
     # candidates x 11 poses: 10.97 ms p99 end to end, target 15 ms; README "Topics and services");
     # learned (g, the paper's model) is better (README "Results") but takes 41 ms p99 per check;

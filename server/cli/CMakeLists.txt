@@ -6,6 +6,7 @@ add_executable(curb
   cmd_render.cpp
   cmd_train.cpp
   cmd_eval.cpp
+  cmd_distill.cpp
   cmd_figures.cpp
   cmd_replay.cpp
   cmd_query.cpp

@@ -24,6 +24,7 @@ int RunTrain(const std::vector<std::string>& args);
 int RunEval(const std::vector<std::string>& args);
 int RunPool(const std::vector<std::string>& args);
 int RunCalibrate(const std::vector<std::string>& args);
+int RunDistill(const std::vector<std::string>& args);
 int RunFigures(const std::vector<std::string>& args);
 int RunReplay(const std::vector<std::string>& args);
 int RunQuery(const std::vector<std::string>& args);

@@ -22,6 +22,8 @@ const std::vector<Command>& Commands() {
        "curb pool --details CSV... --json OUT", RunPool},
       {"calibrate", "set a trained model's free-logit thresholds anew from the planner's rates on given windows",
        "curb calibrate --model DIR --data FILE... [--max-demos N] [--subset consistent|all]", RunCalibrate},
+      {"distill", "add g's distilled student (one forward pass per slice, g's judgement) to a trained model",
+       "curb distill --model DIR --config config/distill.yaml --data FILE...", RunDistill},
       {"figures", "PNGs of Figure 2 (VAE reconstructions) and Figure 3 (drivable region)",
        "curb figures --model DIR --data FILE --out DIR [--vehicle ID [--frame N]] [--scale K]", RunFigures},
       {"replay", "publish a vehicle's scenes on rt/curb/scene (curbd answers with drivable areas)",

@@ -16,6 +16,7 @@ curb_add_server_library(NAME learning SOURCES
   src/eval_pooling.cpp
   src/eval_report_writers.cpp
   src/calibration.cpp
+  src/distillation.cpp
   src/hindsight_oracle.cpp
   src/threshold_sweep.cpp
   src/figures.cpp

@@ -6,7 +6,10 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <optional>
 
+#include "curb/grid/grid_encoder.hpp"
 #include "curb/learning/demo_store.hpp"
 #include "curb/learning/train_config.hpp"
 #include "curb/learning/trainers.hpp"
@@ -134,8 +137,15 @@ int main(int argc, char** argv) {
   auto learned = model::MakeLearnedOracle(net, "learned", cfg->grid);
   auto dense = model::MakeLearnedOracle(net, "learned_dense", cfg->grid);
   if (!planner.ok() || !learned.ok() || !dense.ok()) return 1;
+  // g's distilled student, when the model directory has one (curb distill).
+  std::optional<std::unique_ptr<ConstraintOracle>> distilled;
+  if (net->distilled) {
+    auto d = model::MakeLearnedOracle(net, "learned_distilled", cfg->grid);
+    if (!d.ok()) return 1;
+    distilled = std::move(*d);
+  }
   const int scenes = std::min<int>(20, static_cast<int>(store->demos.size()));
-  std::vector<double> check_g, check_g_stop, check_d, check_d_stop, area;
+  std::vector<double> check_g, check_g_stop, check_d, check_d_stop, check_s, check_s_stop, area;
   for (int i = 0; i < scenes; ++i) {
     const Scene& scene = store->demos[static_cast<std::size_t>(i)].scene;
     const RoadModel& road = store->road(static_cast<std::size_t>(i));
@@ -148,6 +158,10 @@ int main(int argc, char** argv) {
     Times(5, check_d, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{false}); });
     Times(5, check_d_stop, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{true}); });
     Times(5, area, [&] { (void)(*dense)->DrivableArea(scene, road); });
+    if (distilled) {
+      Times(5, check_s, [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{false}); });
+      Times(5, check_s_stop, [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{true}); });
+    }
   }
   const auto ms = [](const std::vector<double>& v, double q) { return 1e3 * Quantile(v, q); };
   std::printf("Check of the planner's 91 candidates x 11 slices (1001 poses) incl. encoding, %d scenes of window 02:\n",
@@ -156,33 +170,53 @@ int main(int argc, char** argv) {
               ms(check_g, 0.5), ms(check_g, 0.99), 1001 / Quantile(check_g, 0.5), ms(check_g_stop, 0.5));
   std::printf("  learned_dense:      p50 %6.2f ms  p99 %6.2f ms; stop at first violation p50 %.2f ms p99 %.2f ms\n",
               ms(check_d, 0.5), ms(check_d, 0.99), ms(check_d_stop, 0.5), ms(check_d_stop, 0.99));
+  if (distilled) {
+    std::printf("  learned_distilled:  p50 %6.2f ms  p99 %6.2f ms; stop at first violation p50 %.2f ms p99 %.2f ms\n",
+                ms(check_s, 0.5), ms(check_s, 0.99), ms(check_s_stop, 0.5), ms(check_s_stop, 0.99));
+  } else {
+    std::printf("  learned_distilled:  not measured (the model directory has no distilled.pt: curb distill)\n");
+  }
   std::printf("DrivableArea (dense, 11 slices incl. encoding and OOD score): p50 %.2f ms  p99 %.2f ms\n",
               ms(area, 0.5), ms(area, 0.99));
 
-  // FrenetPlanner::Plan with g: the relaxed fallback (a second, relaxed check when the strict
-  // one allows no candidate) against the paper's planner (one strict check), same scenes.
+  // FrenetPlanner::Plan (the relaxed fallback, as config/planner.yaml) with each learned backend
+  // on scenes of the held-out windows (05 13 20 27, every 10th frame), the paper's planner (one
+  // strict check) beside it; the issue-17 target is Plan p99 <= 10 ms in-process.
   PlannerConfig paper_config = cfg->planner;
   paper_config.relaxed_fallback = false;
   auto paper = FrenetPlanner::Create(paper_config);
   if (!paper.ok()) return 1;
-  std::vector<double> plan_relaxed, plan_paper;
-  int relaxed_checks = 0, planned = 0;
-  for (std::size_t i = 0; i < store->demos.size() && planned < 60; ++i) {
-    const Scene& scene = store->demos[i].scene;
-    const RoadModel& road = store->road(i);
-    auto first = planner->Plan(scene, road, **learned);
-    if (!first.ok()) continue;
-    ++planned;
-    relaxed_checks += first->relaxed_check;
-    Times(1, plan_relaxed, [&] { (void)planner->Plan(scene, road, **learned); });
-    Times(1, plan_paper, [&] { (void)paper->Plan(scene, road, **learned); });
+  auto held = learning::LoadDemoStore({src + "/data/ngsim/us101_crwin_05.csv", src + "/data/ngsim/us101_crwin_13.csv",
+                                       src + "/data/ngsim/us101_crwin_20.csv", src + "/data/ngsim/us101_crwin_27.csv"},
+                                      dc, cfg->grid);
+  if (!held.ok()) {
+    std::fprintf(stderr, "%s\n", held.status().ToString().c_str());
+    return 1;
   }
-  std::printf("Plan with g over %d scenes of window 02 (%d needed the relaxed check): relaxed fallback p50 %.1f ms "
-              "p99 %.1f ms mean %.1f ms; the paper's planner (one strict check) p50 %.1f ms p99 %.1f ms mean %.1f ms; "
-              "mean ratio %.2fx\n",
-              planned, relaxed_checks, ms(plan_relaxed, 0.5), ms(plan_relaxed, 0.99), 1e3 * Mean(plan_relaxed),
-              ms(plan_paper, 0.5), ms(plan_paper, 0.99), 1e3 * Mean(plan_paper),
-              Mean(plan_paper) > 0 ? Mean(plan_relaxed) / Mean(plan_paper) : 0.0);
+  std::vector<std::pair<std::string, ConstraintOracle*>> plan_oracles = {{"learned (g)", learned->get()},
+                                                                       {"learned_dense", dense->get()}};
+  if (distilled) plan_oracles.emplace_back("learned_distilled", distilled->get());
+  const std::size_t plan_scenes = std::min<std::size_t>(200, held->demos.size());
+  std::printf("Plan over %zu scenes of the held-out windows (relaxed fallback; the paper's planner: one strict check):\n",
+              plan_scenes);
+  for (const auto& [name, oracle] : plan_oracles) {
+    std::vector<double> plan_relaxed, plan_paper;
+    int relaxed_checks = 0;
+    const std::size_t n = name == "learned (g)" ? std::min<std::size_t>(60, plan_scenes) : plan_scenes;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Scene& scene = held->demos[i].scene;
+      const RoadModel& road = held->road(i);
+      auto first = planner->Plan(scene, road, *oracle);
+      if (!first.ok()) continue;
+      relaxed_checks += first->relaxed_check;
+      Times(1, plan_relaxed, [&] { (void)planner->Plan(scene, road, *oracle); });
+      Times(1, plan_paper, [&] { (void)paper->Plan(scene, road, *oracle); });
+    }
+    std::printf("  %-18s n %3zu (%d relaxed): p50 %6.2f ms  p99 %6.2f ms  mean %6.2f ms; paper's planner p50 %6.2f ms "
+                "p99 %6.2f ms\n",
+                name.c_str(), plan_relaxed.size(), relaxed_checks, ms(plan_relaxed, 0.5), ms(plan_relaxed, 0.99),
+                1e3 * Mean(plan_relaxed), ms(plan_paper, 0.5), ms(plan_paper, 0.99));
+  }
 
   std::vector<int> demos;
   for (int i = 0; i < scenes; ++i) demos.push_back(i);
@@ -198,5 +232,50 @@ int main(int argc, char** argv) {
   const auto t0 = Clock::now();
   (void)learning::EncodePairs(*store, encoder, std::span(pairs).first(64), buf.data());
   std::printf("grid encoding: %.1f us per pair\n", 1e6 * Since(t0) / 64);
+
+  // Cheaper arithmetic for g (issue 17): intra-op threads, channels-last layout and bfloat16
+  // weights and inputs, on the real pairs of the planner's candidates of one scene; each against
+  // fp32 on one thread: pairs/s and the largest logit difference.
+  {
+    torch::InferenceMode guard;
+    const Scene& scene = store->demos[0].scene;
+    const RoadModel& road = store->road(0);
+    auto cands = planner->Candidates(scene, road);
+    if (cands.ok()) {
+      const auto others = grid::OthersAtSlices(scene, road, cfg->grid);
+      std::vector<float> grids;
+      int n = 0;
+      for (const auto& c : *cands) {
+        auto states = grid::EgoAtSlices(scene.ego, c.trajectory, road, cfg->grid);
+        if (!states.ok()) continue;
+        for (std::size_t k = 1; k < states->size(); ++k) {
+          grids.resize((n + 1) * encoder.floats_per_grid());
+          if (encoder.Encode((*states)[k], others[k], road, grids.data() + n * encoder.floats_per_grid()).ok()) ++n;
+        }
+      }
+      const torch::Tensor x = torch::from_blob(grids.data(), {n, 7, 32, 128}).clone();
+      const torch::Tensor ref = net->constraint->FreeLogit(x);
+      const auto rate = [&](const char* what, int threads, const torch::Tensor& in, model::ConstraintNet& g) {
+        torch::set_num_threads(threads);
+        const double s = MedianSeconds(5, [&] { g->FreeLogit(in); });
+        const double diff = (g->FreeLogit(in).to(torch::kFloat) - ref).abs().max().item<double>();
+        std::printf("  %-34s %d thread(s): %8.0f pairs/s (%5.1f ms for %d pairs), max |logit - fp32| %.4f\n", what,
+                    threads, n / s, 1e3 * s, n, diff);
+      };
+      std::printf("g on the %d real pairs of one scene's candidates (t_1..t_10):\n", n);
+      rate("fp32", 1, x, net->constraint);
+      rate("fp32", 2, x, net->constraint);
+      rate("fp32 channels-last", 1, x.contiguous(torch::MemoryFormat::ChannelsLast), net->constraint);
+      model::ConstraintNet bf(net->metadata.vae, net->metadata.classifier);
+      {
+        auto dst = bf->named_parameters(true);
+        for (const auto& p : net->constraint->named_parameters(true)) dst[p.key()].copy_(p.value());
+      }
+      bf->to(torch::kBFloat16);
+      bf->eval();
+      rate("bfloat16", 1, x.to(torch::kBFloat16), bf);
+      torch::set_num_threads(1);
+    }
+  }
   return 0;
 }

@@ -5,7 +5,8 @@
 //     rq/curb/check_trajectoriesRequest, answered from the reader's listener of an echo process
 //     with a 91-verdict response on rr/curb/check_trajectoriesReply (no curbd, no conversion, no
 //     queue): the transport's floor;
-//  2. per backend (rule_based always; learned and learned_dense when --model DIR holds a model):
+//  2. per backend (rule_based always; learned and learned_dense when --model DIR holds a model,
+//     learned_distilled when it also holds distilled.pt):
 //     the check round trip as the planner sees it (Client::Check, conversion included) and the
 //     service overhead, what the service adds to its backend's computation:
 //       service_overhead_i = round_trip_i - compute_time_s_i  (the reply's backend time, measured
@@ -23,7 +24,7 @@
 //     produced, from the publish time of the scene it answers (matched by stamp), and the
 //     sustained mask rate.
 // Prints a table and a PASS/FAIL line per target (check p99 <= 15 ms and mask p99 <= 25 ms with
-// learned_dense, overhead <= 1.5x raw ping-pong); --json FILE writes the numbers. Exits non-zero
+// learned_dense and learned_distilled, overhead <= 1.5x raw ping-pong); --json FILE writes the numbers. Exits non-zero
 // only on errors (curbd failing, a request failing, verdicts differing from in-process), never
 // on a missed target.
 //
@@ -76,7 +77,8 @@ constexpr double kCheckP99TargetMs = 15.0;
 constexpr double kMaskP99TargetMs = 25.0;
 constexpr double kOverheadRatioTarget = 1.5;
 constexpr int kSceneCases = 60;  // real NGSIM scenes the requests are built from
-constexpr const char* kTargetBackend = "learned_dense";
+// The backends the latency targets are checked for (issue 17: the distilled student too).
+constexpr const char* kTargetBackends[] = {"learned_dense", "learned_distilled"};
 
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
@@ -787,7 +789,7 @@ int main(int argc, char** argv) {
     }
     else {
       std::fprintf(stderr, "usage: curb_bench_service [--model DIR] [--requests N] [--json FILE] [--domain N]\n"
-                           "                          [--backends rule_based,learned,learned_dense]\n");
+                           "                          [--backends rule_based,learned,learned_dense,learned_distilled]\n");
       return 2;
     }
   }
@@ -820,6 +822,7 @@ int main(int argc, char** argv) {
   if (has_model) {
     backends.push_back("learned");
     backends.push_back("learned_dense");
+    if (std::filesystem::exists(model_dir + "/distilled.pt")) backends.push_back("learned_distilled");
   }
   if (!only.empty()) {
     std::vector<std::string> chosen;
@@ -890,14 +893,10 @@ int main(int argc, char** argv) {
 
   // Targets.
   std::vector<Verdict> verdicts;
-  const BackendResult* dense = nullptr;
-  for (const auto& r : results) {
-    if (r.backend == kTargetBackend) dense = &r;
-  }
   char buf[256];
-  // A p99 latency target of the dense backend; `stats` is null when it was not measured.
-  const auto p99_verdict = [&](const char* target, const Stats* stats, double limit_ms) {
-    Verdict v{target, kTargetBackend, "not measured (no model)"};
+  // A p99 latency target of a backend; `stats` is null when it was not measured.
+  const auto p99_verdict = [&](const char* target, const char* backend, const Stats* stats, double limit_ms) {
+    Verdict v{target, backend, "not measured (no model)"};
     if (stats && stats->n > 0) {
       v.measured_ok = true;
       v.pass = stats->p99_ms <= limit_ms;
@@ -906,8 +905,14 @@ int main(int argc, char** argv) {
     }
     verdicts.push_back(v);
   };
-  p99_verdict("check p99 <= 15 ms", dense ? &dense->check : nullptr, kCheckP99TargetMs);
-  p99_verdict("mask p99 <= 25 ms (under load)", dense ? &dense->mask_loaded : nullptr, kMaskP99TargetMs);
+  for (const char* backend : kTargetBackends) {
+    const BackendResult* target = nullptr;
+    for (const auto& r : results) {
+      if (r.backend == backend) target = &r;
+    }
+    p99_verdict("check p99 <= 15 ms", backend, target ? &target->check : nullptr, kCheckP99TargetMs);
+    p99_verdict("mask p99 <= 25 ms (under load)", backend, target ? &target->mask_loaded : nullptr, kMaskP99TargetMs);
+  }
   for (const auto& r : results) {
     for (int p = 0; p < 2; ++p) {
       const double over = p == 0 ? r.service_overhead.p50_ms : r.service_overhead.p99_ms;

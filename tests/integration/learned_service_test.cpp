@@ -63,7 +63,10 @@ TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
     int domain;
     size_t scenes;  // learned_dense checks are slower per request
   };
-  for (const Variant v : {Variant{"learned", 124, 100}, Variant{"learned_dense", 125, 4}}) {
+  std::vector<Variant> variants = {Variant{"learned", 124, 100}, Variant{"learned_dense", 125, 4}};
+  // g's distilled student, where the model has one (models/default does; curb distill).
+  if (std::filesystem::exists(model_dir + "/distilled.pt")) variants.push_back(Variant{"learned_distilled", 147, 4});
+  for (const Variant v : variants) {
     SCOPED_TRACE(v.name);
     auto server = testing::CurbdProcess::Start(v.domain, "config/curbd.yaml",
                                                {"--backend", v.name, "--model-dir", model_dir});
@@ -110,9 +113,10 @@ TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
       auto strict_all = (*local)->Check(c.scene, *road, c.candidates, all_strict);
       auto relaxed_all = (*local)->Check(c.scene, *road, c.candidates, all_relaxed);
       ASSERT_TRUE(strict_all.ok() && relaxed_all.ok()) << what;
-      const double shift = std::string(v.name) == "learned"
-                               ? md->free_logit_threshold - md->fallback_free_logit_threshold
-                               : md->dense_free_logit_threshold - md->dense_fallback_free_logit_threshold;
+      const auto variant = model::ParseLearnedVariant(v.name);
+      ASSERT_TRUE(variant.has_value());
+      const double shift =
+          model::FreeLogitThreshold(*md, *variant) - model::FallbackFreeLogitThreshold(*md, *variant);
       for (size_t k = 0; k < strict_all->size(); ++k) {
         const TrajectoryVerdict& a = (*strict_all)[k];
         const TrajectoryVerdict& b = (*relaxed_all)[k];

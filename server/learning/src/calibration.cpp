@@ -77,7 +77,7 @@ Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOpti
   }
   model::ModelMetadata md = setup.metadata;
   std::vector<VariantCalibration> out;
-  for (const model::LearnedVariant v : model::kLearnedVariants) {
+  for (const model::LearnedVariant v : model::ModelVariants(setup.metadata)) {
     const char* variant = model::BackendName(v);
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
                           model::LoadLearnedOracle(options.model_dir, variant, train.grid));
@@ -156,7 +156,7 @@ Result<std::string> RunThresholdSweep(const EvalOptions& options, std::span<cons
     }
   }
   std::string out;
-  for (const model::LearnedVariant v : model::kLearnedVariants) {
+  for (const model::LearnedVariant v : model::ModelVariants(setup.metadata)) {
     const char* variant = model::BackendName(v);
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
                           model::LoadLearnedOracle(options.model_dir, variant, train.grid));

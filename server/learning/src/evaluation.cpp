@@ -176,7 +176,7 @@ Result<EvalReport> RunEvaluation(const EvalOptions& options) {
   const TrainConfig& train = setup.train;
   const FrenetPlanner& planner = setup.planner;
   std::vector<std::pair<std::string, std::shared_ptr<ConstraintOracle>>> oracles;
-  for (const model::LearnedVariant v : model::kLearnedVariants) {
+  for (const model::LearnedVariant v : model::ModelVariants(setup.metadata)) {
     const char* variant = model::BackendName(v);
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> o,
                           model::LoadLearnedOracle(options.model_dir, variant, train.grid));

@@ -102,6 +102,10 @@ Result<TrainConfig> Checked(TrainConfig c, const std::string& origin) {
                                 std::to_string(grid::kNumStateChannels) +
                                 " (the state channels) and rows/cols match the grid");
   }
+  if (c.dense.arch.bilinear_position) {
+    return InvalidArgumentError(origin + ": dense.arch.bilinear_position: the dense model is trained at cells "
+                                "(bilinear_position is the distilled student's, config/distill.yaml)");
+  }
   const double horizon = (c.grid.num_slices - 1) * c.grid.slice_dt_s;
   if (std::abs(horizon - c.planner.horizon_s) > 1e-9 || std::abs(c.grid.slice_dt_s - c.planner.slice_dt_s) > 1e-9) {
     return InvalidArgumentError(origin + ": planner.horizon_s/slice_dt_s must match the grid's slices");

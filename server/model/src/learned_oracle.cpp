@@ -96,6 +96,14 @@ class LearnedOracle final : public ConstraintOracle {
   const grid::GridConfig& cfg() const { return encoder_.config(); }
   int rows() const { return cfg().spec.rows; }
   int cols() const { return cfg().spec.cols; }
+  // The dense network of the variant's Check and of every variant's DrivableArea: the
+  // distilled student for "learned_distilled", else the dense model.
+  DenseNet& MapNet() const { return variant_ == LearnedVariant::kDistilled ? model_->distilled : model_->dense; }
+  // The strict threshold of MapNet()'s logits (the masks' 50 % level).
+  double MapThreshold() const {
+    return variant_ == LearnedVariant::kDistilled ? model_->metadata.distilled_free_logit_threshold
+                                                  : model_->metadata.dense_free_logit_threshold;
+  }
   // The free-logit threshold a check compares against: the strict one, or the model's
   // fallback threshold when the check is relaxed.
   double Threshold(const CheckOptions& options) const {
@@ -208,25 +216,30 @@ class LearnedOracle final : public ConstraintOracle {
     std::vector<std::size_t> slices;  // slice of each map
     std::vector<std::size_t> query_pose;
     std::vector<long> query_map, query_cell;
+    std::vector<float> query_row, query_col;
     std::vector<double> query_vs, query_vd;
     for (std::size_t p = 0; p < poses.size(); ++p) {  // grouped by trajectory, ordered by slice
       const SlicePose& sp = poses[p];
       const auto t = static_cast<std::size_t>(sp.trajectory);
       if (options.stop_at_first_violation && outside_before[t]) continue;
       const auto slice = static_cast<std::size_t>(sp.slice);
-      const auto cell = MaskCellOf(cfg().spec, centres[slice], sp.ego.s_m, sp.ego.d_m);
-      if (!cell) {
+      const auto point = MaskPointOf(cfg().spec, centres[slice], sp.ego.s_m, sp.ego.d_m);
+      if (!point) {
         logits[p] = -std::numeric_limits<double>::infinity();
         outside_before[t] = 1;
         continue;
       }
+      const std::pair<int, int> cell(static_cast<int>(std::floor(point->first)),
+                                     static_cast<int>(std::floor(point->second)));
       if (map_of_slice[slice] < 0) {
         map_of_slice[slice] = static_cast<long>(slices.size());
         slices.push_back(slice);
       }
       query_pose.push_back(p);
       query_map.push_back(map_of_slice[slice]);
-      query_cell.push_back(static_cast<long>(cell->first * cols() + cell->second));
+      query_cell.push_back(static_cast<long>(cell.first * cols() + cell.second));
+      query_row.push_back(static_cast<float>(point->first));
+      query_col.push_back(static_cast<float>(point->second));
       query_vs.push_back(sp.ego.vs_mps);
       query_vd.push_back(sp.ego.vd_mps);
     }
@@ -239,11 +252,14 @@ class LearnedOracle final : public ConstraintOracle {
       }
       const torch::Tensor x = torch::from_blob(
           buffer.data(), {static_cast<long>(slices.size()), grid::kNumStateChannels, rows(), cols()});
-      const torch::Tensor features = model_->dense->Features(x);
+      DenseNet& net = MapNet();
+      const torch::Tensor features = net->Features(x);
+      const torch::Tensor map = torch::tensor(query_map, torch::kLong);
+      const DenseBinTensors bins = DenseBinTensorsAt(net->arch(), query_vs, query_vd);
       const torch::Tensor out =
-          model_->dense
-              ->LogitsAtCells(features, torch::tensor(query_map, torch::kLong), torch::tensor(query_cell, torch::kLong),
-                              DenseBinTensorsAt(model_->metadata.dense, query_vs, query_vd))
+          (net->arch().bilinear_position
+               ? net->LogitsAtPoints(features, map, torch::tensor(query_row), torch::tensor(query_col), bins)
+               : net->LogitsAtCells(features, map, torch::tensor(query_cell, torch::kLong), bins))
               .contiguous();
       const float* o = out.data_ptr<float>();
       for (std::size_t q = 0; q < query_pose.size(); ++q) logits[query_pose[q]] = o[q];
@@ -282,8 +298,9 @@ class LearnedOracle final : public ConstraintOracle {
     }
     const torch::Tensor x =
         torch::from_blob(buffer.data(), {static_cast<long>(n), grid::kNumStateChannels, rows(), cols()});
-    const torch::Tensor logit = model_->dense->MapsAt(model_->dense->Features(x), ego_now.vs_mps, ego_now.vd_mps);
-    const torch::Tensor prob = torch::sigmoid(logit - model_->metadata.dense_free_logit_threshold)
+    DenseNet& net = MapNet();
+    const torch::Tensor logit = net->MapsAt(net->Features(x), ego_now.vs_mps, ego_now.vd_mps);
+    const torch::Tensor prob = torch::sigmoid(logit - MapThreshold())
                                    .mul(255.0)
                                    .round()
                                    .to(torch::kUInt8)
@@ -348,10 +365,18 @@ FrenetAgentState MaskCentreAt(const FrenetAgentState& ego_now, double t_s) {
 
 std::optional<std::pair<int, int>> MaskCellOf(const GridSpec& spec, const FrenetAgentState& centre, double s_m,
                                               double d_m) {
-  const double c = std::floor((s_m - centre.s_m) / spec.resolution_m + spec.cols / 2.0);
-  const double r = std::floor(spec.rows / 2.0 - (d_m - centre.d_m) / spec.resolution_m);
-  if (!(c >= 0 && c < spec.cols && r >= 0 && r < spec.rows)) return std::nullopt;
-  return std::make_pair(static_cast<int>(r), static_cast<int>(c));
+  const auto point = MaskPointOf(spec, centre, s_m, d_m);
+  if (!point) return std::nullopt;
+  return std::make_pair(static_cast<int>(std::floor(point->first)), static_cast<int>(std::floor(point->second)));
+}
+
+std::optional<std::pair<double, double>> MaskPointOf(const GridSpec& spec, const FrenetAgentState& centre,
+                                                     double s_m, double d_m) {
+  const double c = (s_m - centre.s_m) / spec.resolution_m + spec.cols / 2.0;
+  const double r = spec.rows / 2.0 - (d_m - centre.d_m) / spec.resolution_m;
+  const double cf = std::floor(c), rf = std::floor(r);
+  if (!(cf >= 0 && cf < spec.cols && rf >= 0 && rf < spec.rows)) return std::nullopt;
+  return std::make_pair(r, c);
 }
 
 Status EncodeDenseInput(const grid::GridEncoder& encoder, const FrenetAgentState& centre,
@@ -365,10 +390,15 @@ Result<std::unique_ptr<ConstraintOracle>> MakeLearnedOracle(std::shared_ptr<Lear
                                                             const LearnedOracleOptions& options) {
   const std::optional<LearnedVariant> v = ParseLearnedVariant(variant);
   if (!v) {
-    return InvalidArgumentError("unknown learned oracle variant '" + variant + "' (expected learned | learned_dense)");
+    return InvalidArgumentError("unknown learned oracle variant '" + variant +
+                                "' (expected learned | learned_dense | learned_distilled)");
   }
   if (!model || !model->constraint || !model->dense || !model->density) {
     return FailedPreconditionError("learned oracle: the model has no networks");
+  }
+  if (*v == LearnedVariant::kDistilled && !model->distilled) {
+    return FailedPreconditionError(
+        "learned oracle: the model has no distilled student (learned_distilled): add one with `curb distill`");
   }
   if (options.batch_size < 1) return InvalidArgumentError("learned oracle: batch_size must be positive");
   CURB_RETURN_IF_ERROR(CheckCompatible(model->metadata, ExpectedInputsFor(grid)));
@@ -381,7 +411,8 @@ Result<std::unique_ptr<ConstraintOracle>> LoadLearnedOracle(const std::string& m
                                                             const grid::GridConfig& grid,
                                                             const LearnedOracleOptions& options) {
   if (!ParseLearnedVariant(variant)) {
-    return InvalidArgumentError("unknown learned oracle variant '" + variant + "' (expected learned | learned_dense)");
+    return InvalidArgumentError("unknown learned oracle variant '" + variant +
+                                "' (expected learned | learned_dense | learned_distilled)");
   }
   ConfigureTorchThreads(1);
   CURB_ASSIGN_OR_RETURN(std::shared_ptr<LearnedModel> model, LoadModelDirectory(model_dir, ExpectedInputsFor(grid)));

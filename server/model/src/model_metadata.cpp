@@ -89,6 +89,12 @@ void ReadThresholds(ConfigReader& r, ModelMetadata& md) {
     t.Get("dense_free_logit", md.dense_free_logit_threshold);
     t.Get("fallback_free_logit", md.fallback_free_logit_threshold);
     t.Get("dense_fallback_free_logit", md.dense_fallback_free_logit_threshold);
+    if (md.distilled) {
+      t.Require("distilled_free_logit");
+      t.Require("distilled_fallback_free_logit");
+      t.Get("distilled_free_logit", md.distilled_free_logit_threshold);
+      t.Get("distilled_fallback_free_logit", md.distilled_fallback_free_logit_threshold);
+    }
   });
   if (!r.Has("thresholds") || !r.status().ok()) return;
   if (!std::isfinite(md.ood_threshold) || md.ood_threshold <= 0.0) {
@@ -104,6 +110,10 @@ void ReadThresholds(ConfigReader& r, ModelMetadata& md) {
   check_pair("free_logit", md.free_logit_threshold, "fallback_free_logit", md.fallback_free_logit_threshold);
   check_pair("dense_free_logit", md.dense_free_logit_threshold, "dense_fallback_free_logit",
              md.dense_fallback_free_logit_threshold);
+  if (md.distilled) {
+    check_pair("distilled_free_logit", md.distilled_free_logit_threshold, "distilled_fallback_free_logit",
+               md.distilled_fallback_free_logit_threshold);
+  }
 }
 
 // The optional record of `curb calibrate`; when present, every field is required.
@@ -129,7 +139,7 @@ void ReadRecalibration(ConfigReader& r, ModelMetadata& md) {
 void ReadWeightChecksums(ConfigReader& r, ModelMetadata& md) {
   r.Require("weight_checksums");
   r.Section("weight_checksums", [&md](ConfigReader& w) {
-    for (const char* file : {kVaeWeightsFile, kConstraintWeightsFile, kDenseWeightsFile}) {
+    for (const char* file : {kVaeWeightsFile, kConstraintWeightsFile, kDenseWeightsFile, kDistilledWeightsFile}) {
       const bool present = w.Has(file);
       std::string hash;
       w.Get(file, hash);
@@ -175,6 +185,11 @@ Result<ModelMetadata> ParseModelMetadata(const std::string& yaml_text, const std
   ReadArch(r, "vae", md.vae, &ReadVaeArchitecture, &ValidateVaeArchitecture);
   ReadArch(r, "classifier", md.classifier, &ReadClassifierArchitecture, &ValidateClassifierArchitecture);
   ReadArch(r, "dense", md.dense, &ReadDenseArchitecture, &ValidateDenseArchitecture);
+  if (r.Has("distilled")) {
+    DenseArchitecture distilled;
+    ReadArch(r, "distilled", distilled, &ReadDenseArchitecture, &ValidateDenseArchitecture);
+    md.distilled = distilled;
+  }
   ReadThresholds(r, md);
   r.Get("data_fingerprint", md.data_fingerprint);
   ReadDataFiles(r, md.data_files);
@@ -240,12 +255,18 @@ Status WriteModelMetadata(const std::string& dir, const ModelMetadata& md) {
   out << YAML::Key << "vae" << YAML::Value << YAML::Load(ToYaml(md.vae));
   out << YAML::Key << "classifier" << YAML::Value << YAML::Load(ToYaml(md.classifier));
   out << YAML::Key << "dense" << YAML::Value << YAML::Load(ToYaml(md.dense));
+  if (md.distilled) out << YAML::Key << "distilled" << YAML::Value << YAML::Load(ToYaml(*md.distilled));
   out << YAML::Key << "thresholds" << YAML::Value << YAML::BeginMap << YAML::Key << "ood_score" << YAML::Value
       << md.ood_threshold << YAML::Key << "ood_quantile" << YAML::Value << md.ood_quantile << YAML::Key
       << "free_logit" << YAML::Value << md.free_logit_threshold << YAML::Key << "dense_free_logit" << YAML::Value
       << md.dense_free_logit_threshold << YAML::Key << "fallback_free_logit" << YAML::Value
       << md.fallback_free_logit_threshold << YAML::Key << "dense_fallback_free_logit" << YAML::Value
-      << md.dense_fallback_free_logit_threshold << YAML::EndMap;
+      << md.dense_fallback_free_logit_threshold;
+  if (md.distilled) {
+    out << YAML::Key << "distilled_free_logit" << YAML::Value << md.distilled_free_logit_threshold << YAML::Key
+        << "distilled_fallback_free_logit" << YAML::Value << md.distilled_fallback_free_logit_threshold;
+  }
+  out << YAML::EndMap;
   out << YAML::Key << "data_fingerprint" << YAML::Value << md.data_fingerprint;
   out << YAML::Key << "data_files" << YAML::Value;
   EmitDataFiles(out, md.data_files);
@@ -336,6 +357,15 @@ Status CheckCompatible(const ModelMetadata& md, const ExpectedInputs& expected) 
   CURB_RETURN_IF_ERROR(ValidateVaeArchitecture(md.vae));
   CURB_RETURN_IF_ERROR(ValidateClassifierArchitecture(md.classifier));
   CURB_RETURN_IF_ERROR(ValidateDenseArchitecture(md.dense));
+  if (md.distilled) {
+    if (md.distilled->rows != md.grid.rows || md.distilled->cols != md.grid.cols ||
+        md.distilled->in_channels != grid::kNumStateChannels) {
+      return FailedPreconditionError("model distilled architecture (" + ToYaml(*md.distilled) +
+                                     ") does not fit its grid (" + std::to_string(grid::kNumStateChannels) +
+                                     " state channels, " + spec_text(md.grid) + ")");
+    }
+    CURB_RETURN_IF_ERROR(ValidateDenseArchitecture(*md.distilled));
+  }
   return Status::Ok();
 }
 

@@ -94,6 +94,7 @@ void ReadDenseArchitecture(ConfigReader& reader, DenseArchitecture& arch) {
   reader.Get("full_channels", arch.full_channels, 1, 4096);
   reader.Get("vs_bins_mps", arch.vs_bins_mps, -100.0, 100.0);
   reader.Get("vd_bins_mps", arch.vd_bins_mps, -100.0, 100.0);
+  reader.Get("bilinear_position", arch.bilinear_position);
 }
 
 DenseBinWeights DenseBinsAt(const DenseArchitecture& arch, double vs_mps, double vd_mps) {
@@ -180,7 +181,8 @@ std::string ToYaml(const DenseArchitecture& a) {
   os << "{in_channels: " << a.in_channels << ", rows: " << a.rows << ", cols: " << a.cols
      << ", channels: " << IntList(a.channels) << ", context_layers: " << a.context_layers
      << ", full_channels: " << a.full_channels << ", vs_bins_mps: " << DoubleList(a.vs_bins_mps)
-     << ", vd_bins_mps: " << DoubleList(a.vd_bins_mps) << "}";
+     << ", vd_bins_mps: " << DoubleList(a.vd_bins_mps) << (a.bilinear_position ? ", bilinear_position: true" : "")
+     << "}";
   return os.str();
 }
 

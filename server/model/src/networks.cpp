@@ -190,15 +190,37 @@ torch::Tensor DenseNetImpl::HeadAtCells(const torch::Tensor& features, const tor
 
 torch::Tensor DenseNetImpl::LogitsAtCells(const torch::Tensor& features, const torch::Tensor& map,
                                           const torch::Tensor& cells, const DenseBinTensors& bins) {
+  return HeadOfPatches(Patches(features, map, cells), bins);
+}
+
+torch::Tensor DenseNetImpl::HeadOfPatches(const torch::Tensor& patches, const DenseBinTensors& bins) const {
   // Only the (up to) four bins of each query: their head weights blended by the interpolation
   // weights, then one dot product per query (the same sum as interpolating the four logits).
-  const torch::Tensor patches = Patches(features, map, cells);
   const long p = patches.size(0), k = patches.size(1);
   const torch::Tensor ch = bins.channels.flatten();
   const torch::Tensor w = head_->weight.view({head_->weight.size(0), -1}).index_select(0, ch).view({p, 4, k});
   const torch::Tensor mixed = (w * bins.weights.unsqueeze(2)).sum(1);
   const torch::Tensor bias = (head_->bias.index_select(0, ch).view({p, 4}) * bins.weights).sum(1);
   return (mixed * patches).sum(1) + bias;
+}
+
+torch::Tensor DenseNetImpl::LogitsAtPoints(const torch::Tensor& features, const torch::Tensor& map,
+                                           const torch::Tensor& rows_f, const torch::Tensor& cols_f,
+                                           const DenseBinTensors& bins) {
+  // The head is linear: interpolating the four cells' logits equals the head of the blended
+  // 3x3 neighbourhoods.
+  const long rows = features.size(2), cols = features.size(3);
+  const torch::Tensor r = rows_f.to(torch::kFloat) - 0.5;
+  const torch::Tensor c = cols_f.to(torch::kFloat) - 0.5;
+  const torch::Tensor r0 = r.floor(), c0 = c.floor();
+  const torch::Tensor fr = (r - r0).unsqueeze(1), fc = (c - c0).unsqueeze(1);
+  const torch::Tensor r0i = r0.to(torch::kLong).clamp(0, rows - 1), r1i = (r0 + 1).to(torch::kLong).clamp(0, rows - 1);
+  const torch::Tensor c0i = c0.to(torch::kLong).clamp(0, cols - 1), c1i = (c0 + 1).to(torch::kLong).clamp(0, cols - 1);
+  const torch::Tensor patches = Patches(features, map, r0i * cols + c0i) * ((1 - fr) * (1 - fc)) +
+                                Patches(features, map, r0i * cols + c1i) * ((1 - fr) * fc) +
+                                Patches(features, map, r1i * cols + c0i) * (fr * (1 - fc)) +
+                                Patches(features, map, r1i * cols + c1i) * (fr * fc);
+  return HeadOfPatches(patches, bins);
 }
 
 torch::Tensor DenseNetImpl::HeadMaps(const torch::Tensor& features) { return head_->forward(features); }
@@ -230,18 +252,21 @@ Result<std::shared_ptr<LearnedModel>> CreateModel(const ModelMetadata& metadata)
   CURB_RETURN_IF_ERROR(ValidateVaeArchitecture(metadata.vae));
   CURB_RETURN_IF_ERROR(ValidateClassifierArchitecture(metadata.classifier));
   CURB_RETURN_IF_ERROR(ValidateDenseArchitecture(metadata.dense));
+  if (metadata.distilled) CURB_RETURN_IF_ERROR(ValidateDenseArchitecture(*metadata.distilled));
   auto model = std::make_shared<LearnedModel>();
   model->metadata = metadata;
   try {
     model->density = ConvVae(metadata.vae);
     model->constraint = ConstraintNet(metadata.vae, metadata.classifier);
     model->dense = DenseNet(metadata.dense);
+    if (metadata.distilled) model->distilled = DenseNet(*metadata.distilled);
   } catch (const c10::Error& e) {
     return InternalError(std::string("cannot build the networks: ") + e.what_without_backtrace());
   }
   model->density->eval();
   model->constraint->eval();
   model->dense->eval();
+  if (model->distilled) model->distilled->eval();
   return model;
 }
 
@@ -279,7 +304,7 @@ namespace {
 
 bool IsModelFile(const std::filesystem::path& name) {
   return name == kVaeWeightsFile || name == kConstraintWeightsFile || name == kDenseWeightsFile ||
-         name == kMetadataFile;
+         name == kDistilledWeightsFile || name == kMetadataFile;
 }
 
 // Mirrors everything of `from` except its model files into `to` (an empty directory) with hard
@@ -326,9 +351,13 @@ Status SaveModelDirectory(const std::string& dir, LearnedModel& model) {
   if (ec) return DataLossError(staging.string() + ": cannot create the staging directory: " + ec.message());
   const bool replacing = fs::is_directory(target, ec);
   if (replacing) CURB_RETURN_IF_ERROR(LinkOtherEntries(target, staging));
-  const std::pair<const char*, nn::Module*> files[] = {{kVaeWeightsFile, model.density.get()},
-                                                      {kConstraintWeightsFile, model.constraint.get()},
-                                                      {kDenseWeightsFile, model.dense.get()}};
+  if (model.distilled.is_empty() != !model.metadata.distilled) {
+    return InternalError(target.string() + ": the distilled network and its architecture in the metadata disagree");
+  }
+  std::vector<std::pair<const char*, nn::Module*>> files = {{kVaeWeightsFile, model.density.get()},
+                                                            {kConstraintWeightsFile, model.constraint.get()},
+                                                            {kDenseWeightsFile, model.dense.get()}};
+  if (model.distilled) files.emplace_back(kDistilledWeightsFile, model.distilled.get());
   model.metadata.weight_checksums.clear();
   for (const auto& [name, module] : files) {
     const std::string path = (staging / name).string();
@@ -360,15 +389,23 @@ Result<std::shared_ptr<LearnedModel>> LoadModelDirectory(const std::string& dir,
       return DataLossError(dir + ": model.yaml lists no checksum for " + std::string(f));
     }
   }
+  if (md.distilled.has_value() != (md.weight_checksums.count(kDistilledWeightsFile) == 1)) {
+    return DataLossError(dir + ": model.yaml " +
+                         (md.distilled ? std::string("has a distilled architecture but no checksum for ")
+                                       : std::string("has no distilled architecture but a checksum for ")) +
+                         kDistilledWeightsFile);
+  }
   CURB_RETURN_IF_ERROR(VerifyWeightChecksums(dir, md));
   CURB_ASSIGN_OR_RETURN(std::shared_ptr<LearnedModel> model, CreateModel(md));
   const std::filesystem::path d(dir);
   CURB_RETURN_IF_ERROR(LoadModule(*model->density, (d / kVaeWeightsFile).string()));
   CURB_RETURN_IF_ERROR(LoadModule(*model->constraint, (d / kConstraintWeightsFile).string()));
   CURB_RETURN_IF_ERROR(LoadModule(*model->dense, (d / kDenseWeightsFile).string()));
+  if (model->distilled) CURB_RETURN_IF_ERROR(LoadModule(*model->distilled, (d / kDistilledWeightsFile).string()));
   model->density->eval();
   model->constraint->eval();
   model->dense->eval();
+  if (model->distilled) model->distilled->eval();
   return model;
 }
 

@@ -10,7 +10,7 @@ namespace curb::serving {
 
 namespace {
 
-const std::vector<std::string> kBackends = {"rule_based", "learned", "learned_dense"};
+const std::vector<std::string> kBackends = {"rule_based", "learned", "learned_dense", "learned_distilled"};
 const std::vector<std::string> kLogLevels = {"debug", "info", "warning", "error"};
 const std::vector<std::string> kRosDistributions = {"humble", "iron", "jazzy"};
 
@@ -87,7 +87,7 @@ Result<CurbdConfig> LoadCurbdConfig(const std::string& path) { return LoadConfig
 Status ValidateCurbdConfig(const CurbdConfig& c) {
   bool known = false;
   for (const auto& b : kBackends) known |= b == c.backend;
-  if (!known) return InvalidArgumentError("backend: '" + c.backend + "' is not rule_based, learned or learned_dense");
+  if (!known) return InvalidArgumentError("backend: '" + c.backend + "' is not rule_based, learned, learned_dense or learned_distilled");
   if (c.domain_id < 0 || c.domain_id > 232) {
     return InvalidArgumentError("domain_id: " + std::to_string(c.domain_id) + " is outside 0..232");
   }

@@ -117,7 +117,9 @@ TEST(EvaluationTest, HeldOutWindowGivesEveryMethodAndTheValidStartTable) {
     const std::size_t second_comma = line.find(',', line.find(',') + 1);
     vehicles.insert(line.substr(0, second_comma));
   }
-  EXPECT_EQ(rows, 40 * 8);  // six methods and the two learned ones' strict rows
+  // models/default: seven methods (g, dense, the distilled student, rule-based, unconstrained,
+  // hindsight, human) and the three learned ones' strict rows.
+  EXPECT_EQ(rows, 40 * 10);
   std::remove(options.details_csv_path.c_str());
   // Every row counts the distinct vehicles of its demonstrations and brackets its rates with
   // the bootstrap interval over them.
@@ -733,9 +735,10 @@ TEST(CalibrationTest, RecalibrateModelRewritesTheThresholdsOnly) {
   options.log = [&](const std::string& s) { logged += s; };
   auto result = learning::RecalibrateModel(options);
   ASSERT_TRUE(result.ok()) << result.status().ToString();
-  ASSERT_EQ(result->size(), 2u);
+  ASSERT_EQ(result->size(), 3u);  // models/default has a distilled student
   EXPECT_EQ((*result)[0].variant, "learned");
   EXPECT_EQ((*result)[1].variant, "learned_dense");
+  EXPECT_EQ((*result)[2].variant, "learned_distilled");
   EXPECT_EQ((*result)[0].result.used, 12);
   EXPECT_DOUBLE_EQ((*result)[0].threshold_before, before->free_logit_threshold);
   EXPECT_NE(logged.find("learned: free-logit threshold"), std::string::npos) << logged;
@@ -743,6 +746,7 @@ TEST(CalibrationTest, RecalibrateModelRewritesTheThresholdsOnly) {
   ASSERT_TRUE(after.ok()) << after.status().ToString();
   EXPECT_DOUBLE_EQ(after->free_logit_threshold, (*result)[0].result.threshold);
   EXPECT_DOUBLE_EQ(after->dense_free_logit_threshold, (*result)[1].result.threshold);
+  EXPECT_DOUBLE_EQ(after->distilled_free_logit_threshold, (*result)[2].result.threshold);
   EXPECT_DOUBLE_EQ(after->reports.at("g_free_logit_threshold"), (*result)[0].result.threshold);
   EXPECT_DOUBLE_EQ(after->reports.at("g_calibration_demos"), 12.0);
   EXPECT_EQ(after->weight_checksums, before->weight_checksums);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <random>
 #include <thread>
 
@@ -112,6 +113,57 @@ TEST_F(ModelDirTest, FallbackThresholdsRoundTripAndMustNotExceedTheStrictOnes) {
   EXPECT_EQ(missing.status().code(), StatusCode::kInvalidArgument);
   EXPECT_NE(missing.status().message().find("dense_fallback_free_logit"), std::string::npos)
       << missing.status().message();
+}
+
+// A distilled student (curb distill) round-trips with its thresholds and checksum; a model
+// without one refuses the learned_distilled backend naming `curb distill`; a distilled
+// architecture without its weight checksum, or a student file deleted, is refused.
+TEST_F(ModelDirTest, DistilledStudentRoundTripsAndIsRequiredByItsBackend) {
+  auto without = LoadLearnedOracle(dir_, "learned_distilled");
+  ASSERT_FALSE(without.ok());
+  EXPECT_EQ(without.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(without.status().message().find("curb distill"), std::string::npos) << without.status().message();
+
+  torch::manual_seed(5);
+  model_->metadata.distilled = model_->metadata.dense;
+  model_->metadata.distilled_free_logit_threshold = 0.75;
+  model_->metadata.distilled_fallback_free_logit_threshold = -0.5;
+  model_->distilled = DenseNet(*model_->metadata.distilled);
+  model_->distilled->eval();
+  ASSERT_TRUE(SaveModelDirectory(dir_, *model_).ok());
+  auto loaded = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  ASSERT_TRUE((*loaded)->distilled);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor xd = torch::rand({2, 4, 32, 128});
+  EXPECT_TRUE(torch::equal(model_->distilled->forward(xd), (*loaded)->distilled->forward(xd)));
+  EXPECT_FALSE(torch::equal(model_->dense->forward(xd), (*loaded)->distilled->forward(xd)));
+  EXPECT_DOUBLE_EQ((*loaded)->metadata.distilled_free_logit_threshold, 0.75);
+  EXPECT_DOUBLE_EQ((*loaded)->metadata.distilled_fallback_free_logit_threshold, -0.5);
+  EXPECT_EQ((*loaded)->metadata.weight_checksums.size(), 4u);
+  EXPECT_EQ(ModelVariants((*loaded)->metadata).back(), LearnedVariant::kDistilled);
+  auto oracle = LoadLearnedOracle(dir_, "learned_distilled");
+  ASSERT_TRUE(oracle.ok()) << oracle.status().ToString();
+  EXPECT_EQ((*oracle)->name(), "learned_distilled");
+
+  const std::string yaml_path = dir_ + "/model.yaml";
+  std::stringstream ss;
+  ss << std::ifstream(yaml_path).rdbuf();
+  const std::string original = ss.str();
+  const auto line = original.find("  distilled.pt: ");
+  ASSERT_NE(line, std::string::npos);
+  std::ofstream(yaml_path) << original.substr(0, line) + original.substr(original.find('\n', line) + 1);
+  auto unlisted = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(unlisted.ok());
+  EXPECT_EQ(unlisted.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(unlisted.status().message().find("distilled.pt"), std::string::npos) << unlisted.status().message();
+
+  std::ofstream(yaml_path) << original;
+  fs::remove(dir_ + "/distilled.pt");
+  auto missing = LoadModelDirectory(dir_, ExpectedInputsFor(grid::GridConfig{}));
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(missing.status().message().find("distilled.pt"), std::string::npos) << missing.status().message();
 }
 
 TEST_F(ModelDirTest, RefusesAnotherGridSpec) {

@@ -24,7 +24,7 @@ TEST(ShippedModelTest, HumanMostlyFreeAndCollisionsConstrainedOnHeldOutScenes) {
   dc.frame_stride = 10;
   const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
   ASSERT_GE(demos.size(), 20u);
-  for (const char* variant : {"learned", "learned_dense"}) {
+  for (const char* variant : {"learned", "learned_dense", "learned_distilled"}) {
     auto oracle = model::LoadLearnedOracle(dir, variant);
     ASSERT_TRUE(oracle.ok()) << oracle.status().ToString();
     int human_free = 0, shifted_constrained = 0, n = 0;

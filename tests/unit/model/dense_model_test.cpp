@@ -174,6 +174,56 @@ TEST(DenseNetTest, CellAndMapPathsAgree) {
   }
 }
 
+// The distilled student's bilinear read (bilinear_position): the cell path at cell centres, the
+// linear blend of the two neighbouring cells halfway between their centres, the edge cell beyond
+// the map, and gradients reaching the head.
+TEST(DenseNetTest, PointPathIsBilinearBetweenCellCentres) {
+  torch::manual_seed(2);
+  DenseNet net(SmallDense());
+  net->eval();
+  const torch::Tensor x = torch::rand({2, 4, 32, 128});
+  torch::Tensor features;
+  {
+    torch::NoGradGuard no_grad;
+    features = net->Features(x);
+  }
+  const std::vector<long> map = {0, 1, 1};
+  const std::vector<long> rows = {0, 16, 31}, cols = {0, 64, 127};
+  std::vector<long> cell;
+  std::vector<float> rf, cf;
+  for (std::size_t q = 0; q < map.size(); ++q) {
+    cell.push_back(rows[q] * 128 + cols[q]);
+    rf.push_back(static_cast<float>(rows[q]) + 0.5f);
+    cf.push_back(static_cast<float>(cols[q]) + 0.5f);
+  }
+  const std::vector<double> vs(map.size(), 7.3), vd(map.size(), 0.4);
+  const DenseBinTensors bins = DenseBinTensorsAt(net->arch(), vs, vd);
+  const torch::Tensor tm = torch::tensor(map);
+  const torch::Tensor at_cells = net->LogitsAtCells(features, tm, torch::tensor(cell), bins);
+  const torch::Tensor at_centres = net->LogitsAtPoints(features, tm, torch::tensor(rf), torch::tensor(cf), bins);
+  EXPECT_TRUE(torch::allclose(at_cells, at_centres, 1e-4, 1e-5));
+  // Halfway between (16, 64) and (16, 65) along the road, and beyond the map's first row.
+  std::vector<long> next = cell;
+  next[1] = 16 * 128 + 65;
+  std::vector<float> halfway = cf;
+  halfway[1] = 65.0f;
+  std::vector<float> beyond = rf;
+  beyond[0] = 0.1f;  // above row 0's centre: row 0 repeated
+  const torch::Tensor mid = net->LogitsAtPoints(features, tm, torch::tensor(rf), torch::tensor(halfway), bins);
+  const torch::Tensor right = net->LogitsAtCells(features, tm, torch::tensor(next), bins);
+  EXPECT_NEAR(mid[1].item<double>(), 0.5 * (at_cells[1].item<double>() + right[1].item<double>()), 1e-4);
+  const torch::Tensor edge = net->LogitsAtPoints(features, tm, torch::tensor(beyond), torch::tensor(cf), bins);
+  EXPECT_NEAR(edge[0].item<double>(), at_cells[0].item<double>(), 1e-4);
+  // Differentiable: the loss reaches the head.
+  net->zero_grad();
+  net->LogitsAtPoints(net->Features(x), tm, torch::tensor(rf), torch::tensor(halfway), bins).sum().backward();
+  double grad = 0.0;
+  for (const auto& p : net->named_parameters()) {
+    if (p.key().rfind("head", 0) == 0 && p.value().grad().defined()) grad += p.value().grad().abs().sum().item<double>();
+  }
+  EXPECT_GT(grad, 0.0);
+}
+
 TEST(DenseNetTest, LossReachesOnlyTheNeighbouringBins) {
   torch::manual_seed(2);
   const DenseArchitecture a = SmallDense();

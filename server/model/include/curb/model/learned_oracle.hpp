@@ -1,5 +1,6 @@
 // The in-process learned constraint oracles: the paper's constraint function g ("learned")
-// and the dense drivable-area model ("learned_dense"), behind the ConstraintOracle interface.
+// the dense drivable-area model ("learned_dense") and g distilled into a dense student
+// ("learned_distilled"), behind the ConstraintOracle interface.
 // No torch in this header: curbd and the CLI include it freely.
 //
 // Check ("learned"): every trajectory is interpolated at the slice times t_k = k * 0.5 s
@@ -20,7 +21,13 @@
 // Frenet (vs, vd) (clamped to the outermost bins). An ego centre outside the map gives
 // kOutsideGrid. With stop_at_first_violation, slices whose poses all belong to trajectories
 // already outside an earlier map are not computed and later poses are not reported.
-// DrivableArea (both variants): the dense model's 11 maps in the MaskSlice frame (one batched
+// Check ("learned_distilled"): as "learned_dense", with g's distilled student
+// (curb/learning/distillation.hpp) in place of the dense model, its own thresholds
+// (distilled_free_logit, distilled_fallback_free_logit), and, when its architecture has
+// bilinear_position, each pose's logit interpolated bilinearly between the four nearest cell
+// centres of its map (DenseNetImpl::LogitsAtPoints) instead of read at its cell. Its
+// DrivableArea is the student's maps at its strict threshold.
+// DrivableArea ("learned" and "learned_dense"): the dense model's 11 maps in the MaskSlice frame (one batched
 // forward pass), each at the ego's CURRENT Frenet velocity (vs0, vd0) interpolated over the
 // bins exactly as Check does (so a pose at slice k in cell c with velocity (vs0, vd0) gets the
 // same logit from Check as the mask's cell c of slice k, up to float rounding):
@@ -59,7 +66,8 @@ struct LearnedOracleOptions {
 };
 
 /// Loads DIR (see model_metadata.hpp) for the default grid and returns the oracle `variant`
-/// ("learned" | "learned_dense"). kInvalidArgument for another variant; the loader's
+/// ("learned" | "learned_dense" | "learned_distilled"). kInvalidArgument for another variant;
+/// kFailedPrecondition for learned_distilled when DIR has no distilled student; the loader's
 /// kNotFound / kFailedPrecondition / kDataLoss otherwise. Sets torch to 1 intra-op thread.
 Result<std::unique_ptr<ConstraintOracle>> LoadLearnedOracle(const std::string& model_dir, const std::string& variant);
 
@@ -83,6 +91,12 @@ FrenetAgentState MaskCentreAt(const FrenetAgentState& ego_now, double t_s);
 /// or std::nullopt outside the grid.
 std::optional<std::pair<int, int>> MaskCellOf(const GridSpec& spec, const FrenetAgentState& centre, double s_m,
                                               double d_m);
+
+/// The continuous position (row_f, col_f) in cell units of the point (s, d) in a mask grid
+/// centred on `centre` (the cell MaskCellOf gives is (floor(row_f), floor(col_f))), or
+/// std::nullopt outside the grid.
+std::optional<std::pair<double, double>> MaskPointOf(const GridSpec& spec, const FrenetAgentState& centre,
+                                                     double s_m, double d_m);
 
 /// The dense model's input for one slice: the 4 state channels (others occupancy / vs / vd,
 /// lane markings) of the grid centred on `centre` (the slice's mask centre). No ego channels:

@@ -6,6 +6,8 @@
 //   DIR/vae.pt       density model p (torch::save of ConvVae)
 //   DIR/g.pt         constraint function g (torch::save of ConstraintNet)
 //   DIR/dense.pt     dense drivable-area model (torch::save of DenseNet)
+//   DIR/distilled.pt optional: g distilled into a DenseNet (`curb distill`), present exactly when
+//                    model.yaml has a `distilled` architecture
 //
 // Loading refuses a directory that does not match what the loading code computes:
 // kFailedPrecondition for a format version, grid spec, channel order or normalisation
@@ -38,6 +40,7 @@ inline constexpr const char* kMetadataFile = "model.yaml";
 inline constexpr const char* kVaeWeightsFile = "vae.pt";
 inline constexpr const char* kConstraintWeightsFile = "g.pt";
 inline constexpr const char* kDenseWeightsFile = "dense.pt";
+inline constexpr const char* kDistilledWeightsFile = "distilled.pt";
 
 /// One input data file of the training run and its content hash.
 struct DataFileFingerprint {
@@ -71,6 +74,9 @@ struct ModelMetadata {
   VaeArchitecture vae;
   ClassifierArchitecture classifier;
   DenseArchitecture dense;
+  /// The architecture of g's distilled student (a DenseNet, `curb distill`); absent when the
+  /// directory has no distilled.pt.
+  std::optional<DenseArchitecture> distilled;
 
   /// OOD threshold p_th on the reconstruction score (RMSE): a pair scoring above it is of
   /// low density ("p < p_th" in Algorithm 1).
@@ -87,6 +93,10 @@ struct ModelMetadata {
   double fallback_free_logit_threshold = 0.0;
   /// The same for the dense model (at most dense_free_logit_threshold).
   double dense_fallback_free_logit_threshold = 0.0;
+  /// The same pair for the distilled student (model.yaml keys distilled_free_logit and
+  /// distilled_fallback_free_logit, required exactly when `distilled` is set).
+  double distilled_free_logit_threshold = 0.0;
+  double distilled_fallback_free_logit_threshold = 0.0;
 
   std::string data_fingerprint;             ///< Fnv1a64 over the per-file hashes' hex text, in order.
   std::vector<DataFileFingerprint> data_files;

@@ -57,6 +57,11 @@ struct DenseArchitecture {
   /// Centres of the velocity bins, m/s, strictly increasing.
   std::vector<double> vs_bins_mps = {0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24};
   std::vector<double> vd_bins_mps = {-2, -1, 0, 1, 2};
+  /// How a pose's logit is read from its slice's map: false = the head at the cell holding the
+  /// pose's centre (the dense model); true = bilinear between the four nearest cell centres
+  /// (DenseNetImpl::LogitsAtPoints; the distilled student, which follows g's sub-cell changes).
+  /// YAML key `bilinear_position`, written only when true.
+  bool bilinear_position = false;
 
   /// Output channels = |vs_bins| * |vd_bins|.
   int num_bins() const { return static_cast<int>(vs_bins_mps.size() * vd_bins_mps.size()); }

@@ -109,6 +109,12 @@ class DenseNetImpl : public torch::nn::Module {
   /// Differentiable: training's loss reaches the (up to) four neighbouring bins.
   torch::Tensor LogitsAtCells(const torch::Tensor& features, const torch::Tensor& map, const torch::Tensor& cells,
                               const DenseBinTensors& bins);
+  /// The same at continuous positions: rows_f / cols_f [P] in cell units (the cell (r, c)
+  /// spans [r, r + 1) x [c, c + 1), its centre at r + 0.5, c + 0.5), the logit bilinearly
+  /// interpolated between the four nearest cell centres (edge cells repeated beyond the map).
+  /// Equal to LogitsAtCells at cell centres, continuous in between. Differentiable.
+  torch::Tensor LogitsAtPoints(const torch::Tensor& features, const torch::Tensor& map, const torch::Tensor& rows_f,
+                               const torch::Tensor& cols_f, const DenseBinTensors& bins);
   /// Full maps of every bin, [N, num_bins, rows, cols].
   torch::Tensor HeadMaps(const torch::Tensor& features);
   /// Full maps at one velocity (vs, vd), interpolated over the bins, [N, rows, cols].
@@ -120,6 +126,7 @@ class DenseNetImpl : public torch::nn::Module {
 
  private:
   torch::Tensor Patches(const torch::Tensor& features, const torch::Tensor& map, const torch::Tensor& cells) const;
+  torch::Tensor HeadOfPatches(const torch::Tensor& patches, const DenseBinTensors& bins) const;
 
   DenseArchitecture arch_;
   torch::nn::ModuleList down_{nullptr};
@@ -130,15 +137,19 @@ class DenseNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(DenseNet);
 
-/// A loaded (or freshly trained) model: metadata and the three networks, in eval mode.
+/// A loaded (or freshly trained) model: metadata and the three networks, in eval mode, and
+/// g's distilled student when the directory has one (null otherwise; metadata.distilled set
+/// exactly when it is not).
 struct LearnedModel {
   ModelMetadata metadata;
   ConvVae density{nullptr};
   ConstraintNet constraint{nullptr};
   DenseNet dense{nullptr};
+  DenseNet distilled{nullptr};
 };
 
-/// Builds the three networks of `metadata`'s architectures (random initialisation).
+/// Builds the networks of `metadata`'s architectures (random initialisation): three, and the
+/// distilled student when metadata.distilled is set.
 Result<std::shared_ptr<LearnedModel>> CreateModel(const ModelMetadata& metadata);
 
 /// torch::save / torch::load of one module; torch errors become kDataLoss naming the file
@@ -146,7 +157,7 @@ Result<std::shared_ptr<LearnedModel>> CreateModel(const ModelMetadata& metadata)
 Status SaveModule(torch::nn::Module& module, const std::string& path);
 Status LoadModule(torch::nn::Module& module, const std::string& path);
 
-/// Writes the weights of the three networks and model.yaml (with their checksums) into DIR,
+/// Writes the weights of the networks (distilled.pt too when the model has a student) and model.yaml (with their checksums) into DIR,
 /// creating it, so that a kill at any moment leaves DIR holding either the old model or the new
 /// one, never a mix: the new files are written into a sibling staging directory
 /// (".<name>.staging-<pid>"), which also receives hard links to everything else DIR holds

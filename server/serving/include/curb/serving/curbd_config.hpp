@@ -12,7 +12,8 @@
 namespace curb::serving {
 
 struct CurbdConfig {
-  /// Constraint backend: "rule_based", "learned" or "learned_dense".
+  /// Constraint backend: "rule_based", "learned", "learned_dense" or "learned_distilled" (the
+  /// last needs a model directory with a distilled student, `curb distill`).
   std::string backend = "rule_based";
   /// Model directory of the learned backends (a relative path in a config file is resolved
   /// against the data root: curb/serving/install_paths.hpp).
