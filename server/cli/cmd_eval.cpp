@@ -182,7 +182,7 @@ int RunCalibrate(const std::vector<std::string>& argv) {
     std::fprintf(stderr,
                  "curb calibrate: usage: curb calibrate --model DIR --data FILE... [--max-demos N] "
                  "[--subset consistent|all]\n"
-                 "  sets the model's g and dense free-logit thresholds anew by the planner calibration of training\n"
+                 "  sets the model's g, dense (and distilled) free-logit thresholds anew by the planner calibration of training\n"
                  "  on the windows given (frame stride, seed, cap and sweep of its training config) and rewrites\n"
                  "  DIR/model.yaml; --max-demos and --subset override the training config's\n"
                  "  planner_calibration_demos and planner_calibration_consistent_only\n");

@@ -18,6 +18,16 @@ std::uint64_t PlannerCalibrationSeed(int seed, model::LearnedVariant variant) {
   return SeedFor(seed, 9, model::SeedStep(variant));
 }
 
+std::vector<CalibrationDemo> CalibrationDemosOf(const DemoStore& store, std::span<const int> demos) {
+  std::vector<CalibrationDemo> out;
+  out.reserve(demos.size());
+  for (int d : demos) {
+    const auto di = static_cast<std::size_t>(d);
+    out.push_back({&store.demos[di].scene, &store.road(di), &store.demos[di].expert});
+  }
+  return out;
+}
+
 Result<VariantCalibration> CalibratePlannerThresholds(const FrenetPlanner& planner, ConstraintOracle& oracle,
                                                       model::LearnedVariant variant,
                                                       std::span<const CalibrationDemo> demos,

@@ -96,9 +96,7 @@ torch::Tensor QueryLogits(model::DenseNet& student, const torch::Tensor& feature
 }  // namespace
 
 Result<DistillConfig> ParseDistillConfig(const std::string& yaml_text, const std::string& origin) {
-  DistillConfig initial;
-  initial.source_text = yaml_text;
-  return ParseConfig(yaml_text, origin, &ReadAll, std::move(initial));
+  return ParseConfig(yaml_text, origin, &ReadAll);
 }
 
 Result<DistillConfig> LoadDistillConfig(const std::string& path) { return LoadConfig(path, &ParseDistillConfig); }
@@ -340,11 +338,7 @@ Status DistillModel(const DistillOptions& options) {
     t = TrainingClock::now();
     CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
                           model::MakeLearnedOracle(model, "learned_distilled", train.grid));
-    std::vector<CalibrationDemo> demos;
-    for (int d : val_demos) {
-      const auto di = static_cast<std::size_t>(d);
-      demos.push_back({&store.demos[di].scene, &store.road(di), &store.demos[di].expert});
-    }
+    const std::vector<CalibrationDemo> demos = CalibrationDemosOf(store, val_demos);
     CalibrationProgress progress;
     progress.strict = [&](const VariantCalibration& vc) {
       std::istringstream table(ThresholdSweepMarkdown("distilled", vc.result.rates));

@@ -335,11 +335,7 @@ Status Pipeline::CalibrateOnPlanner(model::LearnedVariant variant) {
   CURB_ASSIGN_OR_RETURN(FrenetPlanner planner, FrenetPlanner::Create(cfg_.planner));
   CURB_ASSIGN_OR_RETURN(std::unique_ptr<ConstraintOracle> oracle,
                         model::MakeLearnedOracle(model_, model::BackendName(variant), cfg_.grid));
-  std::vector<CalibrationDemo> demos;
-  for (int d : val_demos_) {
-    const auto di = static_cast<std::size_t>(d);
-    demos.push_back({&store_.demos[di].scene, &store_.road(di), &store_.demos[di].expert});
-  }
+  const std::vector<CalibrationDemo> demos = CalibrationDemosOf(store_, val_demos_);
   const std::string name = model::ShortName(variant);
   CalibrationProgress progress;
   progress.strict = [&](const VariantCalibration& vc) {

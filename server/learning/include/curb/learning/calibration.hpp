@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "curb/core/status.hpp"
+#include "curb/learning/demo_store.hpp"
 #include "curb/learning/evaluation.hpp"
 #include "curb/learning/threshold_sweep.hpp"
 #include "curb/model/learned_variant.hpp"
@@ -31,6 +32,10 @@ namespace curb::learning {
 /// of a training run with `seed`, for g or the dense model: `curb calibrate` draws the same
 /// subset as training did from the same demonstrations.
 std::uint64_t PlannerCalibrationSeed(int seed, model::LearnedVariant variant);
+
+/// The calibration demonstrations (scene, road, expert) of `demos` of `store`, which must
+/// outlive them: the validation demonstrations of a training run or of `curb distill`.
+std::vector<CalibrationDemo> CalibrationDemosOf(const DemoStore& store, std::span<const int> demos);
 
 /// One model's calibration by CalibratePlannerThresholds.
 struct VariantCalibration {
@@ -87,8 +92,8 @@ Result<VariantCalibration> CalibratePlannerThresholds(const FrenetPlanner& plann
                                                       std::map<std::string, double>& reports,
                                                       const CalibrationProgress& progress = {});
 
-/// `curb calibrate`: sets a trained model's free-logit thresholds (g's and the dense model's,
-/// and their fallback thresholds) anew by CalibratePlannerThresholds on the demonstrations of
+/// `curb calibrate`: sets a trained model's free-logit thresholds (g's, the dense model's and,
+/// when it has one, the distilled student's, and their fallback thresholds) anew by CalibratePlannerThresholds on the demonstrations of
 /// `data_paths` cut as in training (its frame stride), with the model's own training config
 /// and seed unless overridden, and rewrites model_dir/model.yaml with them, their calibration
 /// rates in the reports and a RecalibrationRecord. The weights are not touched. On the
@@ -102,14 +107,15 @@ struct RecalibrationOptions {
   std::function<void(const std::string&)> log;  ///< Sweep tables and results (stdout when empty).
 };
 
-/// Runs it; the calibrations of g and of the dense model, in that order. kInvalidArgument when
+/// Runs it; the calibrations of g, of the dense model and (when the directory has one) of the
+/// distilled student, in that order (ModelVariants). kInvalidArgument when
 /// no data is given, the model's config has the calibration off (planner_calibration_demos 0)
 /// and no max_demos is given, or no demonstration is left; the errors of loading the model
-/// (named) and of writing model.yaml otherwise. model.yaml is only rewritten when both models
-/// were calibrated.
+/// (named) and of writing model.yaml otherwise. model.yaml is only rewritten when every model
+/// was calibrated.
 Result<std::vector<VariantCalibration>> RecalibrateModel(const RecalibrationOptions& options);
 
-/// `curb eval --threshold-sweep`: the planner's rates with the learned and the dense model over
+/// `curb eval --threshold-sweep`: the planner's rates with each learned model (ModelVariants) over
 /// the demonstrations of `options` (model_dir, data_paths, frame_stride, max_demos) for each
 /// free-logit threshold of `thresholds` (SweepFreeLogitThreshold), as markdown tables with the
 /// best threshold of each (BestThreshold with the cap of the model's training config) and the

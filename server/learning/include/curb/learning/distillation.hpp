@@ -6,11 +6,13 @@
 //
 //   1. Teacher pairs (TeacherPairs): for every training demonstration, the poses the planner
 //      asks about at serving time (each of its candidates at t_1 .. t_n-1) and the expert's own,
-//      each scored once by g (its logit, clipped to +-logit_clip_abs).
+//      each scored once by g (its logit).
 //   2. Student training (TrainDistilled): per step `batch_slices` (demonstration, slice) maps,
-//      one forward pass each, and the Huber loss between the student's interpolated logit at
-//      every teacher pose of that map (its cell and its (vs, vd), as the learned_dense Check
-//      reads it) and g's. Initialised from the trained dense model when asked.
+//      one forward pass each, and the weighted Huber loss between the student's logit at every
+//      teacher pose of that map (read as the learned_distilled Check reads it: bilinear between
+//      cell centres with bilinear_position, else at the pose's cell; interpolated at its
+//      (vs, vd)) and g's, clipped to +-logit_clip_abs. Initialised from the trained dense model
+//      when asked.
 //   3. Thresholds: the planner calibration of g and the dense model (curb/learning/calibration.hpp),
 //      for the student's own logits.
 //
@@ -53,7 +55,6 @@ struct DistillConfig {
   /// Validation demonstrations (every k-th, k = ceil(n / this)) whose poses measure the
   /// student's agreement with g after training.
   int agreement_demos = 250;
-  std::string source_text;          ///< The YAML text it was read from.
 };
 
 /// Loads a DistillConfig strictly (unknown keys and out-of-range values are kInvalidArgument
@@ -82,8 +83,9 @@ Result<TeacherSet> TeacherPairs(model::ConstraintNet& g, const DemoStore& store,
                                 const FrenetPlanner& planner, std::span<const int> demos, int batch_size,
                                 int* skipped = nullptr);
 
-/// The student's logits of a teacher set's queries (the same lookup as the learned_dense
-/// Check: the head at the pose's cell, interpolated over the velocity bins), in query order.
+/// The student's logits of a teacher set's queries, read as the learned_distilled Check reads
+/// them (bilinear between cell centres when its architecture has bilinear_position, else at the
+/// pose's cell; interpolated over the velocity bins), in query order.
 Result<std::vector<float>> StudentLogits(model::DenseNet& student, const DemoStore& store,
                                          const grid::GridEncoder& encoder, const TeacherSet& set, int maps_per_pass);
 
