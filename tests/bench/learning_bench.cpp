@@ -48,6 +48,42 @@ void Times(int reps, std::vector<double>& out, F&& f) {
   }
 }
 
+// As Times, with `evict` (untimed) before every call: the dense backends keep their last
+// forward pass for bit-identical inputs, and a timed check must compute.
+template <typename E, typename F>
+void TimesComputed(int reps, std::vector<double>& out, E&& evict, F&& f) {
+  evict();
+  f();
+  for (int i = 0; i < reps; ++i) {
+    evict();
+    const auto t0 = Clock::now();
+    f();
+    out.push_back(Since(t0));
+  }
+}
+
+// Sends its checks in turn to two instances of one backend: two consecutive checks of one
+// Plan (strict, then relaxed on the same candidates) reach different instances, so neither
+// reuses the other's forward pass. The baseline "every check computed".
+class AlternatingOracle final : public ConstraintOracle {
+ public:
+  AlternatingOracle(ConstraintOracle& a, ConstraintOracle& b) : a_(a), b_(b) {}
+  std::string name() const override { return a_.name(); }
+  Result<std::vector<TrajectoryVerdict>> Check(const Scene& scene, const RoadModel& road,
+                                              const std::vector<Trajectory>& trajectories,
+                                              const CheckOptions& options) override {
+    return (calls_++ % 2 == 0 ? a_ : b_).Check(scene, road, trajectories, options);
+  }
+  Result<DrivableMask> DrivableArea(const Scene& scene, const RoadModel& road) override {
+    return a_.DrivableArea(scene, road);
+  }
+
+ private:
+  ConstraintOracle& a_;
+  ConstraintOracle& b_;
+  long calls_ = 0;
+};
+
 template <typename F>
 double MedianSeconds(int reps, F&& f) {
   std::vector<double> t;
@@ -146,21 +182,34 @@ int main(int argc, char** argv) {
   }
   const int scenes = std::min<int>(20, static_cast<int>(store->demos.size()));
   std::vector<double> check_g, check_g_stop, check_d, check_d_stop, check_s, check_s_stop, area;
+  std::vector<double> repeat_d, repeat_s;  // the relaxed check right after the strict one, same inputs
   for (int i = 0; i < scenes; ++i) {
     const Scene& scene = store->demos[static_cast<std::size_t>(i)].scene;
     const RoadModel& road = store->road(static_cast<std::size_t>(i));
+    const auto j = static_cast<std::size_t>((i + 1) % scenes);
+    const Scene& other = store->demos[j].scene;
+    const RoadModel& other_road = store->road(j);
     auto cands = planner->Candidates(scene, road);
     if (!cands.ok()) continue;
     std::vector<Trajectory> trs;
     for (const auto& c : *cands) trs.push_back(c.trajectory);
+    CheckOptions relaxed;
+    relaxed.relaxed = true;
+    const auto evict_d = [&] { (void)(*dense)->DrivableArea(other, other_road); };
     Times(3, check_g, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{false}); });
     Times(3, check_g_stop, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{true}); });
-    Times(5, check_d, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{false}); });
-    Times(5, check_d_stop, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{true}); });
-    Times(5, area, [&] { (void)(*dense)->DrivableArea(scene, road); });
+    TimesComputed(5, check_d, evict_d, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{false}); });
+    TimesComputed(5, check_d_stop, evict_d, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{true}); });
+    TimesComputed(5, repeat_d, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{true}); },
+                  [&] { (void)(*dense)->Check(scene, road, trs, relaxed); });
+    TimesComputed(5, area, evict_d, [&] { (void)(*dense)->DrivableArea(scene, road); });
     if (distilled) {
-      Times(5, check_s, [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{false}); });
-      Times(5, check_s_stop, [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{true}); });
+      const auto evict_s = [&] { (void)(*distilled)->DrivableArea(other, other_road); };
+      TimesComputed(5, check_s, evict_s, [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{false}); });
+      TimesComputed(5, check_s_stop, evict_s,
+                    [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{true}); });
+      TimesComputed(5, repeat_s, [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{true}); },
+                    [&] { (void)(*distilled)->Check(scene, road, trs, relaxed); });
     }
   }
   const auto ms = [](const std::vector<double>& v, double q) { return 1e3 * Quantile(v, q); };
@@ -168,11 +217,15 @@ int main(int argc, char** argv) {
               scenes);
   std::printf("  learned (g):        p50 %6.1f ms  p99 %6.1f ms  (%.0f pairs/s); stop at first violation p50 %.1f ms\n",
               ms(check_g, 0.5), ms(check_g, 0.99), 1001 / Quantile(check_g, 0.5), ms(check_g_stop, 0.5));
-  std::printf("  learned_dense:      p50 %6.2f ms  p99 %6.2f ms; stop at first violation p50 %.2f ms p99 %.2f ms\n",
-              ms(check_d, 0.5), ms(check_d, 0.99), ms(check_d_stop, 0.5), ms(check_d_stop, 0.99));
+  std::printf("  learned_dense:      p50 %6.2f ms  p99 %6.2f ms; stop at first violation p50 %.2f ms p99 %.2f ms; "
+              "relaxed right after it (same inputs, kept forward pass) p50 %.2f ms p99 %.2f ms\n",
+              ms(check_d, 0.5), ms(check_d, 0.99), ms(check_d_stop, 0.5), ms(check_d_stop, 0.99), ms(repeat_d, 0.5),
+              ms(repeat_d, 0.99));
   if (distilled) {
-    std::printf("  learned_distilled:  p50 %6.2f ms  p99 %6.2f ms; stop at first violation p50 %.2f ms p99 %.2f ms\n",
-                ms(check_s, 0.5), ms(check_s, 0.99), ms(check_s_stop, 0.5), ms(check_s_stop, 0.99));
+    std::printf("  learned_distilled:  p50 %6.2f ms  p99 %6.2f ms; stop at first violation p50 %.2f ms p99 %.2f ms; "
+                "relaxed right after it p50 %.2f ms p99 %.2f ms\n",
+                ms(check_s, 0.5), ms(check_s, 0.99), ms(check_s_stop, 0.5), ms(check_s_stop, 0.99), ms(repeat_s, 0.5),
+                ms(repeat_s, 0.99));
   } else {
     std::printf("  learned_distilled:  not measured (the model directory has no distilled.pt: curb distill)\n");
   }
@@ -193,29 +246,67 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", held.status().ToString().c_str());
     return 1;
   }
-  std::vector<std::pair<std::string, ConstraintOracle*>> plan_oracles = {{"learned (g)", learned->get()},
-                                                                       {"learned_dense", dense->get()}};
-  if (distilled) plan_oracles.emplace_back("learned_distilled", distilled->get());
+  // Second instances of the dense backends (the same weights): the baseline Plan sends its
+  // strict and its relaxed check to different instances, so every check is computed.
+  auto dense_b = model::MakeLearnedOracle(net, "learned_dense", cfg->grid);
+  if (!dense_b.ok()) return 1;
+  std::optional<std::unique_ptr<ConstraintOracle>> distilled_b;
+  if (distilled) {
+    auto d = model::MakeLearnedOracle(net, "learned_distilled", cfg->grid);
+    if (!d.ok()) return 1;
+    distilled_b = std::move(*d);
+  }
+  struct PlanBackend {
+    std::string name;
+    ConstraintOracle* oracle;
+    ConstraintOracle* second;  // another instance, or nullptr (g keeps no forward pass)
+  };
+  std::vector<PlanBackend> plan_oracles = {{"learned (g)", learned->get(), nullptr},
+                                           {"learned_dense", dense->get(), dense_b->get()}};
+  if (distilled) plan_oracles.push_back({"learned_distilled", distilled->get(), distilled_b->get()});
   const std::size_t plan_scenes = std::min<std::size_t>(200, held->demos.size());
-  std::printf("Plan over %zu scenes of the held-out windows (relaxed fallback; the paper's planner: one strict check):\n",
+  std::printf("Plan over %zu scenes of the held-out windows (relaxed fallback; the paper's planner: one strict check;\n"
+              "  every check computed: strict and relaxed on two instances, no forward pass reused):\n",
               plan_scenes);
-  for (const auto& [name, oracle] : plan_oracles) {
-    std::vector<double> plan_relaxed, plan_paper;
+  for (const auto& backend : plan_oracles) {
+    std::vector<double> plan_relaxed, plan_paper, plan_computed;
     int relaxed_checks = 0;
-    const std::size_t n = name == "learned (g)" ? std::min<std::size_t>(60, plan_scenes) : plan_scenes;
+    const std::size_t n = backend.name == "learned (g)" ? std::min<std::size_t>(60, plan_scenes) : plan_scenes;
+    const auto scene_of = [&](std::size_t i) -> const Scene& { return held->demos[i].scene; };
+    // One pass per way of planning, scene after scene: consecutive calls never repeat a scene,
+    // so nothing is reused across passes.
     for (std::size_t i = 0; i < n; ++i) {
-      const Scene& scene = held->demos[i].scene;
-      const RoadModel& road = held->road(i);
-      auto first = planner->Plan(scene, road, *oracle);
-      if (!first.ok()) continue;
-      relaxed_checks += first->relaxed_check;
-      Times(1, plan_relaxed, [&] { (void)planner->Plan(scene, road, *oracle); });
-      Times(1, plan_paper, [&] { (void)paper->Plan(scene, road, *oracle); });
+      auto first = planner->Plan(scene_of(i), held->road(i), *backend.oracle);
+      if (first.ok()) relaxed_checks += first->relaxed_check;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto t0 = Clock::now();
+      (void)planner->Plan(scene_of(i), held->road(i), *backend.oracle);
+      plan_relaxed.push_back(Since(t0));
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto t0 = Clock::now();
+      (void)paper->Plan(scene_of(i), held->road(i), *backend.oracle);
+      plan_paper.push_back(Since(t0));
+    }
+    if (backend.second != nullptr) {
+      AlternatingOracle alternating(*backend.oracle, *backend.second);
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto t0 = Clock::now();
+        (void)planner->Plan(scene_of(i), held->road(i), alternating);
+        plan_computed.push_back(Since(t0));
+      }
     }
     std::printf("  %-18s n %3zu (%d relaxed): p50 %6.2f ms  p99 %6.2f ms  mean %6.2f ms; paper's planner p50 %6.2f ms "
-                "p99 %6.2f ms\n",
-                name.c_str(), plan_relaxed.size(), relaxed_checks, ms(plan_relaxed, 0.5), ms(plan_relaxed, 0.99),
+                "p99 %6.2f ms",
+                backend.name.c_str(), plan_relaxed.size(), relaxed_checks, ms(plan_relaxed, 0.5), ms(plan_relaxed, 0.99),
                 1e3 * Mean(plan_relaxed), ms(plan_paper, 0.5), ms(plan_paper, 0.99));
+    if (!plan_computed.empty()) {
+      std::printf("; every check computed p50 %6.2f ms p99 %6.2f ms mean %6.2f ms (p99 ratio %.2f)", ms(plan_computed, 0.5),
+                  ms(plan_computed, 0.99), 1e3 * Mean(plan_computed),
+                  Quantile(plan_relaxed, 0.99) / Quantile(plan_computed, 0.99));
+    }
+    std::printf("\n");
   }
 
   std::vector<int> demos;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 
@@ -250,19 +251,29 @@ class LearnedOracle final : public ConstraintOracle {
         CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centres[slices[m]], others[slices[m]], road,
                                               buffer.data() + m * per_input));
       }
-      const torch::Tensor x = torch::from_blob(
-          buffer.data(), {static_cast<long>(slices.size()), grid::kNumStateChannels, rows(), cols()});
-      DenseNet& net = MapNet();
-      const torch::Tensor features = net->Features(x);
-      const torch::Tensor map = torch::tensor(query_map, torch::kLong);
-      const DenseBinTensors bins = DenseBinTensorsAt(net->arch(), query_vs, query_vd);
-      const torch::Tensor out =
-          (net->arch().bilinear_position
-               ? net->LogitsAtPoints(features, map, torch::tensor(query_row), torch::tensor(query_col), bins)
-               : net->LogitsAtCells(features, map, torch::tensor(query_cell, torch::kLong), bins))
-              .contiguous();
-      const float* o = out.data_ptr<float>();
-      for (std::size_t q = 0; q < query_pose.size(); ++q) logits[query_pose[q]] = o[q];
+      const bool same_features = MemoizedFeatures(buffer, static_cast<long>(slices.size()));
+      if (!(same_features && memo_.has_head && memo_.query_map == query_map && memo_.query_cell == query_cell &&
+            SameBits(memo_.query_row, query_row) && SameBits(memo_.query_col, query_col) &&
+            SameBits(memo_.query_vs, query_vs) && SameBits(memo_.query_vd, query_vd))) {
+        DenseNet& net = MapNet();
+        const torch::Tensor map = torch::tensor(query_map, torch::kLong);
+        const DenseBinTensors bins = DenseBinTensorsAt(net->arch(), query_vs, query_vd);
+        const torch::Tensor out =
+            (net->arch().bilinear_position
+                 ? net->LogitsAtPoints(memo_.features, map, torch::tensor(query_row), torch::tensor(query_col), bins)
+                 : net->LogitsAtCells(memo_.features, map, torch::tensor(query_cell, torch::kLong), bins))
+                .contiguous();
+        const float* o = out.data_ptr<float>();
+        memo_.head.assign(o, o + query_pose.size());
+        memo_.query_map = std::move(query_map);
+        memo_.query_cell = std::move(query_cell);
+        memo_.query_row = std::move(query_row);
+        memo_.query_col = std::move(query_col);
+        memo_.query_vs = std::move(query_vs);
+        memo_.query_vd = std::move(query_vd);
+        memo_.has_head = true;
+      }
+      for (std::size_t q = 0; q < query_pose.size(); ++q) logits[query_pose[q]] = memo_.head[q];
     }
     if (options.stop_at_first_violation) {
       std::vector<char> failed(num_trajectories, 0);
@@ -296,10 +307,9 @@ class LearnedOracle final : public ConstraintOracle {
       CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centres.back(), others[static_cast<std::size_t>(k)], road,
                                             buffer.data() + static_cast<std::size_t>(k) * per_input));
     }
-    const torch::Tensor x =
-        torch::from_blob(buffer.data(), {static_cast<long>(n), grid::kNumStateChannels, rows(), cols()});
+    MemoizedFeatures(buffer, n);
     DenseNet& net = MapNet();
-    const torch::Tensor logit = net->MapsAt(net->Features(x), ego_now.vs_mps, ego_now.vd_mps);
+    const torch::Tensor logit = net->MapsAt(memo_.features, ego_now.vs_mps, ego_now.vd_mps);
     const torch::Tensor prob = torch::sigmoid(logit - MapThreshold())
                                    .mul(255.0)
                                    .round()
@@ -326,10 +336,46 @@ class LearnedOracle final : public ConstraintOracle {
     return mask;
   }
 
+  template <typename T>
+  static bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+  }
+
+  // MapNet()'s features of `n` encoded dense inputs in `buffer`, into memo_.features: computed,
+  // unless the last forward pass had bit-identical inputs (then kept; returns true). Inference
+  // is deterministic, so a kept result is the one a new pass would give.
+  bool MemoizedFeatures(const std::vector<float>& buffer, long n) {
+    if (memo_.features.defined() && SameBits(memo_.input, buffer)) return true;
+    memo_.has_head = false;
+    memo_.features = torch::Tensor();
+    memo_.input.clear();
+    const torch::Tensor x = torch::from_blob(const_cast<float*>(buffer.data()),
+                                             {n, grid::kNumStateChannels, rows(), cols()});
+    memo_.features = MapNet()->Features(x);
+    memo_.input = buffer;
+    return false;
+  }
+
+  // The last forward pass of MapNet() (features of its encoded inputs, and the head at the last
+  // check's queries). The planner's relaxed fallback checks the same candidates of the same
+  // scene a second time with a lower threshold (in-process, or as a second request to curbd):
+  // that check reuses it instead of running the network again. Exact by construction: reused
+  // only for bit-identical inputs and queries.
+  struct ForwardMemo {
+    std::vector<float> input;
+    torch::Tensor features;
+    bool has_head = false;
+    std::vector<long> query_map, query_cell;
+    std::vector<float> query_row, query_col;
+    std::vector<double> query_vs, query_vd;
+    std::vector<float> head;
+  };
+
   std::shared_ptr<LearnedModel> model_;
   grid::GridEncoder encoder_;
   LearnedVariant variant_;
   LearnedOracleOptions options_;
+  ForwardMemo memo_;  // guarded by mutex_
   std::mutex mutex_;
 };
 

@@ -1,6 +1,7 @@
 // The shipped model (models/default) on held-out scenes (window 05 was not used in training):
 // it loads through the public loader, lets most human trajectories pass and rejects the same
-// trajectories shifted onto the vehicle nearest to the ego.
+// trajectories shifted onto the vehicle nearest to the ego; a check repeated on the same inputs
+// (the planner's relaxed fallback reuses the last forward pass) gives what a computed one gives.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,7 @@
 #include "curb/data/demonstrations.hpp"
 #include "curb/data/recording.hpp"
 #include "curb/model/learned_oracle.hpp"
+#include "curb/planner/frenet_planner.hpp"
 #include "curb/road/frenet_scene.hpp"
 
 namespace curb {
@@ -57,6 +59,85 @@ TEST(ShippedModelTest, HumanMostlyFreeAndCollisionsConstrainedOnHeldOutScenes) {
     ASSERT_GE(n, 10) << variant;
     EXPECT_GE(human_free, n / 2) << variant << ": human trajectories allowed " << human_free << "/" << n;
     EXPECT_GE(shifted_constrained, n * 9 / 10) << variant << ": collisions rejected " << shifted_constrained << "/" << n;
+  }
+}
+
+
+// The dense backends keep their last forward pass and reuse it for bit-identical inputs. Here
+// oracle `a` sees the planner's sequence (strict, then relaxed on the same candidates, a mask in
+// between, strict again), and oracle `b` computes every answer (a check of another scene first,
+// so nothing is kept): every verdict, reason, violation index and margin is the same.
+TEST(ShippedModelTest, ARepeatedCheckOfTheSameInputsEqualsAComputedOne) {
+  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
+  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_05.csv");
+  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+  DemonstrationConfig dc;
+  dc.frame_stride = 25;
+  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
+  ASSERT_GE(demos.size(), 8u);
+  auto planner = FrenetPlanner::Create(PlannerConfig{});
+  ASSERT_TRUE(planner.ok()) << planner.status().ToString();
+  const auto candidates_of = [&](const Demonstration& demo) {
+    std::vector<Trajectory> out;
+    auto c = planner->Candidates(demo.scene, rec->road);
+    EXPECT_TRUE(c.ok()) << c.status().ToString();
+    if (c.ok()) {
+      for (const auto& cand : *c) out.push_back(PlannedFuture(cand.trajectory));
+    }
+    return out;
+  };
+  CheckOptions strict, relaxed;
+  relaxed.relaxed = true;
+  for (const char* variant : {"learned_dense", "learned_distilled"}) {
+    auto a = model::LoadLearnedOracle(dir, variant);
+    auto b = model::LoadLearnedOracle(dir, variant);
+    ASSERT_TRUE(a.ok() && b.ok()) << variant;
+    int compared = 0, allowed_strict = 0, allowed_relaxed = 0;
+    for (std::size_t i = 0; i < 8; ++i) {
+      const Demonstration& demo = demos[i];
+      const Demonstration& other = demos[(i + 1) % 8];
+      const std::vector<Trajectory> trajectories = candidates_of(demo);
+      const std::vector<Trajectory> other_trajectories = candidates_of(other);
+      ASSERT_EQ(trajectories.size(), 91u);
+      const auto computed = [&](const CheckOptions& options) {
+        EXPECT_TRUE((*b)->Check(other.scene, rec->road, other_trajectories, options).ok());
+        return (*b)->Check(demo.scene, rec->road, trajectories, options);
+      };
+      const auto expect_same = [&](const Result<std::vector<TrajectoryVerdict>>& got,
+                                   const Result<std::vector<TrajectoryVerdict>>& want, const char* step) {
+        ASSERT_TRUE(got.ok() && want.ok()) << variant << " " << step;
+        ASSERT_EQ(got->size(), want->size());
+        for (std::size_t t = 0; t < got->size(); ++t) {
+          const TrajectoryVerdict& g = (*got)[t];
+          const TrajectoryVerdict& w = (*want)[t];
+          EXPECT_EQ(g.is_valid, w.is_valid) << variant << " " << step << " demo " << i << " candidate " << t;
+          EXPECT_EQ(g.reason, w.reason) << variant << " " << step << " demo " << i << " candidate " << t;
+          EXPECT_EQ(g.first_violation_index, w.first_violation_index) << variant << " " << step << " candidate " << t;
+          EXPECT_EQ(g.margin, w.margin) << variant << " " << step << " demo " << i << " candidate " << t;
+          ++compared;
+        }
+      };
+      const auto s1 = (*a)->Check(demo.scene, rec->road, trajectories, strict);
+      const auto r1 = (*a)->Check(demo.scene, rec->road, trajectories, relaxed);
+      ASSERT_TRUE((*a)->DrivableArea(demo.scene, rec->road).ok());
+      const auto s2 = (*a)->Check(demo.scene, rec->road, trajectories, strict);
+      const auto r2 = (*a)->Check(demo.scene, rec->road, trajectories, relaxed);
+      const auto want_strict = computed(strict);
+      const auto want_relaxed = computed(relaxed);
+      expect_same(s1, want_strict, "strict");
+      expect_same(r1, want_relaxed, "relaxed after strict");
+      expect_same(s2, want_strict, "strict after a mask");
+      expect_same(r2, want_relaxed, "relaxed again");
+      for (std::size_t t = 0; t < want_strict->size(); ++t) {
+        allowed_strict += (*want_strict)[t].is_valid;
+        allowed_relaxed += (*want_relaxed)[t].is_valid;
+      }
+    }
+    EXPECT_EQ(compared, 4 * 8 * 91) << variant;
+    // The relaxed threshold is lower: it allows at least as much, and the scenes are not trivial.
+    EXPECT_GE(allowed_relaxed, allowed_strict) << variant;
+    EXPECT_GT(allowed_strict, 0) << variant;
+    EXPECT_LT(allowed_strict, 8 * 91) << variant;
   }
 }
 
