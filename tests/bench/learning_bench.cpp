@@ -15,6 +15,7 @@
 #include "curb/learning/trainers.hpp"
 #include "curb/model/learned_oracle.hpp"
 #include "curb/planner/frenet_planner.hpp"
+#include "curb/road/frenet_scene.hpp"
 
 using namespace curb;
 using Clock = std::chrono::steady_clock;
@@ -367,6 +368,82 @@ int main(int argc, char** argv) {
       rate("bfloat16", 1, x.to(torch::kBFloat16), bf);
       torch::set_num_threads(1);
     }
+  }
+
+  // Cheaper arithmetic for the dense backends' network (issue 17): its trunk (the features of
+  // the 11 slices, most of a check's time) in channels-last and in bfloat16 (the head in fp32 on
+  // the bfloat16 features), on the real inputs of 20 scenes; against fp32: time, the largest
+  // logit change of the maps at the ego's velocity and the share of cells whose decision at the
+  // backend's strict threshold flips.
+  {
+    torch::InferenceMode guard;
+    const bool student = net->distilled.get() != nullptr;
+    model::DenseNet& dn = student ? net->distilled : net->dense;
+    const double threshold = student ? net->metadata.distilled_free_logit_threshold
+                                     : net->metadata.dense_free_logit_threshold;
+    model::DenseNet bf(dn->arch());
+    {
+      auto dst = bf->named_parameters(true);
+      for (const auto& p : dn->named_parameters(true)) dst[p.key()].copy_(p.value());
+      auto dst_b = bf->named_buffers(true);
+      for (const auto& b : dn->named_buffers(true)) dst_b[b.key()].copy_(b.value());
+    }
+    bf->to(torch::kBFloat16);
+    bf->eval();
+    const std::size_t per_input = static_cast<std::size_t>(grid::kNumStateChannels) * encoder.floats_per_channel();
+    std::vector<double> t_fp32, t_cl, t_bf16;
+    double max_diff = 0.0;
+    long flipped = 0, cells = 0;
+    std::string cl_error, bf_error;
+    for (int i = 0; i < scenes; ++i) {
+      const Scene& scene = store->demos[static_cast<std::size_t>(i)].scene;
+      const RoadModel& road = store->road(static_cast<std::size_t>(i));
+      const FrenetAgentState ego_now = ToFrenet(scene.ego, road);
+      const auto others = grid::OthersAtSlices(scene, road, cfg->grid);
+      const int k_slices = cfg->grid.num_slices;
+      std::vector<float> buffer(static_cast<std::size_t>(k_slices) * per_input);
+      bool ok = true;
+      for (int k = 0; k < k_slices && ok; ++k) {
+        ok = model::EncodeDenseInput(encoder, model::MaskCentreAt(ego_now, k * cfg->grid.slice_dt_s),
+                                     others[static_cast<std::size_t>(k)], road,
+                                     buffer.data() + static_cast<std::size_t>(k) * per_input)
+                 .ok();
+      }
+      if (!ok) continue;
+      const torch::Tensor x = torch::from_blob(buffer.data(), {k_slices, grid::kNumStateChannels, 32, 128}).clone();
+      const torch::Tensor x_cl = x.contiguous(torch::MemoryFormat::ChannelsLast);
+      const torch::Tensor x_bf = x.to(torch::kBFloat16);
+      t_fp32.push_back(MedianSeconds(3, [&] { dn->Features(x); }));
+      try {
+        t_cl.push_back(MedianSeconds(3, [&] { dn->Features(x_cl); }));
+      } catch (const c10::Error& e) {
+        if (cl_error.empty()) cl_error = e.what_without_backtrace();
+      }
+      try {
+        t_bf16.push_back(MedianSeconds(3, [&] { bf->Features(x_bf); }));
+        const torch::Tensor ref = dn->MapsAt(dn->Features(x), ego_now.vs_mps, ego_now.vd_mps);
+        const torch::Tensor low = dn->MapsAt(bf->Features(x_bf).to(torch::kFloat), ego_now.vs_mps, ego_now.vd_mps);
+        max_diff = std::max(max_diff, (low - ref).abs().max().item<double>());
+        flipped += ((ref >= threshold) != (low >= threshold)).sum().item<long>();
+        cells += ref.numel();
+      } catch (const c10::Error& e) {
+        if (bf_error.empty()) bf_error = e.what_without_backtrace();
+      }
+    }
+    if (!cl_error.empty()) std::printf("  channels-last trunk failed: %s\n", cl_error.c_str());
+    if (!bf_error.empty()) std::printf("  bfloat16 trunk failed: %s\n", bf_error.c_str());
+    std::printf("%s network's trunk, 11 slices of %d scenes: fp32 p50 %.2f ms", student ? "learned_distilled" : "learned_dense",
+                static_cast<int>(t_fp32.size()), 1e3 * Quantile(t_fp32, 0.5));
+    if (!t_cl.empty()) {
+      std::printf("; channels-last %.2f ms (%.2fx)", 1e3 * Quantile(t_cl, 0.5), Quantile(t_fp32, 0.5) / Quantile(t_cl, 0.5));
+    }
+    if (!t_bf16.empty() && cells > 0) {
+      std::printf("; bfloat16 %.2f ms (%.2fx), max |logit - fp32| %.3f, decisions flipped at the strict threshold %.3f %% "
+                  "of %ld cells",
+                  1e3 * Quantile(t_bf16, 0.5), Quantile(t_fp32, 0.5) / Quantile(t_bf16, 0.5), max_diff,
+                  100.0 * static_cast<double>(flipped) / static_cast<double>(cells), cells);
+    }
+    std::printf("\n");
   }
   return 0;
 }

@@ -164,15 +164,19 @@ torch::Tensor DenseNetImpl::Features(const torch::Tensor& x) {
   return torch::cat({h, x}, 1);
 }
 
-torch::Tensor DenseNetImpl::Patches(const torch::Tensor& features, const torch::Tensor& map,
-                                    const torch::Tensor& cells) const {
-  // The 3x3 neighbourhood of every query cell (zero padding as the convolution's), laid out
-  // as the head's weights [bins, F, 3, 3] flattened: [P, F * 9].
-  const long f = features.size(1);
-  const long rows = features.size(2), cols = features.size(3);
+namespace {
+
+// The features with the convolution's zero padding, one row per padded cell: [N * (H + 2) * (W + 2), F].
+torch::Tensor PaddedCellRows(const torch::Tensor& features) {
+  return torch::constant_pad_nd(features, {1, 1, 1, 1}, 0.0).permute({0, 2, 3, 1}).reshape({-1, features.size(1)});
+}
+
+// The 3x3 neighbourhood of every query cell, gathered from PaddedCellRows of features of
+// `rows` x `cols` maps and laid out as the head's weights [bins, F, 3, 3] flattened: [P, F * 9].
+torch::Tensor PatchesOfPadded(const torch::Tensor& padded, long rows, long cols, const torch::Tensor& map,
+                              const torch::Tensor& cells) {
+  const long f = padded.size(1);
   const long prow = rows + 2, pcol = cols + 2;
-  const torch::Tensor padded =
-      torch::constant_pad_nd(features, {1, 1, 1, 1}, 0.0).permute({0, 2, 3, 1}).reshape({-1, f});
   const torch::Tensor r = torch::div(cells, cols, "floor");
   const torch::Tensor c = cells - r * cols;
   const torch::Tensor base = map * (prow * pcol) + r * pcol + c;  // top-left of the 3x3 window
@@ -180,6 +184,13 @@ torch::Tensor DenseNetImpl::Patches(const torch::Tensor& features, const torch::
       torch::tensor({0L, 1L, 2L, pcol, pcol + 1, pcol + 2, 2 * pcol, 2 * pcol + 1, 2 * pcol + 2}, torch::kLong);
   const torch::Tensor index = (base.view({-1, 1}) + offsets.view({1, -1})).flatten();
   return padded.index_select(0, index).view({-1, 9, f}).permute({0, 2, 1}).reshape({-1, f * 9});
+}
+
+}  // namespace
+
+torch::Tensor DenseNetImpl::Patches(const torch::Tensor& features, const torch::Tensor& map,
+                                    const torch::Tensor& cells) const {
+  return PatchesOfPadded(PaddedCellRows(features), features.size(2), features.size(3), map, cells);
 }
 
 torch::Tensor DenseNetImpl::HeadAtCells(const torch::Tensor& features, const torch::Tensor& map,
@@ -216,10 +227,12 @@ torch::Tensor DenseNetImpl::LogitsAtPoints(const torch::Tensor& features, const 
   const torch::Tensor fr = (r - r0).unsqueeze(1), fc = (c - c0).unsqueeze(1);
   const torch::Tensor r0i = r0.to(torch::kLong).clamp(0, rows - 1), r1i = (r0 + 1).to(torch::kLong).clamp(0, rows - 1);
   const torch::Tensor c0i = c0.to(torch::kLong).clamp(0, cols - 1), c1i = (c0 + 1).to(torch::kLong).clamp(0, cols - 1);
-  const torch::Tensor patches = Patches(features, map, r0i * cols + c0i) * ((1 - fr) * (1 - fc)) +
-                                Patches(features, map, r0i * cols + c1i) * ((1 - fr) * fc) +
-                                Patches(features, map, r1i * cols + c0i) * (fr * (1 - fc)) +
-                                Patches(features, map, r1i * cols + c1i) * (fr * fc);
+  // One padded copy of the features for the four corners (not one each).
+  const torch::Tensor padded = PaddedCellRows(features);
+  const auto corner = [&](const torch::Tensor& cells) { return PatchesOfPadded(padded, rows, cols, map, cells); };
+  const torch::Tensor patches = corner(r0i * cols + c0i) * ((1 - fr) * (1 - fc)) +
+                                corner(r0i * cols + c1i) * ((1 - fr) * fc) +
+                                corner(r1i * cols + c0i) * (fr * (1 - fc)) + corner(r1i * cols + c1i) * (fr * fc);
   return HeadOfPatches(patches, bins);
 }
 
