@@ -1,6 +1,7 @@
 # Reference sampling planner (the paper, Sec. IV "Motion Plan for Optimization").
 # 91 candidates = 7 lateral targets x 13 target speeds over a 5 s horizon in the Frenet frame.
-# Every key is required; units are in the key suffixes (SI).
+# Every key is required except check_batch_candidates (0 when absent); units are in the key
+# suffixes (SI).
 
 horizon_s: 5.0                # T: duration of every candidate
 trajectory_dt_s: 0.1          # time between points of a candidate trajectory (51 points)
@@ -31,6 +32,9 @@ low_speed_max_heading_rad: 0.3
 # model's fallback free-logit threshold; rule-based and unconstrained have none) and take the
 # cheapest candidate it allows then. false: the paper's planner, one strict check.
 relaxed_fallback: true
+# 0: one check of all 91 candidates. N >= 1: check them in order of cost, N at a time, and stop
+# after the first batch that allows one (the same choice, fewer poses checked; optional key).
+check_batch_candidates: 0
 
 metrics:
   # Others whose logged future ends more than this before a planned time are left out then.

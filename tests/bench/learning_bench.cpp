@@ -240,6 +240,11 @@ int main(int argc, char** argv) {
   paper_config.relaxed_fallback = false;
   auto paper = FrenetPlanner::Create(paper_config);
   if (!paper.ok()) return 1;
+  // The same planner checking in order of cost, 8 candidates per check (the same choices).
+  PlannerConfig batched_config = cfg->planner;
+  batched_config.check_batch_candidates = 8;
+  auto batched = FrenetPlanner::Create(batched_config);
+  if (!batched.ok()) return 1;
   auto held = learning::LoadDemoStore({src + "/data/ngsim/us101_crwin_05.csv", src + "/data/ngsim/us101_crwin_13.csv",
                                        src + "/data/ngsim/us101_crwin_20.csv", src + "/data/ngsim/us101_crwin_27.csv"},
                                       dc, cfg->grid);
@@ -290,6 +295,15 @@ int main(int argc, char** argv) {
       (void)paper->Plan(scene_of(i), held->road(i), *backend.oracle);
       plan_paper.push_back(Since(t0));
     }
+    std::vector<double> plan_batched;
+    int batched_differs = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto t0 = Clock::now();
+      auto b = batched->Plan(scene_of(i), held->road(i), *backend.oracle);
+      plan_batched.push_back(Since(t0));
+      auto full = planner->Plan(scene_of(i), held->road(i), *backend.oracle);
+      if (!b.ok() || !full.ok() || b->chosen_index != full->chosen_index) ++batched_differs;
+    }
     if (backend.second != nullptr) {
       AlternatingOracle alternating(*backend.oracle, *backend.second);
       for (std::size_t i = 0; i < n; ++i) {
@@ -302,6 +316,8 @@ int main(int argc, char** argv) {
                 "p99 %6.2f ms",
                 backend.name.c_str(), plan_relaxed.size(), relaxed_checks, ms(plan_relaxed, 0.5), ms(plan_relaxed, 0.99),
                 1e3 * Mean(plan_relaxed), ms(plan_paper, 0.5), ms(plan_paper, 0.99));
+    std::printf("; in cost order, 8 per check p50 %6.2f ms p99 %6.2f ms mean %6.2f ms (%d choices differ)",
+                ms(plan_batched, 0.5), ms(plan_batched, 0.99), 1e3 * Mean(plan_batched), batched_differs);
     if (!plan_computed.empty()) {
       std::printf("; every check computed p50 %6.2f ms p99 %6.2f ms mean %6.2f ms (p99 ratio %.2f)", ms(plan_computed, 0.5),
                   ms(plan_computed, 0.99), 1e3 * Mean(plan_computed),

@@ -9,6 +9,7 @@
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -83,6 +84,21 @@ int main(int argc, char** argv) {
 
   curb::Result<curb::Recording> recording = curb::LoadRecording(path);
   if (!recording.ok()) return Fail(recording.status());
+  {
+    // ToFrenet of the window's reference line (every pose of every check goes through it):
+    // 200,000 seeded points from 10 m before its start to 10 m past its end, up to 25 m aside.
+    const curb::ReferencePath& ref = recording->road.reference();
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> us(-10.0, ref.length_m() + 10.0);
+    std::uniform_real_distribution<double> ud(-25.0, 25.0);
+    std::vector<curb::Vec2> pts;
+    for (int i = 0; i < 200000; ++i) pts.push_back(ref.ToCartesian({us(rng), ud(rng)}));
+    const double t0 = Clock::now();
+    double sum = 0.0;
+    for (const curb::Vec2& p : pts) sum += ref.ToFrenet(p).s_m;
+    std::printf("ToFrenet on the %.0f m reference line: %.3f us per call over %zu points (checksum %.0f)\n",
+                ref.length_m(), MicrosSince(t0) / static_cast<double>(pts.size()), pts.size(), sum);
+  }
   curb::DemonstrationConfig demo_config;
   std::vector<curb::Demonstration> demos = curb::BuildDemonstrations(*recording, demo_config);
   if (demos.empty()) return Fail(curb::NotFoundError(path + ": no demonstrations"));

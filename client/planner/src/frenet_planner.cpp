@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <sstream>
 
 #include "curb/core/load_config.hpp"
@@ -22,6 +23,7 @@ int StepsIn(double total, double step) {
 
 // Cross-field checks; returns (key, message) of the first problem or an empty key.
 std::pair<std::string, std::string> CrossCheck(const PlannerConfig& c) {
+  if (c.check_batch_candidates < 0) return {"check_batch_candidates", "must be 0 (all at once) or a batch size"};
   if (StepsIn(c.horizon_s, c.trajectory_dt_s) < 0) {
     return {"trajectory_dt_s", "must divide horizon_s into a whole number of steps"};
   }
@@ -117,6 +119,7 @@ void ReadPlannerConfig(ConfigReader& reader, PlannerConfig& c) {
   reader.Get("low_speed_min_path_m", c.low_speed_min_path_m, kMinPath.lo, kMinPath.hi);
   reader.Get("low_speed_max_heading_rad", c.low_speed_max_heading_rad, kReachHeading.lo, kReachHeading.hi);
   reader.Get("relaxed_fallback", c.relaxed_fallback);
+  reader.Get("check_batch_candidates", c.check_batch_candidates, 0, kMaxLateral * kMaxSpeeds);  // optional: 0
   reader.Section("metrics", [&](ConfigReader& m) {
     m.Require("max_extrapolation_s");
     m.Get("max_extrapolation_s", c.metrics.max_extrapolation_s, kExtrapolation.lo, kExtrapolation.hi);
@@ -369,23 +372,54 @@ Result<PlanResult> FrenetPlanner::Plan(const Scene& scene, const RoadModel& road
   for (std::size_t i = 0; i < result.candidates.size(); ++i) {
     trajectories.push_back(PlannedFuture(result.candidates[i].trajectory, &dropped[i]));
   }
-  // The cheapest candidate the oracle allows under `options`; -1 when none.
+  // The cheapest candidate the oracle allows under `options`; -1 when none. In batches of
+  // check_batch_candidates in order of cost (stable: ties by index), stopping after the first
+  // batch that allows one; else one Check of all.
+  const std::size_t n = result.candidates.size();
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return result.candidates[a].cost < result.candidates[b].cost;
+  });
+  const std::size_t batch = config_.check_batch_candidates > 0
+                                ? std::min(n, static_cast<std::size_t>(config_.check_batch_candidates))
+                                : n;
   const auto choose = [&](const CheckOptions& options) -> Result<int> {
-    CURB_ASSIGN_OR_RETURN(result.verdicts, oracle.Check(scene, road, trajectories, options));
-    if (result.verdicts.size() != result.candidates.size()) {
-      return InternalError("oracle '" + oracle.name() + "' returned " + std::to_string(result.verdicts.size()) +
-                           " verdicts for " + std::to_string(result.candidates.size()) + " trajectories");
-    }
-    for (std::size_t i = 0; i < result.verdicts.size(); ++i) {
-      if (result.verdicts[i].first_violation_index >= 0) result.verdicts[i].first_violation_index += dropped[i];
-    }
+    TrajectoryVerdict unchecked;
+    unchecked.is_valid = false;
+    result.verdicts.assign(n, unchecked);
+    result.checked.assign(n, 0);
     int chosen = -1;
     double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < result.candidates.size(); ++i) {
-      if (result.verdicts[i].is_valid && result.candidates[i].cost < best) {
-        best = result.candidates[i].cost;
-        chosen = static_cast<int>(i);
+    std::vector<Trajectory> subset;
+    for (std::size_t start = 0; start < n; start += batch) {
+      const std::size_t end = std::min(n, start + batch);
+      std::vector<TrajectoryVerdict> verdicts;
+      if (batch == n) {
+        CURB_ASSIGN_OR_RETURN(verdicts, oracle.Check(scene, road, trajectories, options));
+      } else {
+        subset.clear();
+        for (std::size_t j = start; j < end; ++j) subset.push_back(trajectories[order[j]]);
+        CURB_ASSIGN_OR_RETURN(verdicts, oracle.Check(scene, road, subset, options));
       }
+      if (verdicts.size() != end - start) {
+        return InternalError("oracle '" + oracle.name() + "' returned " + std::to_string(verdicts.size()) +
+                             " verdicts for " + std::to_string(end - start) + " trajectories");
+      }
+      for (std::size_t j = start; j < end; ++j) {
+        const std::size_t i = batch == n ? j : order[j];
+        TrajectoryVerdict& v = result.verdicts[i];
+        v = verdicts[j - start];
+        result.checked[i] = 1;
+        if (v.first_violation_index >= 0) v.first_violation_index += dropped[i];
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        if (result.checked[i] && result.verdicts[i].is_valid && result.candidates[i].cost < best) {
+          best = result.candidates[i].cost;
+          chosen = static_cast<int>(i);
+        }
+      }
+      if (chosen >= 0) break;  // every candidate not checked yet costs at least as much
     }
     return chosen;
   };

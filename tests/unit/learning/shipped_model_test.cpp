@@ -141,5 +141,47 @@ TEST(ShippedModelTest, ARepeatedCheckOfTheSameInputsEqualsAComputedOne) {
   }
 }
 
+// The planner checking in order of cost, 8 candidates per check, chooses what one check of all
+// 91 chooses with each learned backend (the dense ones reuse their forward pass across the
+// batches of a scene; g checks fewer pairs).
+TEST(ShippedModelTest, PlansInCostOrderBatchesChooseAsOneCheck) {
+  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
+  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_05.csv");
+  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+  DemonstrationConfig dc;
+  dc.frame_stride = 40;
+  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
+  ASSERT_GE(demos.size(), 10u);
+  auto pc = LoadPlannerConfig(std::string(CURB_SOURCE_DIR) + "/config/planner.yaml");
+  ASSERT_TRUE(pc.ok()) << pc.status().ToString();
+  auto all = FrenetPlanner::Create(*pc);
+  PlannerConfig batched_config = *pc;
+  batched_config.check_batch_candidates = 8;
+  auto batched = FrenetPlanner::Create(batched_config);
+  ASSERT_TRUE(all.ok() && batched.ok());
+  for (const char* variant : {"learned", "learned_dense", "learned_distilled"}) {
+    auto oracle = model::LoadLearnedOracle(dir, variant);
+    ASSERT_TRUE(oracle.ok()) << oracle.status().ToString();
+    int solved = 0, partly_checked = 0;
+    const std::size_t n = std::string(variant) == "learned" ? 6 : 10;
+    for (std::size_t i = 0; i < n; ++i) {
+      auto want = all->Plan(demos[i].scene, rec->road, **oracle);
+      auto got = batched->Plan(demos[i].scene, rec->road, **oracle);
+      ASSERT_TRUE(want.ok() && got.ok()) << variant;
+      EXPECT_EQ(got->chosen_index, want->chosen_index) << variant << " demo " << i;
+      EXPECT_EQ(got->relaxed_check, want->relaxed_check) << variant << " demo " << i;
+      solved += got->has_solution;
+      int checked = 0;
+      for (std::size_t t = 0; t < got->checked.size(); ++t) {
+        checked += got->checked[t];
+        if (got->checked[t]) EXPECT_EQ(got->verdicts[t].is_valid, want->verdicts[t].is_valid) << variant << " " << t;
+      }
+      partly_checked += checked < static_cast<int>(got->candidates.size());
+    }
+    EXPECT_GT(solved, 0) << variant;
+    EXPECT_GT(partly_checked, 0) << variant << ": some scene stops before the last batch";
+  }
+}
+
 }  // namespace
 }  // namespace curb

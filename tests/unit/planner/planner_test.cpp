@@ -669,10 +669,24 @@ TEST(PlannerConfigTest, StrictKeysAndRanges) {
                "low_speed_threshold_mps");
   expect_error(Replace(text, "relaxed_fallback: true\n", ""), "relaxed_fallback");
   expect_error(Replace(text, "relaxed_fallback: true", "relaxed_fallback: sometimes"), "relaxed_fallback");
+  expect_error(Replace(text, "check_batch_candidates: 0", "check_batch_candidates: -1"), "check_batch_candidates");
+  expect_error(Replace(text, "check_batch_candidates: 0", "check_batch_candidates: 8.5"), "check_batch_candidates");
+  expect_error(Replace(text, "check_batch_candidates: 0", "check_batch_candidates: 100000"), "check_batch_candidates");
+  // The one optional key: absent is 0, every candidate in one check.
+  Result<PlannerConfig> without = ParsePlannerConfig(Replace(text, "check_batch_candidates: 0\n", ""), "test.yaml");
+  ASSERT_TRUE(without.ok()) << without.status().ToString();
+  EXPECT_EQ(without->check_batch_candidates, 0);
+  Result<PlannerConfig> eight = ParsePlannerConfig(Replace(text, "check_batch_candidates: 0", "check_batch_candidates: 8"),
+                                                   "test.yaml");
+  ASSERT_TRUE(eight.ok()) << eight.status().ToString();
+  EXPECT_EQ(eight->check_batch_candidates, 8);
   // FrenetPlanner::Create applies the same rules to a config built in code.
   PlannerConfig bad;
   bad.trajectory_dt_s = 0.3;
   EXPECT_EQ(FrenetPlanner::Create(bad).status().code(), StatusCode::kInvalidArgument);
+  PlannerConfig negative_batch;
+  negative_batch.check_batch_candidates = -3;
+  EXPECT_EQ(FrenetPlanner::Create(negative_batch).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(LoadPlannerConfig("/nonexistent/planner.yaml").status().code(), StatusCode::kNotFound);
 }
 

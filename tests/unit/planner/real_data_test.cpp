@@ -130,5 +130,84 @@ TEST(PlannerRealDataTest, StandingEgoInAQueueHasACleanCandidate) {
   EXPECT_NEAR(stand.min_edge_clearance_m, human->min_edge_clearance_m, 0.05);
 }
 
+
+// Counts the trajectories it is asked about, then asks `inner`.
+class CountingOracle final : public ConstraintOracle {
+ public:
+  explicit CountingOracle(ConstraintOracle& inner) : inner_(inner) {}
+  std::string name() const override { return inner_.name(); }
+  Result<std::vector<TrajectoryVerdict>> Check(const Scene& scene, const RoadModel& road,
+                                              const std::vector<Trajectory>& trajectories,
+                                              const CheckOptions& options) override {
+    checked += static_cast<long>(trajectories.size());
+    ++calls;
+    return inner_.Check(scene, road, trajectories, options);
+  }
+  Result<DrivableMask> DrivableArea(const Scene& scene, const RoadModel& road) override {
+    return inner_.DrivableArea(scene, road);
+  }
+  long checked = 0;
+  long calls = 0;
+
+ private:
+  ConstraintOracle& inner_;
+};
+
+// check_batch_candidates: checking in order of cost and stopping at the first batch with an
+// allowed candidate chooses what one check of all 91 chooses, on every demonstration of a real
+// window, with fewer trajectories checked; the verdicts it has are the full check's.
+TEST(PlannerRealDataTest, CheckingInCostOrderChoosesWhatOneCheckOfAllChooses) {
+  Result<Recording> recording = LoadRecording(kSource + "/data/ngsim/us101_crwin_02.csv");
+  ASSERT_TRUE(recording.ok()) << recording.status().ToString();
+  DemonstrationConfig dc;
+  dc.frame_stride = 4;
+  const std::vector<Demonstration> demos = BuildDemonstrations(*recording, dc);
+  ASSERT_GT(demos.size(), 50u);
+  Result<PlannerConfig> planner_config = LoadPlannerConfig(kSource + "/config/planner.yaml");
+  Result<RuleBasedConfig> rule_config = LoadRuleBasedConfig(kSource + "/config/rule_based.yaml");
+  ASSERT_TRUE(planner_config.ok() && rule_config.ok());
+  ASSERT_EQ(planner_config->check_batch_candidates, 0) << "config/planner.yaml checks every candidate at once";
+  Result<RuleBasedOracle> rules = RuleBasedOracle::Create(*rule_config);
+  ASSERT_TRUE(rules.ok());
+  Result<FrenetPlanner> all = FrenetPlanner::Create(*planner_config);
+  ASSERT_TRUE(all.ok());
+  for (int batch : {1, 8, 13, 91}) {
+    PlannerConfig c = *planner_config;
+    c.check_batch_candidates = batch;
+    Result<FrenetPlanner> batched = FrenetPlanner::Create(c);
+    ASSERT_TRUE(batched.ok());
+    CountingOracle counting_all(*rules), counting_batched(*rules);
+    int solved = 0, unsolved = 0;
+    for (const Demonstration& demo : demos) {
+      Result<PlanResult> want = all->Plan(demo.scene, recording->road, counting_all);
+      Result<PlanResult> got = batched->Plan(demo.scene, recording->road, counting_batched);
+      ASSERT_TRUE(want.ok() && got.ok());
+      ASSERT_EQ(got->chosen_index, want->chosen_index) << "batch " << batch << " " << demo.ego_id << "@" << demo.frame;
+      EXPECT_EQ(got->relaxed_check, want->relaxed_check);
+      ASSERT_EQ(got->checked.size(), want->verdicts.size());
+      for (std::size_t i = 0; i < got->verdicts.size(); ++i) {
+        EXPECT_TRUE(want->checked[i]);
+        if (!got->checked[i]) {
+          EXPECT_FALSE(got->verdicts[i].is_valid);
+          EXPECT_GE(got->candidates[i].cost, got->chosen().cost) << "an unchecked candidate is never cheaper";
+          continue;
+        }
+        EXPECT_EQ(got->verdicts[i].is_valid, want->verdicts[i].is_valid) << "candidate " << i;
+        EXPECT_EQ(got->verdicts[i].first_violation_index, want->verdicts[i].first_violation_index) << "candidate " << i;
+        EXPECT_EQ(got->verdicts[i].reason, want->verdicts[i].reason) << "candidate " << i;
+      }
+      (got->has_solution ? solved : unsolved) += 1;
+    }
+    EXPECT_GT(solved, 0);
+    if (batch < 91) {
+      EXPECT_LT(counting_batched.checked, counting_all.checked) << "batch " << batch;
+    } else {
+      EXPECT_EQ(counting_batched.checked, counting_all.checked);
+    }
+    std::printf("  batch %2d: %ld of %ld trajectories checked (%ld calls), %d solved, %d without solution\n", batch,
+                counting_batched.checked, counting_all.checked, counting_batched.calls, solved, unsolved);
+  }
+}
+
 }  // namespace
 }  // namespace curb

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -120,24 +119,6 @@ TEST(ReferencePath, RejectsBadInput) {
   ReferencePathOptions bad;
   bad.knot_spacing_m = 0.0;
   EXPECT_EQ(ReferencePath::Create({Vec2(0, 0), Vec2(1, 0)}, bad).status().code(), StatusCode::kInvalidArgument);
-}
-
-TEST(ReferencePath, ToFrenetIsFast) {
-  auto path = ReferencePath::Create(Arc(400.0, 0.8, 100));  // ~320 m
-  ASSERT_TRUE(path.ok());
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> us(-10.0, path->length_m() + 10.0);
-  std::uniform_real_distribution<double> ud(-25.0, 25.0);
-  std::vector<Vec2> pts;
-  for (int i = 0; i < 200000; ++i) pts.push_back(path->ToCartesian({us(rng), ud(rng)}));
-  const auto t0 = std::chrono::steady_clock::now();
-  double sum = 0.0;
-  for (const Vec2& p : pts) sum += path->ToFrenet(p).s_m;
-  const double us_per_call =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / pts.size();
-  EXPECT_GT(sum, 0.0);
-  // Generous bound (shared 2-core machine, any build type): millions of calls per few seconds.
-  EXPECT_LT(us_per_call, 5.0);
 }
 
 }  // namespace

@@ -59,6 +59,11 @@ struct PlannerConfig {
   /// backends without a relaxed constraint answer the same, so there is still no solution).
   /// false: the paper's planner, one strict check.
   bool relaxed_fallback = true;
+  /// 0: one Check of every candidate. N >= 1: Check the candidates in order of cost, N at a
+  /// time, and stop after the first batch with an allowed one: the same choice (every cheaper
+  /// candidate was checked and not allowed; ties by index as with one Check), fewer poses for
+  /// the oracle when a cheap candidate is allowed. The relaxed fallback checks the same way.
+  int check_batch_candidates = 0;
   MetricsConfig metrics;
 };
 
@@ -114,8 +119,12 @@ struct PlanResult {
   bool has_solution = false;
   int chosen_index = -1;  ///< Index into candidates of the cheapest allowed one, -1 if none.
   std::vector<Candidate> candidates;         ///< All candidates, with cost.
-  /// The oracle's verdict per candidate: of the relaxed check when relaxed_check.
+  /// The oracle's verdict per candidate: of the relaxed check when relaxed_check. With
+  /// PlannerConfig::check_batch_candidates, candidates the planner never checked (more
+  /// expensive than the chosen one) have is_valid = false, reason kNone and checked[i] = 0.
   std::vector<TrajectoryVerdict> verdicts;
+  /// Per candidate, 1 when verdicts[i] is the oracle's answer.
+  std::vector<char> checked;
   /// The strict check allowed no candidate, and the planner asked again relaxed
   /// (PlannerConfig::relaxed_fallback): has_solution and chosen_index are the relaxed check's.
   bool relaxed_check = false;
