@@ -155,8 +155,19 @@ TEST(Replicas, ClientsSpreadOverAPartitionsReplicasAndMoveWhenOneDies) {
     by_replica[h->queue_capacity].push_back(c.get());
   }
   ASSERT_EQ(by_replica.size(), 2u) << "12 clients all chose one replica (probability 2^-11)";
-  std::this_thread::sleep_for(1200ms);  // a health report after the checks
   for (auto& [capacity, members] : by_replica) {
+    // curbd reports its health once a period: wait (up to 10 s, for slow builds such as the
+    // sanitized one) for a report that counts every check, then it must count each once.
+    std::uint64_t ok = 0;
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    do {
+      auto h = members.front()->GetHealth(5s);
+      ASSERT_TRUE(h.ok());
+      ok = h->requests_ok;
+      if (ok >= 3 * members.size()) break;
+      std::this_thread::sleep_for(200ms);
+    } while (std::chrono::steady_clock::now() < until);
+    std::this_thread::sleep_for(1200ms);  // one more report: nothing computed twice since
     auto h = members.front()->GetHealth(5s);
     ASSERT_TRUE(h.ok());
     EXPECT_EQ(h->requests_ok, 3 * members.size()) << "replica " << capacity << ": each request computed once";

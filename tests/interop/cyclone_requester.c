@@ -36,12 +36,21 @@ static void die(const char* what, dds_return_t rc) {
 /* The descriptor of a wrapper type under the service type name ROS 2 uses for it (rmw_cyclonedds
  * names its request and response types after the message, not after the header it adds), without
  * XTypes type information: curbd's Fast DDS types carry none, so matching is by name. */
+/* The copies live until main frees them after deleting the participant (the topics use them). */
+static dds_topic_descriptor_t* renamed_copies[8];
+static int renamed_count = 0;
+
 static dds_topic_descriptor_t* renamed(const dds_topic_descriptor_t* d, const char* type_name) {
   dds_topic_descriptor_t copy = {d->m_size, d->m_align, d->m_flagset & ~(uint32_t)DDS_TOPIC_XTYPES_METADATA,
                                  d->m_nkeys, type_name, d->m_keys, d->m_nops, d->m_ops, d->m_meta,
                                  {NULL, 0}, {NULL, 0}, d->restrict_data_representation};
   dds_topic_descriptor_t* out = malloc(sizeof *out);
+  if (out == NULL || renamed_count == (int)(sizeof renamed_copies / sizeof renamed_copies[0])) {
+    fprintf(stderr, "cyclone_requester: cannot keep another type descriptor\n");
+    exit(1);
+  }
   memcpy(out, &copy, sizeof copy);
+  renamed_copies[renamed_count++] = out;
   return out;
 }
 
@@ -246,6 +255,7 @@ int main(int argc, char** argv) {
   printf("FOREIGN n=%u\n", g_foreign);
   fflush(stdout);
   dds_delete(pp);
+  for (int i = 0; i < renamed_count; ++i) free(renamed_copies[i]);
   if (!ok) {
     fprintf(stderr, "cyclone_requester: timed out\n");
     return 1;
