@@ -10,7 +10,9 @@
 #                 instrumented); suppressions for third-party code only in lsan.supp beside this.
 #   UBSAN_OPTIONS halt_on_error=1 print_stacktrace=1 (UBSan reports are fatal: -fno-sanitize-recover).
 # Excluded: curb_integration_install (builds a separate planner project against the installed,
-# instrumented libraries without the sanitizer runtime: not a test of Curb's code).
+# instrumented libraries without the sanitizer runtime: not a test of Curb's code) and
+# DeploymentFiles (checks that every shared library of the release binaries comes from a
+# package install-deps.sh installs; instrumented binaries link libasan and libubsan by design).
 # CdrPreflight.BogusCountsAllocateNothing bounds the peak RSS growth of 14,572 decodes by 64 MiB;
 # ASan's quarantine (256 MiB of freed memory held back to catch use-after-free) alone exceeds
 # that (measured: +564 MiB): it runs again afterwards with quarantine_size_mb=0.
@@ -44,7 +46,7 @@ echo "test_sanitized: build took $(( built - start )) s"
 TIMING_BOUND='Service\.VerdictsEqualTheInProcessOracleOnRealScenes|Faults\.KilledAndRestartedTenTimesWithoutAHungCallOrAWrongReply|Faults\.KilledClientsAndARequesterThatNeverReadsLeaveTheOthersServed'
 rc=0
 ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 \
-  -E "^(curb_integration_install|CdrPreflight\.BogusCountsAllocateNothing|$TIMING_BOUND)\$" "$@" || rc=$?
+  -E "^(curb_integration_install|DeploymentFiles|CdrPreflight\.BogusCountsAllocateNothing|$TIMING_BOUND)\$" "$@" || rc=$?
 # The timing-bound tests: a sanitizer report (ASan, LSan, UBSan) fails them, an assertion does not.
 for t in ${TIMING_BOUND//|/ }; do
   out="$(ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 -R "^$t\$" 2>&1 || true)"
