@@ -155,23 +155,33 @@ TEST(Replicas, ClientsSpreadOverAPartitionsReplicasAndMoveWhenOneDies) {
     by_replica[h->queue_capacity].push_back(c.get());
   }
   ASSERT_EQ(by_replica.size(), 2u) << "12 clients all chose one replica (probability 2^-11)";
-  for (auto& [capacity, members] : by_replica) {
-    // curbd reports its health once a period: wait (up to 10 s, for slow builds such as the
-    // sanitized one) for a report that counts every check, then it must count each once.
-    std::uint64_t ok = 0;
-    const auto until = std::chrono::steady_clock::now() + 10s;
-    do {
-      auto h = members.front()->GetHealth(5s);
-      ASSERT_TRUE(h.ok());
-      ok = h->requests_ok;
-      if (ok >= 3 * members.size()) break;
-      std::this_thread::sleep_for(200ms);
-    } while (std::chrono::steady_clock::now() < until);
-    std::this_thread::sleep_for(1200ms);  // one more report: nothing computed twice since
-    auto h = members.front()->GetHealth(5s);
-    ASSERT_TRUE(h.ok());
-    EXPECT_EQ(h->requests_ok, 3 * members.size()) << "replica " << capacity << ": each request computed once";
+  // Each request computed once, by one replica or the other: curbd reports its health once a
+  // period, so wait (up to 10 s, for slow builds such as the sanitized one) for reports that
+  // count every check, then one more period: the sum must stay exactly the number of checks.
+  // (Per replica the counts can differ from its clients' number: a client that saw the other
+  // replica's health only after its first checks moved once, as the comment above says.)
+  const auto served = [&]() -> Result<std::uint64_t> {  // the latest count of each replica, summed
+    std::map<std::uint32_t, std::uint64_t> latest;
+    for (auto& c : clients) {
+      CURB_ASSIGN_OR_RETURN(ServiceHealth h, c->GetHealth(5s));
+      latest[h.queue_capacity] = std::max(latest[h.queue_capacity], h.requests_ok);
+    }
+    std::uint64_t sum = 0;
+    for (const auto& [capacity, ok] : latest) sum += ok;
+    return sum;
+  };
+  const std::uint64_t checks = 3 * clients.size();
+  const auto until = std::chrono::steady_clock::now() + 10s;
+  for (;;) {
+    auto sum = served();
+    ASSERT_TRUE(sum.ok()) << sum.status().ToString();
+    if (*sum >= checks || std::chrono::steady_clock::now() > until) break;
+    std::this_thread::sleep_for(200ms);
   }
+  std::this_thread::sleep_for(1200ms);
+  auto sum = served();
+  ASSERT_TRUE(sum.ok()) << sum.status().ToString();
+  EXPECT_EQ(*sum, checks) << "every request computed once by one of the replicas";
   std::uint64_t unmatched = 0;
   for (auto& c : clients) unmatched += c->unmatched_replies();
   EXPECT_EQ(unmatched, 0u) << "a request was answered twice";

@@ -17,14 +17,29 @@
 namespace curb {
 namespace {
 
-TEST(ShippedModelTest, HumanMostlyFreeAndCollisionsConstrainedOnHeldOutScenes) {
-  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
-  ASSERT_TRUE(std::filesystem::exists(dir + "/model.yaml")) << "models/default is part of the repository";
-  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_05.csv");
-  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+const std::string kModelDir = std::string(CURB_SOURCE_DIR) + "/models/default";
+
+// Window 05 (held out from the shipped model's training) and its demonstrations every `stride` frames.
+struct HeldOutWindow {
+  Recording recording;
+  std::vector<Demonstration> demos;
+};
+Result<HeldOutWindow> LoadHeldOutWindow(int stride) {
+  CURB_ASSIGN_OR_RETURN(Recording rec, LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_05.csv"));
   DemonstrationConfig dc;
-  dc.frame_stride = 10;
-  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
+  dc.frame_stride = stride;
+  HeldOutWindow w{std::move(rec), {}};
+  w.demos = BuildDemonstrations(w.recording, dc);
+  return w;
+}
+
+TEST(ShippedModelTest, HumanMostlyFreeAndCollisionsConstrainedOnHeldOutScenes) {
+  const std::string& dir = kModelDir;
+  ASSERT_TRUE(std::filesystem::exists(dir + "/model.yaml")) << "models/default is part of the repository";
+  auto window = LoadHeldOutWindow(10);
+  ASSERT_TRUE(window.ok()) << window.status().ToString();
+  const Recording* rec = &window->recording;
+  const std::vector<Demonstration>& demos = window->demos;
   ASSERT_GE(demos.size(), 20u);
   for (const char* variant : {"learned", "learned_dense", "learned_distilled"}) {
     auto oracle = model::LoadLearnedOracle(dir, variant);
@@ -68,12 +83,11 @@ TEST(ShippedModelTest, HumanMostlyFreeAndCollisionsConstrainedOnHeldOutScenes) {
 // between, strict again), and oracle `b` computes every answer (a check of another scene first,
 // so nothing is kept): every verdict, reason, violation index and margin is the same.
 TEST(ShippedModelTest, ARepeatedCheckOfTheSameInputsEqualsAComputedOne) {
-  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
-  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_05.csv");
-  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
-  DemonstrationConfig dc;
-  dc.frame_stride = 25;
-  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
+  const std::string& dir = kModelDir;
+  auto window = LoadHeldOutWindow(25);
+  ASSERT_TRUE(window.ok()) << window.status().ToString();
+  const Recording* rec = &window->recording;
+  const std::vector<Demonstration>& demos = window->demos;
   ASSERT_GE(demos.size(), 8u);
   auto planner = FrenetPlanner::Create(PlannerConfig{});
   ASSERT_TRUE(planner.ok()) << planner.status().ToString();
@@ -145,12 +159,11 @@ TEST(ShippedModelTest, ARepeatedCheckOfTheSameInputsEqualsAComputedOne) {
 // 91 chooses with each learned backend (the dense ones reuse their forward pass across the
 // batches of a scene; g checks fewer pairs).
 TEST(ShippedModelTest, PlansInCostOrderBatchesChooseAsOneCheck) {
-  const std::string dir = std::string(CURB_SOURCE_DIR) + "/models/default";
-  auto rec = LoadRecording(std::string(CURB_SOURCE_DIR) + "/data/ngsim/us101_crwin_05.csv");
-  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
-  DemonstrationConfig dc;
-  dc.frame_stride = 40;
-  const std::vector<Demonstration> demos = BuildDemonstrations(*rec, dc);
+  const std::string& dir = kModelDir;
+  auto window = LoadHeldOutWindow(40);
+  ASSERT_TRUE(window.ok()) << window.status().ToString();
+  const Recording* rec = &window->recording;
+  const std::vector<Demonstration>& demos = window->demos;
   ASSERT_GE(demos.size(), 10u);
   auto pc = LoadPlannerConfig(std::string(CURB_SOURCE_DIR) + "/config/planner.yaml");
   ASSERT_TRUE(pc.ok()) << pc.status().ToString();
