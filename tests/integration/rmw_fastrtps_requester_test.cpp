@@ -221,11 +221,18 @@ TEST(RmwFastrtpsRequester, TwoClientsInOneParticipantEachGetTheirOwnRepliesAfter
   check(b, expected_b, "client b");
   // Plain readers (no content filter, as rmw_fastrtps creates them) also receive the other
   // client's replies, which the rmw_fastrtps rule drops: a's reader, matched throughout, saw
-  // every one of b's.
-  {
+  // every one of b's. b holding its own reply does not mean a's copy has arrived yet: wait for
+  // it (up to 5 s), then no more may come.
+  const auto dropped_by_a = [&] {
     std::lock_guard<std::mutex> lock(a.mu);
-    EXPECT_EQ(a.dropped, static_cast<int>(expected_b.size()));
+    return a.dropped;
+  };
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (dropped_by_a() < static_cast<int>(expected_b.size()) && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(10ms);
   }
+  std::this_thread::sleep_for(200ms);
+  EXPECT_EQ(dropped_by_a(), static_cast<int>(expected_b.size()));
   participant->delete_contained_entities();
   factory->delete_participant(participant);
   EXPECT_EQ(server->Stop(SIGTERM), 0) << server->Log();
