@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <utility>
 
 #include "curb/model/networks.hpp"
 #include "curb/road/frenet_scene.hpp"
@@ -251,7 +252,7 @@ class LearnedOracle final : public ConstraintOracle {
         CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centres[slices[m]], others[slices[m]], road,
                                               buffer.data() + m * per_input));
       }
-      const bool same_features = MemoizedFeatures(buffer, static_cast<long>(slices.size()));
+      const bool same_features = MemoizedFeatures(std::move(buffer), static_cast<long>(slices.size()));
       if (!(same_features && memo_.has_head && memo_.query_map == query_map && memo_.query_cell == query_cell &&
             SameBits(memo_.query_row, query_row) && SameBits(memo_.query_col, query_col) &&
             SameBits(memo_.query_vs, query_vs) && SameBits(memo_.query_vd, query_vd))) {
@@ -307,7 +308,7 @@ class LearnedOracle final : public ConstraintOracle {
       CURB_RETURN_IF_ERROR(EncodeDenseInput(encoder_, centres.back(), others[static_cast<std::size_t>(k)], road,
                                             buffer.data() + static_cast<std::size_t>(k) * per_input));
     }
-    MemoizedFeatures(buffer, n);
+    MemoizedFeatures(std::move(buffer), n);
     DenseNet& net = MapNet();
     const torch::Tensor logit = net->MapsAt(memo_.features, ego_now.vs_mps, ego_now.vd_mps);
     const torch::Tensor prob = torch::sigmoid(logit - MapThreshold())
@@ -343,16 +344,16 @@ class LearnedOracle final : public ConstraintOracle {
 
   // MapNet()'s features of `n` encoded dense inputs in `buffer`, into memo_.features: computed,
   // unless the last forward pass had bit-identical inputs (then kept; returns true). Inference
-  // is deterministic, so a kept result is the one a new pass would give.
-  bool MemoizedFeatures(const std::vector<float>& buffer, long n) {
+  // is deterministic, so a kept result is the one a new pass would give. A computed pass keeps
+  // `buffer` as its input (moved, not copied); the features do not alias it.
+  bool MemoizedFeatures(std::vector<float>&& buffer, long n) {
     if (memo_.features.defined() && SameBits(memo_.input, buffer)) return true;
     memo_.has_head = false;
     memo_.features = torch::Tensor();
     memo_.input.clear();
-    const torch::Tensor x = torch::from_blob(const_cast<float*>(buffer.data()),
-                                             {n, grid::kNumStateChannels, rows(), cols()});
+    const torch::Tensor x = torch::from_blob(buffer.data(), {n, grid::kNumStateChannels, rows(), cols()});
     memo_.features = MapNet()->Features(x);
-    memo_.input = buffer;
+    memo_.input = std::move(buffer);
     return false;
   }
 
