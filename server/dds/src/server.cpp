@@ -16,6 +16,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "curb/dds/admission.hpp"
 #include "curb/dds/compute_cost.hpp"
 #include "curb/dds/log.hpp"
 #include "curb/dds/reply_match_tracker.hpp"
@@ -446,36 +447,20 @@ struct DdsServer::Impl {
     }
   }
 
-  // OK when a request received at `received` with `deadline` may wait for a worker (see
-  // ServerOptions::shed_wait_factor); RESOURCE_EXHAUSTED saying why otherwise. `cost` is its
-  // service's recent compute time (nothing is shed before the first one is known).
+  // OK when a request received at `received` with `deadline` may wait for a worker
+  // (curb/dds/admission.hpp); RESOURCE_EXHAUSTED saying why otherwise. `cost` is its service's
+  // recent compute time.
   Status Admit(const ComputeCost& cost, Clock::time_point received, Clock::time_point deadline) const {
-    const WorkerPool::Load load = pool->load();
-    if (load.waiting >= pool->capacity()) return QueueFullError();
-    const double compute_s = cost.average_s();
-    if (options.shed_wait_factor <= 0.0 || compute_s < 0.0) return Status::Ok();
-    const double workers = static_cast<double>(pool->threads());
-    const double ahead = static_cast<double>(load.waiting + load.busy) - workers + 1.0;
-    const double wait_s = ahead > 0.0 ? ahead * compute_s / workers : 0.0;
-    if (wait_s > options.shed_wait_factor * compute_s) {
-      return ResourceExhaustedError("curbd: busy (expected wait " + std::to_string(wait_s * 1e3) + " ms > " +
-                                    std::to_string(options.shed_wait_factor) + " x the recent compute time " +
-                                    std::to_string(compute_s * 1e3) + " ms)");
-    }
-    const auto done = received + std::chrono::duration_cast<Clock::duration>(
-                                     std::chrono::duration<double>(wait_s + compute_s));
-    if (done > deadline) {
-      return ResourceExhaustedError("curbd: busy (expected wait " + std::to_string(wait_s * 1e3) +
-                                    " ms plus compute " + std::to_string(compute_s * 1e3) +
-                                    " ms ends after the deadline)");
-    }
-    return Status::Ok();
+    AdmissionState state;
+    state.load = pool->load();
+    state.capacity = pool->capacity();
+    state.workers = pool->threads();
+    state.compute_s = cost.average_s();
+    state.shed_wait_factor = options.shed_wait_factor;
+    return dds::Admit(state, received, deadline);
   }
 
-  Status QueueFullError() const {
-    return ResourceExhaustedError("curbd: the request queue is full (" + std::to_string(pool->capacity()) +
-                                  " waiting)");
-  }
+  Status QueueFullError() const { return dds::QueueFullError(pool->capacity()); }
 
   // Answers a request curbd will not compute because it is busy (RESOURCE_EXHAUSTED `status`):
   // counted in health (requests_rejected), logged at most once a second.
