@@ -80,8 +80,13 @@ mkdir -p "$WORK/logs"
 fuzz_tmp="${CURB_FUZZ_TMPDIR:-/dev/shm}"
 if [ -d "$fuzz_tmp" ] && [ -w "$fuzz_tmp" ]; then export TMPDIR="$fuzz_tmp"; fi
 # Crash on the first report of either sanitizer, with a stack trace. The targets create their
-# temporary files under $TMPDIR.
-export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:symbolize=1}"
+# temporary files under $TMPDIR. malloc_context_size=5: ASan keeps the stack of every allocation
+# and free in a depot that never shrinks; with the default 30 frames, yaml-cpp's recursive parser
+# makes new stacks all the time and the model.yaml target's RSS grew to 1 GB in 200,000
+# executions (past -rss_limit_mb before 10^6; with no stacks and no quarantine it stays at 92 MB,
+# so the growth is ASan's, not Curb's). A report still shows the full stack of the fault itself
+# and 5 frames of where the memory was allocated and freed.
+export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:symbolize=1:malloc_context_size=5}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 
 # The seeds of a target (dds_backend reads the samples of dds).
