@@ -46,7 +46,9 @@ add_dependencies(curb_integration_learned curbd curb)
 # the test itself) and config/fastdds_secure_loopback.xml; authorised, read-only, plain, intruder
 # and rogue participants; a capture of lo (AF_PACKET, CAP_NET_RAW) and the cost of security.
 # ctest -R Secur
-curb_add_gtest(NAME curb_integration_security SOURCES security_test.cpp
+curb_add_gtest(NAME curb_integration_security
+               SOURCES security_test_support.cpp security_profiles_test.cpp security_roles_test.cpp
+                       security_wire_test.cpp
                LIBS curb_test_support curb::client curb::msgs curb::planner tinyxml2::tinyxml2
                LABELS integration)
 add_dependencies(curb_integration_security curbd)
