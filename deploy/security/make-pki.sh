@@ -15,7 +15,7 @@
 #   DIR/ca/                        The two CAs' private keys (keep them off the vehicles)
 #
 # Unless --production is given, also test-only artefacts for the negative tests
-# (tests/integration/security_test.cpp):
+# (tests/integration/security_roles_test.cpp):
 #   DIR/intruder/                  A complete parallel PKI of an unrelated CA (CN=Intruder CA, used
 #                                  as identity and permissions CA) with the same layout: its
 #                                  planner/ identity has the real planner's subject name

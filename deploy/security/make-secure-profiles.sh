@@ -5,7 +5,7 @@
 # one participant profile per role (curb_participant_curbd, curb_participant_planner,
 # curb_participant_monitor) carrying the DDS Security properties, and NO plain
 # "curb_participant" profile (a process that forgets to pick a role fails instead of running
-# unsecured). Run it after changing a plain profile; tests/integration/security_test.cpp fails
+# unsecured). Run it after changing a plain profile; tests/integration/security_profiles_test.cpp fails
 # when the files drift apart.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
