@@ -172,8 +172,12 @@ int main(int argc, char** argv) {
   }
   auto planner = FrenetPlanner::Create(cfg->planner);
   auto learned = model::MakeLearnedOracle(net, "learned", cfg->grid);
+  // g on every pose, the baseline of g once per distinct pose (LearnedOracleOptions).
+  model::LearnedOracleOptions every_pose;
+  every_pose.deduplicate_poses = false;
+  auto learned_every = model::MakeLearnedOracle(net, "learned", cfg->grid, every_pose);
   auto dense = model::MakeLearnedOracle(net, "learned_dense", cfg->grid);
-  if (!planner.ok() || !learned.ok() || !dense.ok()) return 1;
+  if (!planner.ok() || !learned.ok() || !learned_every.ok() || !dense.ok()) return 1;
   // g's distilled student, when the model directory has one (curb distill).
   std::optional<std::unique_ptr<ConstraintOracle>> distilled;
   if (net->distilled) {
@@ -182,7 +186,7 @@ int main(int argc, char** argv) {
     distilled = std::move(*d);
   }
   const int scenes = std::min<int>(20, static_cast<int>(store->demos.size()));
-  std::vector<double> check_g, check_g_stop, check_d, check_d_stop, check_s, check_s_stop, area;
+  std::vector<double> check_g, check_g_every, check_g_stop, check_d, check_d_stop, check_s, check_s_stop, area;
   std::vector<double> repeat_d, repeat_s;  // the relaxed check right after the strict one, same inputs
   for (int i = 0; i < scenes; ++i) {
     const Scene& scene = store->demos[static_cast<std::size_t>(i)].scene;
@@ -197,7 +201,10 @@ int main(int argc, char** argv) {
     CheckOptions relaxed;
     relaxed.relaxed = true;
     const auto evict_d = [&] { (void)(*dense)->DrivableArea(other, other_road); };
-    Times(3, check_g, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{false}); });
+    for (int r = 0; r < 3; ++r) {  // alternating, so that both see the same machine
+      Times(1, check_g, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{false}); });
+      Times(1, check_g_every, [&] { (void)(*learned_every)->Check(scene, road, trs, CheckOptions{false}); });
+    }
     Times(3, check_g_stop, [&] { (void)(*learned)->Check(scene, road, trs, CheckOptions{true}); });
     TimesComputed(5, check_d, evict_d, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{false}); });
     TimesComputed(5, check_d_stop, evict_d, [&] { (void)(*dense)->Check(scene, road, trs, CheckOptions{true}); });
@@ -218,6 +225,9 @@ int main(int argc, char** argv) {
               scenes);
   std::printf("  learned (g):        p50 %6.1f ms  p99 %6.1f ms  (%.0f pairs/s); stop at first violation p50 %.1f ms\n",
               ms(check_g, 0.5), ms(check_g, 0.99), 1001 / Quantile(check_g, 0.5), ms(check_g_stop, 0.5));
+  std::printf("    g on every pose (no deduplication, the baseline): p50 %6.1f ms  p99 %6.1f ms; distinct poses / every "
+              "pose p50 %.3f\n",
+              ms(check_g_every, 0.5), ms(check_g_every, 0.99), Quantile(check_g, 0.5) / Quantile(check_g_every, 0.5));
   std::printf("  learned_dense:      p50 %6.2f ms  p99 %6.2f ms; stop at first violation p50 %.2f ms p99 %.2f ms; "
               "relaxed right after it (same inputs, kept forward pass) p50 %.2f ms p99 %.2f ms\n",
               ms(check_d, 0.5), ms(check_d, 0.99), ms(check_d_stop, 0.5), ms(check_d_stop, 0.99), ms(repeat_d, 0.5),

@@ -1,7 +1,9 @@
 #include "curb/model/learned_oracle.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <mutex>
@@ -177,11 +179,27 @@ class LearnedOracle final : public ConstraintOracle {
       for (std::size_t p : level) {
         if (!(options.stop_at_first_violation && failed[static_cast<std::size_t>(poses[p].trajectory)])) todo.push_back(p);
       }
-      for (std::size_t start = 0; start < todo.size(); start += static_cast<std::size_t>(options_.batch_size)) {
-        const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(options_.batch_size), todo.size() - start);
+      // The poses g runs on (`distinct`) and, for each pose of `todo`, the one whose logit it takes.
+      std::vector<std::size_t> distinct;
+      std::vector<std::size_t> source(todo.size());
+      for (std::size_t j = 0; j < todo.size(); ++j) {
+        std::size_t found = distinct.size();
+        if (options_.deduplicate_poses) {
+          for (std::size_t u = 0; u < distinct.size(); ++u) {
+            if (SameBits(poses[distinct[u]].ego, poses[todo[j]].ego)) {
+              found = u;
+              break;
+            }
+          }
+        }
+        if (found == distinct.size()) distinct.push_back(todo[j]);
+        source[j] = distinct[found];
+      }
+      for (std::size_t start = 0; start < distinct.size(); start += static_cast<std::size_t>(options_.batch_size)) {
+        const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(options_.batch_size), distinct.size() - start);
         buffer.resize(n * per_grid);
         for (std::size_t j = 0; j < n; ++j) {
-          const SlicePose& sp = poses[todo[start + j]];
+          const SlicePose& sp = poses[distinct[start + j]];
           CURB_RETURN_IF_ERROR(encoder_.Encode(sp.ego, others[static_cast<std::size_t>(sp.slice)], road,
                                                buffer.data() + j * per_grid));
         }
@@ -189,14 +207,23 @@ class LearnedOracle final : public ConstraintOracle {
             torch::from_blob(buffer.data(), {static_cast<long>(n), grid::kNumChannels, rows(), cols()});
         const torch::Tensor out = model_->constraint->FreeLogit(x).contiguous();
         const float* o = out.data_ptr<float>();
-        for (std::size_t j = 0; j < n; ++j) {
-          const std::size_t p = todo[start + j];
-          logits[p] = o[j];
-          if (o[j] < threshold) failed[static_cast<std::size_t>(poses[p].trajectory)] = 1;
-        }
+        for (std::size_t j = 0; j < n; ++j) logits[distinct[start + j]] = o[j];
+      }
+      for (std::size_t j = 0; j < todo.size(); ++j) {
+        const double logit = logits[source[j]];
+        logits[todo[j]] = logit;
+        if (logit < threshold) failed[static_cast<std::size_t>(poses[todo[j]].trajectory)] = 1;
       }
     }
     return Status::Ok();
+  }
+
+  // True when the two states are the same bits (the encoder's input, so the same grid).
+  static bool SameBits(const FrenetAgentState& a, const FrenetAgentState& b) {
+    const auto same = [](double x, double y) { return std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y); };
+    return a.id == b.id && same(a.s_m, b.s_m) && same(a.d_m, b.d_m) && same(a.heading_rad, b.heading_rad) &&
+           same(a.vs_mps, b.vs_mps) && same(a.vd_mps, b.vd_mps) && same(a.length_m, b.length_m) &&
+           same(a.width_m, b.width_m);
   }
 
   // The dense model on every pose: one batched forward pass over the slices the poses need

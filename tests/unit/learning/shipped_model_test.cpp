@@ -1,7 +1,8 @@
 // The shipped model (models/default) on held-out scenes (window 05 was not used in training):
 // it loads through the public loader, lets most human trajectories pass and rejects the same
 // trajectories shifted onto the vehicle nearest to the ego; a check repeated on the same inputs
-// (the planner's relaxed fallback reuses the last forward pass) gives what a computed one gives.
+// (the planner's relaxed fallback reuses the last forward pass) gives what a computed one gives,
+// and g run once per distinct pose gives what g run on every pose gives.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -187,13 +188,67 @@ TEST(ShippedModelTest, PlansInCostOrderBatchesChooseAsOneCheck) {
       int checked = 0;
       for (std::size_t t = 0; t < got->checked.size(); ++t) {
         checked += got->checked[t];
-        if (got->checked[t]) EXPECT_EQ(got->verdicts[t].is_valid, want->verdicts[t].is_valid) << variant << " " << t;
+        if (got->checked[t]) {
+          EXPECT_EQ(got->verdicts[t].is_valid, want->verdicts[t].is_valid) << variant << " " << t;
+        }
       }
       partly_checked += checked < static_cast<int>(got->candidates.size());
     }
     EXPECT_GT(solved, 0) << variant;
     EXPECT_GT(partly_checked, 0) << variant << ": some scene stops before the last batch";
   }
+}
+
+// g once per distinct (pose, slice): every candidate starts at the ego's pose, so slice 0 holds
+// one pose for all 91. Sharing its logit gives the verdicts, reasons and violation indices that
+// running every pose gives, checking every pose, stopping at the first violation and relaxed.
+// Margins agree within 1e-4 logits, not bit for bit: libtorch's convolutions give a sample
+// results that differ in the seventh digit with the size of its batch (measured: up to 3e-7).
+TEST(ShippedModelTest, GOnDistinctPosesEqualsGOnEveryPose) {
+  auto window = LoadHeldOutWindow(40);
+  ASSERT_TRUE(window.ok()) << window.status().ToString();
+  const Recording* rec = &window->recording;
+  ASSERT_GE(window->demos.size(), 4u);
+  auto planner = FrenetPlanner::Create(PlannerConfig{});
+  ASSERT_TRUE(planner.ok()) << planner.status().ToString();
+  model::LearnedOracleOptions every_pose;
+  every_pose.deduplicate_poses = false;
+  auto distinct = model::LoadLearnedOracle(kModelDir, "learned", grid::GridConfig{});
+  auto every = model::LoadLearnedOracle(kModelDir, "learned", grid::GridConfig{}, every_pose);
+  ASSERT_TRUE(distinct.ok() && every.ok());
+  CheckOptions every_pose_checked, first_violation, relaxed;
+  every_pose_checked.stop_at_first_violation = false;
+  first_violation.stop_at_first_violation = true;
+  relaxed.relaxed = true;
+  int compared = 0, allowed = 0, rejected = 0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const Demonstration& demo = window->demos[i * (window->demos.size() / 4)];
+    auto c = planner->Candidates(demo.scene, rec->road);
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    std::vector<Trajectory> trajectories;
+    for (const auto& cand : *c) trajectories.push_back(PlannedFuture(cand.trajectory));
+    ASSERT_EQ(trajectories.size(), 91u);
+    for (const CheckOptions* options : {&every_pose_checked, &first_violation, &relaxed}) {
+      auto got = (*distinct)->Check(demo.scene, rec->road, trajectories, *options);
+      auto want = (*every)->Check(demo.scene, rec->road, trajectories, *options);
+      ASSERT_TRUE(got.ok() && want.ok());
+      ASSERT_EQ(got->size(), want->size());
+      for (std::size_t t = 0; t < got->size(); ++t) {
+        const TrajectoryVerdict& g = (*got)[t];
+        const TrajectoryVerdict& w = (*want)[t];
+        EXPECT_EQ(g.is_valid, w.is_valid) << "demo " << i << " candidate " << t;
+        EXPECT_EQ(g.reason, w.reason) << "demo " << i << " candidate " << t;
+        EXPECT_EQ(g.first_violation_index, w.first_violation_index) << "demo " << i << " candidate " << t;
+        EXPECT_NEAR(g.margin, w.margin, 1e-4) << "demo " << i << " candidate " << t;
+        allowed += w.is_valid;
+        rejected += !w.is_valid;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 4 * 3 * 91);
+  EXPECT_GT(allowed, 0);
+  EXPECT_GT(rejected, 0);
 }
 
 }  // namespace

@@ -63,6 +63,10 @@ ExpectedInputs ExpectedInputsFor(const grid::GridConfig& grid);
 /// Tuning of the learned oracles.
 struct LearnedOracleOptions {
   int batch_size = 128;  ///< Pairs per forward pass of g.
+  /// g runs once per distinct (ego pose, slice) of a check: candidates whose poses at a slice
+  /// are bit-identical (every planner candidate starts at the ego's pose, so slice 0 holds one
+  /// pose for all of them) share that pose's logit. false: every pose is encoded and run.
+  bool deduplicate_poses = true;
 };
 
 /// Loads DIR (see model_metadata.hpp) for the default grid and returns the oracle `variant`
