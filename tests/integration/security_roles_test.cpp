@@ -127,6 +127,10 @@ TEST_F(Security, TheMonitorReadsMasksGridsAndHealthButCanWriteNothing) {
   ro.participant_profile = kMonitorRole;
   ro.name = "security_test_read_only_monitor";
   ro.read_only = true;
+  // Subscribing returns once curbd's area writer is matched; under load the secure handshake
+  // can take longer than the default 1 s, and a reader matched later than the planner's first
+  // scenes gets only the latest mask of them (latched, depth 1).
+  ro.subscribe_match_timeout = 15s;
   auto read_only = client::Client::Create(ro);
   ASSERT_TRUE(read_only.ok()) << read_only.status().ToString();
   std::atomic<int> ro_masks{0};
@@ -140,10 +144,15 @@ TEST_F(Security, TheMonitorReadsMasksGridsAndHealthButCanWriteNothing) {
   const auto authenticated = std::chrono::steady_clock::now() + 15s;
   while (!m.last_health() && std::chrono::steady_clock::now() < authenticated) std::this_thread::sleep_for(20ms);
   ASSERT_TRUE(m.last_health().has_value()) << "the monitor got no health report\n" << server_->Log();
+  // The read-only client reads health too.
+  auto ro_health = (*read_only)->GetHealth(15s);
+  ASSERT_TRUE(ro_health.ok()) << ro_health.status().ToString();
+  EXPECT_EQ(ro_health->backend, "rule_based");
   const int latched = m.Samples(Endpoint::kDrivableAreaGrid);
   EXPECT_GE(PlannerTraffic(6), 6);
   const auto until = std::chrono::steady_clock::now() + 5s;
-  while ((m.Samples(Endpoint::kDrivableAreaGrid) < latched + 6 || m.Samples(Endpoint::kDrivableArea) < latched + 6) &&
+  while ((m.Samples(Endpoint::kDrivableAreaGrid) < latched + 6 || m.Samples(Endpoint::kDrivableArea) < latched + 6 ||
+          ro_masks.load() < 6) &&
          std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(20ms);
   }
@@ -155,11 +164,8 @@ TEST_F(Security, TheMonitorReadsMasksGridsAndHealthButCanWriteNothing) {
   ASSERT_TRUE(m.last_health().has_value());
   EXPECT_EQ(m.last_health()->state, ServiceHealth::State::kActive);
   EXPECT_EQ(m.last_health()->backend, "rule_based");
-  // The read-only client got the same masks and reads health.
+  // The read-only client got the same masks.
   EXPECT_GE(ro_masks.load(), 6);
-  auto ro_health = (*read_only)->GetHealth(5s);
-  ASSERT_TRUE(ro_health.ok()) << ro_health.status().ToString();
-  EXPECT_EQ(ro_health->backend, "rule_based");
 }
 
 // Phase 1: eavesdroppers on every curb topic while the planner works (the plain one may read
