@@ -29,6 +29,10 @@
 // on a missed target.
 //
 //   curb_bench_service [--model models/default] [--requests 1000] [--json out.json] [--domain 140]
+//                      [--backends LIST] [--echo-interleaved 1|0]
+// --echo-interleaved 0: step 2's curbd requests all run first, back to back, and the echo's round
+// trips after them (no pairing; for the question whether the echo running the same network
+// between two of curbd's calls slows curbd's backend).
 #include <signal.h>
 
 #include <algorithm>
@@ -109,6 +113,7 @@ int main(int argc, char** argv) {
   int requests = 1000;
   int domain = 140;
   std::string only;  // comma-separated backends; "" = all available
+  bool interleave_echo = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--model" && i + 1 < argc) model_dir = argv[++i];
@@ -116,12 +121,14 @@ int main(int argc, char** argv) {
     else if (a == "--requests" && i + 1 < argc) requests = std::max(10, std::atoi(argv[++i]));
     else if (a == "--domain" && i + 1 < argc) domain = std::atoi(argv[++i]);
     else if (a == "--backends" && i + 1 < argc) only = argv[++i];
+    else if (a == "--echo-interleaved" && i + 1 < argc) interleave_echo = std::atoi(argv[++i]) != 0;
     else if (a == "--echo" && i + 1 < argc) {  // the ping-pong's echo process
       RunEcho(std::atoi(argv[i + 1]), i + 3 < argc ? argv[i + 2] : "", i + 3 < argc ? argv[i + 3] : "");
     }
     else {
       std::fprintf(stderr, "usage: curb_bench_service [--model DIR] [--requests N] [--json FILE] [--domain N]\n"
-                           "                          [--backends rule_based,learned,learned_dense,learned_distilled]\n");
+                           "                          [--backends rule_based,learned,learned_dense,learned_distilled]\n"
+                           "                          [--echo-interleaved 1|0]\n");
       return 2;
     }
   }
@@ -173,7 +180,7 @@ int main(int argc, char** argv) {
   std::vector<BackendResult> results;
   for (size_t i = 0; i < backends.size(); ++i) {
     results.push_back(RunBackend(argv[0], backends[i], model_dir, domain + 1 + static_cast<int>(i),
-                                 domain + 10 + static_cast<int>(i), *cases, wire_requests, requests));
+                                 domain + 10 + static_cast<int>(i), *cases, wire_requests, requests, interleave_echo));
   }
   const std::string load_end = LoadAverage();
 

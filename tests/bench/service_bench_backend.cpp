@@ -38,7 +38,7 @@ curb::Result<std::unique_ptr<curb::ConstraintOracle>> InProcessBackend(const std
 
 BackendResult RunBackend(const char* self, const std::string& backend, const std::string& model_dir, int domain,
                          int echo_domain, const std::vector<curb::testing::SceneCase>& cases,
-                         const std::vector<CheckRequest>& wire_requests, int requests) {
+                         const std::vector<CheckRequest>& wire_requests, int requests, bool interleave_echo) {
   BackendResult r;
   r.backend = backend;
   auto oracle = InProcessBackend(backend, model_dir);
@@ -105,15 +105,17 @@ BackendResult RunBackend(const char* self, const std::string& backend, const std
     return r;
   }
 
+  // Not interleaved (--echo-interleaved 0): every curbd request first, back to back, then every
+  // echo round trip; curbd's backend then runs with no other process computing between calls.
   std::vector<double> raw_ms;
   for (int i = 0; i < total; ++i) {
     const size_t k = static_cast<size_t>(i) % cases.size();
     curb::Result<double> raw = 0.0;
-    if (i % 2 == 1) raw = (*pinger)->RoundTripMs(wire_requests[k]);
+    if (interleave_echo && i % 2 == 1) raw = (*pinger)->RoundTripMs(wire_requests[k]);
     const auto t1 = Clock::now();
     auto reply = (*client)->Check(cases[k].scene, sliced[k], 5s);
     const double ms = Ms(Clock::now() - t1);
-    if (i % 2 == 0) raw = (*pinger)->RoundTripMs(wire_requests[k]);
+    if (interleave_echo && i % 2 == 0) raw = (*pinger)->RoundTripMs(wire_requests[k]);
     if (!reply.ok()) {
       r.error = "check: " + reply.status().ToString();
       break;
@@ -131,13 +133,24 @@ BackendResult RunBackend(const char* self, const std::string& backend, const std
       }
     }
     if (i < 3) continue;  // warm-up
-    raw_ms.push_back(*raw);
+    if (interleave_echo) raw_ms.push_back(*raw);
     rtt.push_back(ms);
     inproc.push_back(local_ms[static_cast<size_t>(i)]);
     overhead.push_back(ms - inproc.back());
     model.push_back(reply->compute_time_s * 1e3);
     queue.push_back(reply->queue_time_s * 1e3);
     service.push_back(ms - model.back());
+  }
+  if (!interleave_echo && r.error.empty()) {
+    for (int i = 0; i < total; ++i) {
+      const size_t k = static_cast<size_t>(i) % cases.size();
+      auto raw = (*pinger)->RoundTripMs(wire_requests[k]);
+      if (!raw.ok()) {
+        r.raw_matched.error = raw.status().ToString();
+        break;
+      }
+      if (i >= 3) raw_ms.push_back(*raw);
+    }
   }
   r.check = Summarise(rtt);
   r.check_inproc = Summarise(inproc);

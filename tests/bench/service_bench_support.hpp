@@ -178,9 +178,10 @@ struct BackendResult {
 
 // One backend: curbd with it (on `domain`), the in-process oracle and the backend echo (on
 // `echo_domain`): the check round trips paired as described in service_bench.cpp, then scene ->
-// mask idle and under load.
+// mask idle and under load. `interleave_echo` false: all curbd requests first, then all echo
+// round trips (no other process runs the backend between two of curbd's calls).
 BackendResult RunBackend(const char* self, const std::string& backend, const std::string& model_dir, int domain,
                          int echo_domain, const std::vector<curb::testing::SceneCase>& cases,
-                         const std::vector<CheckRequest>& wire_requests, int requests);
+                         const std::vector<CheckRequest>& wire_requests, int requests, bool interleave_echo);
 
 }  // namespace curb::service_bench
