@@ -1,8 +1,14 @@
 # curbd: the constraint server (docs/service.md has the full reference).
-# Relative paths are relative to curbd's working directory (the repository root).
+# Relative paths are resolved against the data root: CURB_DATA_DIR, else <prefix>/share/curb for
+# an installed curbd, else the working directory (a checkout: the repository root).
 
-# Constraint backend: rule_based | learned | learned_dense.
-backend: rule_based
+# Constraint backend: rule_based | learned | learned_dense | learned_distilled (g's distilled
+# student, in model directories `curb distill` extended, as models/default).
+# learned_dense is the learned backend that fits a planner's cycle on 2 cores (a check of 91
+# candidates x 11 poses: 10.97 ms p99 end to end, target 15 ms; README "Topics and services");
+# learned (g, the paper's model) is better (README "Results") but takes 41 ms p99 per check;
+# rule_based needs no model.
+backend: learned_dense
 # Model directory of the learned backends (written by `curb train`).
 model_dir: models/default
 # Config of the rule_based backend.
@@ -11,6 +17,10 @@ rule_based_config: config/rule_based.yaml
 # DDS domain (overridden by --domain) and Fast DDS XML profile file (overridden by --profile).
 domain_id: 0
 fastdds_profile_file: config/fastdds_production.xml
+# DDS partition of every endpoint ("" = the default partition, where ROS 2 tools look): curbd
+# replicas in different partitions of one domain serve disjoint sets of planners, each planner
+# naming its partition (ClientOptions::partition, `curb --partition`).
+partition: ""
 
 # Request workers (each owns one backend instance) and the bound of the request queue:
 # a request arriving at a full queue is answered RESOURCE_EXHAUSTED.

@@ -13,6 +13,7 @@ slice_dt_s: 0.5
 vae: {in_channels: 7, rows: 32, cols: 128, patch: 4, channels: [32, 64, 64], latent_dim: 32, score_centre_weight: 50, score_sigma_rows: 4, score_sigma_cols: 12}
 classifier: {hidden: [64]}
 dense: {in_channels: 4, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2, full_channels: 16, vs_bins_mps: [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], vd_bins_mps: [-2, -1, 0, 1, 2]}
+distilled: {in_channels: 4, rows: 32, cols: 128, channels: [16, 32, 32], context_layers: 2, full_channels: 16, vs_bins_mps: [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], vd_bins_mps: [-2, -1, 0, 1, 2], bilinear_position: true}
 thresholds:
   ood_score: 0.10092796415090576
   ood_quantile: 0.96999999999999997
@@ -20,6 +21,8 @@ thresholds:
   dense_free_logit: 0.5
   fallback_free_logit: -1.25
   dense_fallback_free_logit: -2
+  distilled_free_logit: 2
+  distilled_fallback_free_logit: -0.5
 data_fingerprint: 6bdb3642173c614b
 data_files:
   - {name: us101_crwin_02.csv, hash: 7b254ca079c4090a, size_bytes: 250245}
@@ -44,6 +47,7 @@ source_revision: cf30c58eb41c70bfbf38925d38bde52d15ece73e
 created_utc: 2026-12-17T21:37:43Z
 weight_checksums:
   dense.pt: 2542d159cc309085
+  distilled.pt: 155b135a14c470f6
   g.pt: 809be52ab9be8a1c
   vae.pt: 7236b0f056cc94c6
 reports:
@@ -72,6 +76,21 @@ reports:
   dense_free_logit_threshold: 0.5
   dense_validation_expert_free_pct: 93.88333333333334
   dense_validation_expert_free_pct_at_0: 93.88333333333334
+  distill_seconds: 808.55941589500003
+  distilled_agreement_pct: 94.710719121834174
+  distilled_agreement_poses: 194223
+  distilled_calibration_collision_pct: 0.16666666666666666
+  distilled_calibration_demos: 600
+  distilled_calibration_no_solution_pct: 5.166666666666667
+  distilled_calibration_offroad_pct: 0
+  distilled_fallback_calibration_collision_pct: 0
+  distilled_fallback_calibration_demos: 600
+  distilled_fallback_calibration_no_solution_pct: 0
+  distilled_fallback_calibration_offroad_pct: 0
+  distilled_fallback_free_logit_threshold: -0.5
+  distilled_free_logit_threshold: 2
+  distilled_mean_abs_logit_error: 1.1469619862540441
+  distilled_teacher_poses: 1638761
   figure2_expert_above_p_th_pct: 3.7000000000000002
   figure2_expert_score_median: 0.062213925644755363
   figure2_samples: 2000

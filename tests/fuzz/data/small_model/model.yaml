@@ -24,11 +24,11 @@ data_fingerprint: 0123456789abcdef
 data_files:
   []
 source_revision: test
-created_utc: 2026-12-18T10:15:41Z
+created_utc: 2026-12-22T03:53:02Z
 weight_checksums:
-  dense.pt: 07f6116961a7c0eb
-  g.pt: 2e46ca33a7f0f30d
-  vae.pt: dd98c92c29a5678c
+  dense.pt: cea160e007ef2bb3
+  g.pt: 90130c917bea994d
+  vae.pt: 0c47642083165dbf
 reports:
   {}
 training_config: |
