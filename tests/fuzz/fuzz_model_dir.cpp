@@ -1,14 +1,15 @@
 // Fuzz target: a model directory as curbd loads it (model::LoadLearnedOracle: model.yaml, the
-// weight checksums, torch::load of the three networks, the oracle). Links libtorch.
+// weight checksums, torch::load of the networks, the oracle). Links libtorch.
 //
 // The base directory is the small model of tests/fuzz/data/small_model (model.yaml + vae.pt,
-// g.pt, dense.pt; networks of tests/unit/support/small_model_metadata.hpp, so that a load takes
-// milliseconds, not the shipped model's ~0.1 s). Byte 0 of the input chooses:
+// g.pt, dense.pt, distilled.pt; networks of tests/unit/support/small_model_metadata.hpp and a
+// student, so that a load takes milliseconds, not the shipped model's ~0.1 s). Byte 0 of the
+// input chooses:
 //   bit 0 clear: the rest is model.yaml, the weights are the small model's intact files;
-//   bit 0 set:   the rest replaces one weight file (bits 2-3 modulo 3: vae.pt, g.pt, dense.pt;
-//                corrupted, truncated or foreign bytes) and model.yaml is the small model's, so
-//                that the checksums refuse it (what protects curbd from a damaged file);
-//   bit 1:       variant learned_dense instead of learned.
+//   bit 0 set:   the rest replaces one weight file (bits 2-3: vae.pt, g.pt, dense.pt,
+//                distilled.pt; corrupted, truncated or foreign bytes) and model.yaml is the small
+//                model's, so that the checksums refuse it (what protects curbd from a damaged file);
+//   bit 4:       variant learned_distilled; else bit 1: learned_dense; else learned.
 // CURB_FUZZ_TORCH_LOAD=1: model.yaml gets the replaced file's checksum, so that the bytes reach
 // torch::load. That fuzzes libtorch 1.13's reader, not Curb, and it crashes (a SEGV in
 // torch::jit::ScriptTypeParser on a damaged archive: tests/fuzz/known/libtorch/): off by default.
@@ -29,7 +30,8 @@ namespace {
 namespace fs = std::filesystem;
 namespace model = curb::model;
 
-const char* const kWeightFiles[] = {model::kVaeWeightsFile, model::kConstraintWeightsFile, model::kDenseWeightsFile};
+const char* const kWeightFiles[] = {model::kVaeWeightsFile, model::kConstraintWeightsFile, model::kDenseWeightsFile,
+                                    model::kDistilledWeightsFile};
 
 struct Base {
   std::string source;         // tests/fuzz/data/small_model
@@ -74,10 +76,12 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   // The intact small model must load: else every input would stop before torch::load.
   fs::copy_file(fs::path(b.source) / model::kMetadataFile, fs::path(b.dir) / model::kMetadataFile,
                 fs::copy_options::overwrite_existing);
-  auto oracle = model::LoadLearnedOracle(b.dir, "learned");
-  if (!oracle.ok()) {
-    std::fprintf(stderr, "small model does not load: %s\n", oracle.status().ToString().c_str());
-    std::abort();
+  for (const char* variant : {"learned", "learned_dense", "learned_distilled"}) {
+    auto oracle = model::LoadLearnedOracle(b.dir, variant);
+    if (!oracle.ok()) {
+      std::fprintf(stderr, "small model does not load as %s: %s\n", variant, oracle.status().ToString().c_str());
+      std::abort();
+    }
   }
   return 0;
 }
@@ -91,11 +95,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     dirty = -1;
   }
   const std::uint8_t selector = data[0];
-  const char* variant = (selector & 2) != 0 ? "learned_dense" : "learned";
+  const char* variant = (selector & 16) != 0 ? "learned_distilled" : (selector & 2) != 0 ? "learned_dense" : "learned";
   if ((selector & 1) == 0) {
     curb::fuzz::WriteFileOrDie(b.dir + "/" + model::kMetadataFile, data + 1, size - 1);
   } else {
-    const int which = ((selector >> 2) & 3) % 3;
+    const int which = (selector >> 2) & 3;
     const std::string path = b.dir + "/" + kWeightFiles[which];
     curb::fuzz::WriteFileOrDie(path, data + 1, size - 1);
     dirty = which;

@@ -225,17 +225,21 @@ void ModelCorpus(const fs::path& out) {
   fs::create_directories(dir);
   const curb::Status saved = curb::fuzz::WriteSmallModel(dir.string());
   if (!saved.ok()) Die(saved.ToString());
-  for (const char* f : {"model.yaml", "vae.pt", "g.pt", "dense.pt"}) {
+  for (const char* f : {"model.yaml", "vae.pt", "g.pt", "dense.pt", "distilled.pt"}) {
     std::printf("%8ju %s\n", static_cast<std::uintmax_t>(fs::file_size(dir / f)), (dir / f).string().c_str());
   }
   const Bytes yaml = ReadFile(dir / "model.yaml");
   Write(out / "corpus" / "model_dir" / "model_yaml_learned", 0, yaml);
   Write(out / "corpus" / "model_dir" / "model_yaml_learned_dense", 2, yaml);
-  // Selector bit 0: replace a weight file; bits 2-3: which (0 vae.pt, 1 g.pt, 2 dense.pt).
+  Write(out / "corpus" / "model_dir" / "model_yaml_learned_distilled", 16, yaml);
+  // Selector bit 0: replace a weight file; bits 2-3: which (0 vae.pt, 1 g.pt, 2 dense.pt,
+  // 3 distilled.pt); bit 1: learned_dense, bit 4: learned_distilled (fuzz_model_dir.cpp).
   const Bytes vae = ReadFile(dir / "vae.pt"), g = ReadFile(dir / "g.pt"), dense = ReadFile(dir / "dense.pt");
+  const Bytes distilled = ReadFile(dir / "distilled.pt");
   Write(out / "corpus" / "model_dir" / "vae_pt", 1, vae);
   Write(out / "corpus" / "model_dir" / "g_pt", 1 | 4, g);
   Write(out / "corpus" / "model_dir" / "dense_pt_dense", 1 | 2 | 8, dense);
+  Write(out / "corpus" / "model_dir" / "distilled_pt_distilled", 1 | 4 | 8 | 16, distilled);
   Write(out / "corpus" / "model_dir" / "vae_pt_truncated", 1, Bytes(vae.begin(), vae.begin() + vae.size() / 2));
   Write(out / "corpus" / "model_dir" / "g_pt_as_vae", 1, g);  // another network's weights
 }

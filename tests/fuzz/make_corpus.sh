@@ -130,9 +130,9 @@ grid_keys = ["rows", "cols", "resolution_m", "vs_scale_mps", "vd_scale_mps", "ro
 write_dict("config", [k + ": " for k in keys(configs) + arch_keys + grid_keys + ["vae", "classifier", "dense"]]
            + ["rule_based", "learned", "learned_dense", "debug", "info", "warning", "error"] + yaml_tokens)
 md_keys = keys(["models/default/model.yaml", f"{F}/data/small_model/model.yaml"]) + ["recalibration", "consistent_only", "demos"]
-write_dict("model_metadata", [k + ": " for k in md_keys] + ["vae.pt", "g.pt", "dense.pt", "format_version: 3", "format_version: 2"]
+write_dict("model_metadata", [k + ": " for k in md_keys] + ["vae.pt", "g.pt", "dense.pt", "distilled.pt", "format_version: 3", "format_version: 2"]
            + yaml_tokens)
-write_dict("model_dir", [k + ": " for k in md_keys] + ["vae.pt", "g.pt", "dense.pt"]
+write_dict("model_dir", [k + ": " for k in md_keys] + ["vae.pt", "g.pt", "dense.pt", "distilled.pt"]
            + ["PK\x03\x04", "PK\x01\x02", "PK\x05\x06", "PK\x06\x06", "archive/data.pkl", "archive/version", "data.pkl",
               "constants.pkl", "\x80\x02", "\x80\x04", ".", "FloatStorage", "torch._utils", "_rebuild_tensor_v2", "3\n"]
            + yaml_tokens)
