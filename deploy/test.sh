@@ -11,4 +11,6 @@ if [ "${1:-}" = "--sanitize" ]; then
 fi
 ./deploy/install-deps.sh
 ./deploy/build.sh
+. ./deploy/dds-test-lock.sh
+curb_dds_test_lock test.sh
 ctest --test-dir "${CURB_BUILD_DIR:-build}" --output-on-failure --timeout 900 "$@"

@@ -43,6 +43,8 @@ cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 cmake --build "$BUILD_DIR" -j"$JOBS"
 built=$(date +%s)
 echo "test_sanitized: build took $(( built - start )) s"
+. ./deploy/dds-test-lock.sh
+curb_dds_test_lock test_sanitized
 TIMING_BOUND='Service\.VerdictsEqualTheInProcessOracleOnRealScenes|Faults\.KilledAndRestartedTenTimesWithoutAHungCallOrAWrongReply|Faults\.KilledClientsAndARequesterThatNeverReadsLeaveTheOthersServed'
 rc=0
 ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 1800 \
