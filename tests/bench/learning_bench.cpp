@@ -188,6 +188,7 @@ int main(int argc, char** argv) {
   const int scenes = std::min<int>(20, static_cast<int>(store->demos.size()));
   std::vector<double> check_g, check_g_every, check_g_stop, check_d, check_d_stop, check_s, check_s_stop, area;
   std::vector<double> repeat_d, repeat_s;  // the relaxed check right after the strict one, same inputs
+  std::vector<double> check_s_2threads;     // the student's check on two intra-op threads
   for (int i = 0; i < scenes; ++i) {
     const Scene& scene = store->demos[static_cast<std::size_t>(i)].scene;
     const RoadModel& road = store->road(static_cast<std::size_t>(i));
@@ -218,6 +219,11 @@ int main(int argc, char** argv) {
                     [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{true}); });
       TimesComputed(5, repeat_s, [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{true}); },
                     [&] { (void)(*distilled)->Check(scene, road, trs, relaxed); });
+      // The same check with two libtorch intra-op threads (both cores for one check).
+      torch::set_num_threads(2);
+      TimesComputed(5, check_s_2threads, evict_s,
+                    [&] { (void)(*distilled)->Check(scene, road, trs, CheckOptions{true}); });
+      torch::set_num_threads(1);
     }
   }
   const auto ms = [](const std::vector<double>& v, double q) { return 1e3 * Quantile(v, q); };
@@ -237,6 +243,10 @@ int main(int argc, char** argv) {
                 "relaxed right after it p50 %.2f ms p99 %.2f ms\n",
                 ms(check_s, 0.5), ms(check_s, 0.99), ms(check_s_stop, 0.5), ms(check_s_stop, 0.99), ms(repeat_s, 0.5),
                 ms(repeat_s, 0.99));
+    std::printf("    on 2 intra-op threads (torch::set_num_threads(2)), stop at first violation: p50 %.2f ms p99 %.2f ms "
+                "(%.2fx the one-thread p50)\n",
+                ms(check_s_2threads, 0.5), ms(check_s_2threads, 0.99),
+                Quantile(check_s_stop, 0.5) / Quantile(check_s_2threads, 0.5));
   } else {
     std::printf("  learned_distilled:  not measured (the model directory has no distilled.pt: curb distill)\n");
   }

@@ -1,5 +1,6 @@
 // WorkerPool: every worker runs its thread_init once before its first job, a full queue rejects,
-// Shutdown runs what is queued.
+// Shutdown runs what is queued, and a job arriving at an idle pool goes to the worker that
+// became idle last.
 #include "curb/dds/worker_pool.hpp"
 
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 #include <mutex>
 #include <set>
 #include <thread>
+#include <vector>
 
 namespace curb::dds {
 namespace {
@@ -62,6 +64,52 @@ TEST(WorkerPool, FullQueueRejectsAndShutdownRunsWhatIsQueued) {
   pool.Shutdown();
   EXPECT_EQ(ran.load(), 3);
   EXPECT_FALSE(pool.TryPush([&](int) { ++ran; }));
+}
+
+// Requests one at a time (a planner's calls): each goes to the worker that finished the one
+// before, whose caches and oracle are warm, not to the one that waited longest (with one shared
+// condition variable the two workers took turns, and curbd's student check took 15 ms in its
+// backend against 8.5 ms in-process; with one worker, 8.5 ms).
+TEST(WorkerPool, AJobForAnIdlePoolGoesToTheWorkerIdleLast) {
+  WorkerPool pool(3, 10);
+  const auto all_idle = [&pool] {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (pool.load().idle < 3 && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return pool.load().idle == 3;
+  };
+  std::vector<int> ran_on;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_TRUE(all_idle()) << "job " << i;
+    std::promise<int> done;
+    ASSERT_TRUE(pool.TryPush([&done](int worker) { done.set_value(worker); }));
+    ran_on.push_back(done.get_future().get());
+  }
+  for (int i = 1; i < 20; ++i) EXPECT_EQ(ran_on[static_cast<std::size_t>(i)], ran_on[0]) << "job " << i;
+  // Under load every worker serves.
+  ASSERT_TRUE(all_idle());
+  std::promise<void> release;
+  std::shared_future<void> gate = release.get_future().share();
+  std::mutex mu;
+  std::set<int> busy_workers;
+  std::atomic<int> started{0};
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(pool.TryPush([&](int worker) {
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        busy_workers.insert(worker);
+      }
+      ++started;
+      gate.wait();
+    }));
+  }
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (started.load() < 3 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_EQ(busy_workers.size(), 3u);
+  EXPECT_EQ(pool.load().idle, 0u);
+  release.set_value();
+  pool.Shutdown();
 }
 
 }  // namespace

@@ -1,11 +1,15 @@
 // A fixed pool of worker threads fed by a bounded FIFO queue: a full queue rejects new jobs
-// (the caller answers RESOURCE_EXHAUSTED) instead of growing without bound.
+// (the caller answers RESOURCE_EXHAUSTED) instead of growing without bound. Jobs run in the
+// order queued; a job that finds workers idle wakes the one that became idle last (LIFO, as
+// folly's LifoSem does for its thread pools), so that requests arriving one at a time keep
+// running on one warm worker and its oracle instead of taking turns through cold ones.
 #pragma once
 
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -34,6 +38,7 @@ class WorkerPool {
   struct Load {
     std::size_t waiting = 0;
     std::size_t busy = 0;
+    std::size_t idle = 0;  ///< Workers waiting for a job.
   };
   /// The pool's load now (one lock for both counts).
   Load load() const;
@@ -46,12 +51,19 @@ class WorkerPool {
  private:
   void Run(int worker);
 
+  // One per worker: woken alone, when a job is pushed while it is the most recently idle one.
+  struct Waiter {
+    std::condition_variable cv;
+    bool signalled = false;  // guarded by mu_
+  };
+
   const std::size_t capacity_;
   std::size_t thread_count_ = 0;
   std::size_t busy_ = 0;  // guarded by mu_
   mutable std::mutex mu_;
-  std::condition_variable cv_;
   std::deque<Job> queue_;
+  std::vector<std::unique_ptr<Waiter>> waiters_;  // by worker index
+  std::vector<int> idle_;  // workers waiting for a job, the most recently idle last; guarded by mu_
   bool stopping_ = false;
   std::vector<std::thread> threads_;
 };
