@@ -19,7 +19,7 @@ curb_add_bench(NAME curb_bench_planner SOURCES planner_bench.cpp LIBS curb::plan
 # under load, sustained mask rate, and a raw Fast DDS ping-pong of the same bytes and QoS.
 curb_add_bench(NAME curb_bench_service
                SOURCES service_bench.cpp service_bench_support.cpp service_bench_ping_pong.cpp service_bench_steps.cpp
-                       service_bench_backend.cpp
+                       service_bench_backend.cpp service_bench_plan.cpp
                LIBS curb_test_support curb::client curb::serving curb::msgs fastrtps)
 add_dependencies(curb_bench_service curbd)
 

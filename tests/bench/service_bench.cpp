@@ -19,12 +19,15 @@
 //     thread, road model prebuilt; all requests in-process first, then through curbd): the paired difference
 //     round_trip_i - in_process_i, which also counts the backend running slower or faster in curbd
 //     (another process, cold caches, the bench sharing the 2 cores);
+//  2b. the reference planner's Plan (config/planner.yaml, relaxed fallback) on 200 scenes of the
+//     held-out windows (60 for g) through curbd (client::RemoteOracle) and in-process, alternating;
+//     the choices must agree;
 //  3. scene -> drivable area: idle (one scene at a time) and under load (scenes published at
 //     twice the in-process mask rate, at most 1 kHz; latest wins): the latency of every mask
 //     produced, from the publish time of the scene it answers (matched by stamp), and the
 //     sustained mask rate.
-// Prints a table and a PASS/FAIL line per target (check p99 <= 15 ms and mask p99 <= 25 ms with
-// learned_dense and learned_distilled, overhead <= 1.5x raw ping-pong); --json FILE writes the numbers. Exits non-zero
+// Prints a table and a PASS/FAIL line per target (check p99 <= 15 ms, mask p99 <= 25 ms, Plan p99
+// <= 12 ms through curbd and <= 10 ms in-process with learned_dense and learned_distilled, overhead <= 1.5x raw ping-pong); --json FILE writes the numbers. Exits non-zero
 // only on errors (curbd failing, a request failing, verdicts differing from in-process), never
 // on a missed target.
 //
@@ -54,6 +57,9 @@ namespace {
 constexpr double kCheckP99TargetMs = 15.0;
 constexpr double kMaskP99TargetMs = 25.0;
 constexpr double kOverheadRatioTarget = 1.5;
+// The reference planner's Plan (issue 17), on the held-out windows' scenes.
+constexpr double kPlanRemoteP99TargetMs = 12.0;
+constexpr double kPlanInProcessP99TargetMs = 10.0;
 // The backends the latency targets are checked for (issue 17: the distilled student too).
 constexpr const char* kTargetBackends[] = {"learned_dense", "learned_distilled"};
 
@@ -214,6 +220,11 @@ int main(int argc, char** argv) {
     std::printf("  %-52s p50 %6.2fx      p99 %6.2fx\n", "  paired difference / raw ping-pong",
                 raw.rtt.p50_ms > 0 ? r.check_overhead.p50_ms / raw.rtt.p50_ms : 0.0,
                 raw.rtt.p99_ms > 0 ? r.check_overhead.p99_ms / raw.rtt.p99_ms : 0.0);
+    PrintStats("reference planner's Plan through curbd (RemoteOracle)", r.plan.remote);
+    PrintStats("  same Plan in-process", r.plan.in_process);
+    std::printf("  %-52s %d of %d needed the relaxed check; %d chose differently through curbd\n",
+                "  held-out scenes (windows 05 13 20 27)", r.plan.relaxed, r.plan.in_process.n,
+                r.plan.choice_mismatches);
     PrintStats("scene -> drivable area, idle (one at a time)", r.mask_idle);
     PrintStats("  same DrivableArea in-process", r.mask_inproc);
     PrintStats("scene -> drivable area under load, per mask produced", r.mask_loaded);
@@ -251,6 +262,10 @@ int main(int argc, char** argv) {
     }
     p99_verdict("check p99 <= 15 ms", backend, target ? &target->check : nullptr, kCheckP99TargetMs);
     p99_verdict("mask p99 <= 25 ms (under load)", backend, target ? &target->mask_loaded : nullptr, kMaskP99TargetMs);
+    p99_verdict("Plan p99 <= 12 ms through curbd", backend, target ? &target->plan.remote : nullptr,
+                kPlanRemoteP99TargetMs);
+    p99_verdict("Plan p99 <= 10 ms in-process", backend, target ? &target->plan.in_process : nullptr,
+                kPlanInProcessP99TargetMs);
   }
   for (const auto& r : results) {
     for (int p = 0; p < 2; ++p) {
@@ -305,6 +320,7 @@ int main(int argc, char** argv) {
       j << "    {\"backend\": \"" << r.backend << "\", \"check\": " << JsonStats(r.check)
         << ", \"check_inproc\": " << JsonStats(r.check_inproc) << ", \"check_overhead\": " << JsonStats(r.check_overhead)
         << ", \"check_model\": " << JsonStats(r.check_model) << ", \"check_queue\": " << JsonStats(r.check_queue)
+        << ", \"plan_remote\": " << JsonStats(r.plan.remote) << ", \"plan_inproc\": " << JsonStats(r.plan.in_process)
         << ", \"service_overhead\": " << JsonStats(r.service_overhead)
         << ", \"overhead_ratio_p50\": " << (raw.rtt.p50_ms > 0 ? r.service_overhead.p50_ms / raw.rtt.p50_ms : 0.0)
         << ", \"overhead_ratio_p99\": " << (raw.rtt.p99_ms > 0 ? r.service_overhead.p99_ms / raw.rtt.p99_ms : 0.0)

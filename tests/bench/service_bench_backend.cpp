@@ -165,6 +165,27 @@ BackendResult RunBackend(const char* self, const std::string& backend, const std
     r.error = std::to_string(r.verdict_mismatches) + " requests with verdicts different from in-process";
   }
 
+  // The reference planner: Plan through curbd and in-process on held-out scenes, with a client
+  // of its own (a planner's RemoteOracle shares one connection).
+  if (r.error.empty()) {
+    auto scenes = LoadHeldOutScenes(200);
+    curb::client::ClientOptions po = o;
+    po.name = "curb_bench_service_planner";
+    auto planner_client = curb::client::Client::Create(po);
+    if (!scenes.ok() || !planner_client.ok()) {
+      r.error = "plan: " + (scenes.ok() ? planner_client.status() : scenes.status()).ToString();
+      return r;
+    }
+    std::shared_ptr<curb::client::Client> shared(std::move(planner_client).value());
+    bool planner_up = false;
+    for (int i = 0; i < 60 && !planner_up && server->Running(); ++i) planner_up = shared->WaitForServer(1s).ok();
+    r.plan = TimePlans(shared, **oracle, *scenes, backend == "learned" ? 60 : 200);
+    if (!r.plan.error.empty()) r.error = "plan: " + r.plan.error;
+    if (r.plan.choice_mismatches > 0 && r.error.empty()) {
+      r.error = std::to_string(r.plan.choice_mismatches) + " Plans through curbd chose differently from in-process";
+    }
+  }
+
   // 2. scene -> mask. Every published scene gets a unique stamp (the oracles copy it into the
   // mask and use only relative times), so each mask names the scene it answers.
   constexpr double kStampBase = 1.0e6;

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "curb/client/client.hpp"
 #include "curb/core/scene.hpp"
 #include "curb/core/status.hpp"
 #include "curb/msgs/participant.hpp"
@@ -153,6 +154,30 @@ struct Step {
 // + validation and road model, the reply's conversion and serialization, the client's decoding.
 std::vector<Step> ServiceSteps(const std::vector<curb::testing::SceneCase>& cases, int n);
 
+// ---- the reference planner through curbd (service_bench_plan.cpp) -------------------------------
+
+// Scenes of the four held-out windows (05 13 20 27, every 10th frame, taken in turn from each
+// window) and their road models.
+struct HeldOutScenes {
+  std::vector<curb::Scene> scenes;
+  std::vector<curb::RoadModel> roads;
+};
+curb::Result<HeldOutScenes> LoadHeldOutScenes(std::size_t max_scenes);
+
+// FrenetPlanner::Plan (config/planner.yaml: the relaxed fallback) per scene through curbd
+// (client::RemoteOracle on `client`) and in-process (`in_process`), alternating which goes
+// first; after 3 warm-up scenes. A different choice (candidate, solution or relaxed check) is
+// counted, not timed away.
+struct PlanTiming {
+  Stats remote;      // Plan with RemoteOracle: every Check a round trip to curbd
+  Stats in_process;  // the same Plan with the in-process oracle
+  int relaxed = 0;   // Plans that needed the relaxed check
+  int choice_mismatches = 0;
+  std::string error;
+};
+PlanTiming TimePlans(const std::shared_ptr<curb::client::Client>& client, curb::ConstraintOracle& in_process,
+                     const HeldOutScenes& scenes, std::size_t n);
+
 // ---- curbd ---------------------------------------------------------------------------------
 
 struct BackendResult {
@@ -173,6 +198,7 @@ struct BackendResult {
   double publish_hz = 0, published_per_s = 0, masks_per_s = 0;
   int scenes_published = 0, masks_produced = 0;
   int verdict_mismatches = 0;
+  PlanTiming plan;        // the reference planner through curbd and in-process
   std::string error;
 };
 
