@@ -214,15 +214,9 @@ int main(int argc, char** argv) {
   }
   auto scene_oracle = load_instance();
   if (!scene_oracle.ok()) return Fail(scene_oracle.status().ToString());
-  std::unique_ptr<curb::ConstraintOracle> inline_oracle;
-  if (config.inline_max_compute_s > 0.0) {
-    auto oracle = load_instance();
-    if (!oracle.ok()) return Fail(oracle.status().ToString());
-    inline_oracle = std::move(oracle).value();
-  }
   const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
   LogInfo("curbd", "backend " + workers.front()->name() + " loaded and warmed up (" +
-                       std::to_string(config.worker_threads + 1 + (inline_oracle ? 1 : 0)) + " instances, " +
+                       std::to_string(config.worker_threads + 1) + " instances, " +
                        std::to_string(load_s) + " s)");
 
   // ---- activate -------------------------------------------------------------------------
@@ -249,8 +243,7 @@ int main(int argc, char** argv) {
   if (!distribution.ok()) return Fail(distribution.status().ToString());
   options.ros_distribution = *distribution;
   options.model = config.backend == "rule_based" ? "" : config.model_dir;
-  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value(),
-                                             std::move(inline_oracle));
+  auto server = curb::dds::DdsServer::Create(options, std::move(workers), std::move(scene_oracle).value());
   if (!server.ok()) return Fail("cannot activate: " + server.status().ToString());
   LogInfo("curbd", "active on domain " + std::to_string(config.domain_id) +
                        (config.partition.empty() ? std::string() : ", partition " + config.partition) + " (profile " +

@@ -68,10 +68,8 @@ struct DdsServer::Impl {
   RoadModelCache request_roads;
   std::mutex request_roads_mu;
   RoadModelCache scene_roads;
-  // Requests answered on the receiving DDS thread: one at a time (inline_mu), with their own
-  // oracle; the recent compute time of each service decides (ComputeCost).
-  std::unique_ptr<ConstraintOracle> inline_oracle;
-  std::mutex inline_mu;
+  // The recent compute time of each service (ComputeCost): admission, and whether a request may
+  // be answered on the receiving DDS thread (TryAnswerInline).
   ComputeCost check_cost, area_cost;
   // When the last request of either service was received (Clock ticks): a request is answered
   // inline only when none came in the kInlineQuietFactor compute times before it. The receiving
@@ -315,32 +313,37 @@ struct DdsServer::Impl {
   }
 
   // Answers the request on this (the receiving) thread when its service is cheap (ComputeCost
-  // at most options.inline_max_compute_s), no request waits for a worker, and the inline oracle
-  // is free; false otherwise.
+  // at most options.inline_max_compute_s), the reader was quiet before it, and every worker is
+  // idle; false otherwise. It runs on the oracle of the worker that became idle last, lent by
+  // the pool (WorkerPool::TryBorrowIdle), so that the planner's next request (its relaxed
+  // re-check of the same candidates, which follows at once and goes to that worker) finds that
+  // oracle's kept forward pass and warm caches.
   template <typename Request, typename Job>
   bool TryAnswerInline(const Request& req, const Job& job, const msgs::ReplyAddress& id, Clock::time_point received,
                        Clock::time_point deadline, Clock::duration since_previous) {
     constexpr bool kIsCheck = std::is_same_v<Request, CheckRequest>;
     const ComputeCost& cost = kIsCheck ? check_cost : area_cost;
-    if (!inline_oracle || !cost.AtMost(options.inline_max_compute_s)) return false;
+    if (!cost.AtMost(options.inline_max_compute_s)) return false;
     if (std::chrono::duration<double>(since_previous).count() < kInlineQuietFactor * cost.average_s()) {
       return false;  // steady traffic: the receiving thread keeps receiving
     }
     if (const WorkerPool::Load load = pool->load(); load.waiting > 0 || load.busy > 0) {
       return false;  // under load, the workers serve
     }
-    std::unique_lock<std::mutex> lock(inline_mu, std::try_to_lock);
-    if (!lock.owns_lock()) return false;
+    const int worker = pool->TryBorrowIdle();
+    if (worker < 0) return false;
     // The receiving thread is Fast DDS's: prepare it for the oracle once.
     thread_local bool prepared = false;
     if (!prepared && options.oracle_thread_init) options.oracle_thread_init();
     prepared = true;
     ++requests_inline;
+    ConstraintOracle& oracle = *request_oracles[static_cast<std::size_t>(worker)];
     if constexpr (kIsCheck) {
-      HandleCheck(*inline_oracle, job, req.request_id(), id, received, deadline, "the receiving thread");
+      HandleCheck(oracle, job, req.request_id(), id, received, deadline, "the receiving thread");
     } else {
-      HandleArea(*inline_oracle, job, req.request_id(), id, received, deadline, "the receiving thread");
+      HandleArea(oracle, job, req.request_id(), id, received, deadline, "the receiving thread");
     }
+    pool->ReturnBorrowed(worker);
     return true;
   }
 
@@ -611,8 +614,7 @@ struct DdsServer::Impl {
 
 Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& options,
                                                      std::vector<std::unique_ptr<ConstraintOracle>> request_oracles,
-                                                     std::unique_ptr<ConstraintOracle> scene_oracle,
-                                                     std::unique_ptr<ConstraintOracle> inline_oracle) {
+                                                     std::unique_ptr<ConstraintOracle> scene_oracle) {
   if (options.worker_threads < 1 || static_cast<int>(request_oracles.size()) != options.worker_threads) {
     return InvalidArgumentError("DdsServer: " + std::to_string(request_oracles.size()) + " oracles for " +
                                 std::to_string(options.worker_threads) + " worker threads");
@@ -623,16 +625,12 @@ Result<std::unique_ptr<DdsServer>> DdsServer::Create(const ServerOptions& option
   if (!(options.inline_max_compute_s >= 0.0)) {
     return InvalidArgumentError("DdsServer: inline_max_compute_s must be >= 0");
   }
-  if (options.inline_max_compute_s > 0.0 && !inline_oracle) {
-    return InvalidArgumentError("DdsServer: inline_max_compute_s > 0 needs an inline oracle");
-  }
   std::unique_ptr<DdsServer> server(new DdsServer());
   server->impl_ = std::make_unique<Impl>();
   Impl& s = *server->impl_;
   s.options = options;
   s.request_oracles = std::move(request_oracles);
   s.scene_oracle = std::move(scene_oracle);
-  if (options.inline_max_compute_s > 0.0) s.inline_oracle = std::move(inline_oracle);
   msgs::ParticipantOptions participant_options = options.participant;
   participant_options.limits = options.limits;
   CURB_ASSIGN_OR_RETURN(s.participant, msgs::Participant::Create(participant_options));

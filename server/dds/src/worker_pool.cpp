@@ -46,6 +46,32 @@ WorkerPool::Load WorkerPool::load() const {
   return Load{queue_.size(), busy_, idle_.size()};
 }
 
+int WorkerPool::TryBorrowIdle() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (stopping_ || !queue_.empty() || idle_.empty()) return -1;
+  const int worker = idle_.back();
+  idle_.pop_back();
+  ++busy_;
+  return worker;
+}
+
+void WorkerPool::ReturnBorrowed(int worker) {
+  Waiter* wake = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    --busy_;
+    if (!queue_.empty() && !stopping_) {
+      // A job came while the worker was lent: it runs it now (it still waits on its own
+      // condition variable, off the idle list).
+      wake = waiters_[static_cast<std::size_t>(worker)].get();
+      wake->signalled = true;
+    } else {
+      idle_.push_back(worker);
+    }
+  }
+  if (wake != nullptr) wake->cv.notify_one();
+}
+
 void WorkerPool::Shutdown() {
   {
     std::lock_guard<std::mutex> lock(mu_);

@@ -112,5 +112,54 @@ TEST(WorkerPool, AJobForAnIdlePoolGoesToTheWorkerIdleLast) {
   pool.Shutdown();
 }
 
+// curbd's inline answers borrow the last idle worker: it counts as busy meanwhile, a job then
+// goes to another worker (or, with none idle, waits and runs on the returned one), and after
+// the return the next job goes to it again.
+TEST(WorkerPool, ABorrowedWorkerIsBusyUntilReturnedAndThenFirstInLine) {
+  const auto wait_idle = [](WorkerPool& pool, std::size_t n) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (pool.load().idle < n && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return pool.load().idle == n;
+  };
+  const auto run_one = [](WorkerPool& pool) {
+    std::promise<int> done;
+    EXPECT_TRUE(pool.TryPush([&done](int worker) { done.set_value(worker); }));
+    return done.get_future().get();
+  };
+  WorkerPool pool(2, 10);
+  ASSERT_TRUE(wait_idle(pool, 2));
+  const int last = run_one(pool);
+  ASSERT_TRUE(wait_idle(pool, 2));
+  const int borrowed = pool.TryBorrowIdle();
+  EXPECT_EQ(borrowed, last) << "the worker that became idle last is lent";
+  EXPECT_EQ(pool.load().busy, 1u);
+  EXPECT_EQ(pool.load().idle, 1u);
+  EXPECT_NE(run_one(pool), borrowed) << "a job while it is lent goes to the other worker";
+  ASSERT_TRUE(wait_idle(pool, 1));
+  pool.ReturnBorrowed(borrowed);
+  EXPECT_EQ(pool.load().busy, 0u);
+  ASSERT_TRUE(wait_idle(pool, 2));
+  EXPECT_EQ(run_one(pool), borrowed) << "given back, it is first in line";
+
+  // One worker, lent: a job waits for it and runs once it is given back; nothing is lent while
+  // a job waits.
+  WorkerPool single(1, 10);
+  ASSERT_TRUE(wait_idle(single, 1));
+  const int only = single.TryBorrowIdle();
+  ASSERT_EQ(only, 0);
+  EXPECT_EQ(single.TryBorrowIdle(), -1) << "no idle worker left";
+  std::promise<int> done;
+  ASSERT_TRUE(single.TryPush([&done](int worker) { done.set_value(worker); }));
+  auto ran = done.get_future();
+  EXPECT_EQ(ran.wait_for(std::chrono::milliseconds(50)), std::future_status::timeout) << "it is lent";
+  EXPECT_EQ(single.load().waiting, 1u);
+  single.ReturnBorrowed(only);
+  EXPECT_EQ(ran.get(), 0);
+  single.Shutdown();
+  EXPECT_EQ(single.TryBorrowIdle(), -1) << "stopped";
+}
+
 }  // namespace
 }  // namespace curb::dds

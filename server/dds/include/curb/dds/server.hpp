@@ -43,7 +43,8 @@ struct ServerOptions {
   /// costs a thread wake-up on the request's path) when all of these hold: the recent compute time of its
   /// service (an exponential moving average over the last ~10 requests of that service, check
   /// or area) is at most this, s; no other request is waiting behind it on the reader or for a
-  /// worker; the inline oracle is free. Otherwise it goes to the
+  /// worker, and every worker is idle (the request then runs on the oracle of the worker that
+  /// became idle last, lent to the receiving thread). Otherwise it goes to the
   /// worker pool: a burst of requests (several clients at once) is served in parallel, and the
   /// first request of a service always goes to the pool (nothing measured yet). A request
   /// answered inline delays the messages received behind it (scenes, other clients' requests)
@@ -69,14 +70,13 @@ struct ServerOptions {
 class DdsServer {
  public:
   /// Creates every DDS entity and starts serving. `request_oracles` must hold one oracle per
-  /// worker thread (each used by one thread only); `scene_oracle` computes the published
-  /// areas; `inline_oracle` answers the requests run on the receiving thread (one at a time),
-  /// required when options.inline_max_compute_s > 0 and unused otherwise. kInvalidArgument for
-  /// inconsistent options, kUnavailable when DDS entities cannot be created.
+  /// worker thread (each used by one thread at a time: its worker, or the receiving thread
+  /// while the worker is lent for an inline answer); `scene_oracle` computes the published
+  /// areas. kInvalidArgument for inconsistent options, kUnavailable when DDS entities cannot be
+  /// created.
   static Result<std::unique_ptr<DdsServer>> Create(const ServerOptions& options,
                                                    std::vector<std::unique_ptr<ConstraintOracle>> request_oracles,
-                                                   std::unique_ptr<ConstraintOracle> scene_oracle,
-                                                   std::unique_ptr<ConstraintOracle> inline_oracle = nullptr);
+                                                   std::unique_ptr<ConstraintOracle> scene_oracle);
   /// Stops serving (Stop()).
   ~DdsServer();
   DdsServer(const DdsServer&) = delete;

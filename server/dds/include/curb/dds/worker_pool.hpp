@@ -45,6 +45,15 @@ class WorkerPool {
   /// Worker threads.
   std::size_t threads() const { return thread_count_; }
   std::size_t capacity() const { return capacity_; }
+  /// Takes the worker that became idle last off the idle workers, for the caller to run a job
+  /// on its own thread with that worker's resources (curbd's inline answers use the worker's
+  /// oracle, so that a request and the next one from the same planner share its memo and
+  /// caches); counted busy until ReturnBorrowed. -1 when a job waits, no worker is idle, or
+  /// the pool is stopping.
+  int TryBorrowIdle();
+  /// Gives back a worker from TryBorrowIdle: it is the most recently idle one again, or runs
+  /// the next queued job.
+  void ReturnBorrowed(int worker);
   /// Runs the queued jobs, then joins the workers; later TryPush calls return false.
   void Shutdown();
 
