@@ -21,7 +21,7 @@
 //     (another process, cold caches, the bench sharing the 2 cores);
 //  2b. the reference planner's Plan (config/planner.yaml, relaxed fallback) on 200 scenes of the
 //     held-out windows (60 for g) through curbd (client::RemoteOracle) and in-process, alternating;
-//     the choices must agree;
+//     the choices must agree; then 100 Plans through curbd at 10 Hz, as a planner calls it;
 //  3. scene -> drivable area: idle (one scene at a time) and under load (scenes published at
 //     twice the in-process mask rate, at most 1 kHz; latest wins): the latency of every mask
 //     produced, from the publish time of the scene it answers (matched by stamp), and the
@@ -222,6 +222,7 @@ int main(int argc, char** argv) {
                 raw.rtt.p99_ms > 0 ? r.check_overhead.p99_ms / raw.rtt.p99_ms : 0.0);
     PrintStats("reference planner's Plan through curbd (RemoteOracle)", r.plan.remote);
     PrintStats("  same Plan in-process", r.plan.in_process);
+    PrintStats("  Plan through curbd at 10 Hz (curbd idle between)", r.plan.remote_paced);
     std::printf("  %-52s %d of %d needed the relaxed check; %d chose differently through curbd\n",
                 "  held-out scenes (windows 05 13 20 27)", r.plan.relaxed, r.plan.in_process.n,
                 r.plan.choice_mismatches);
@@ -263,6 +264,8 @@ int main(int argc, char** argv) {
     p99_verdict("check p99 <= 15 ms", backend, target ? &target->check : nullptr, kCheckP99TargetMs);
     p99_verdict("mask p99 <= 25 ms (under load)", backend, target ? &target->mask_loaded : nullptr, kMaskP99TargetMs);
     p99_verdict("Plan p99 <= 12 ms through curbd", backend, target ? &target->plan.remote : nullptr,
+                kPlanRemoteP99TargetMs);
+    p99_verdict("Plan p99 <= 12 ms through curbd, 10 Hz", backend, target ? &target->plan.remote_paced : nullptr,
                 kPlanRemoteP99TargetMs);
     p99_verdict("Plan p99 <= 10 ms in-process", backend, target ? &target->plan.in_process : nullptr,
                 kPlanInProcessP99TargetMs);
@@ -321,6 +324,7 @@ int main(int argc, char** argv) {
         << ", \"check_inproc\": " << JsonStats(r.check_inproc) << ", \"check_overhead\": " << JsonStats(r.check_overhead)
         << ", \"check_model\": " << JsonStats(r.check_model) << ", \"check_queue\": " << JsonStats(r.check_queue)
         << ", \"plan_remote\": " << JsonStats(r.plan.remote) << ", \"plan_inproc\": " << JsonStats(r.plan.in_process)
+        << ", \"plan_remote_10hz\": " << JsonStats(r.plan.remote_paced)
         << ", \"service_overhead\": " << JsonStats(r.service_overhead)
         << ", \"overhead_ratio_p50\": " << (raw.rtt.p50_ms > 0 ? r.service_overhead.p50_ms / raw.rtt.p50_ms : 0.0)
         << ", \"overhead_ratio_p99\": " << (raw.rtt.p99_ms > 0 ? r.service_overhead.p99_ms / raw.rtt.p99_ms : 0.0)

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "curb/client/client.hpp"
@@ -91,6 +92,27 @@ PlanTiming TimePlans(const std::shared_ptr<curb::client::Client>& client, curb::
   }
   t.remote = Summarise(remote_ms);
   t.in_process = Summarise(local_ms);
+  // At a planner's rate: one Plan through curbd every 100 ms (curbd idle in between, so the
+  // strict check is answered inline and the relaxed one follows at once).
+  std::vector<double> paced_ms;
+  const std::size_t paced = std::min<std::size_t>(kPacedPlans, n);
+  auto next = Clock::now();
+  for (std::size_t i = 0; i < paced + kWarmUp; ++i) {
+    std::this_thread::sleep_until(next);
+    next += 100ms;
+    const std::size_t k = (i * 7) % n;
+    const auto t0 = Clock::now();
+    auto got = planner->Plan(scenes.scenes[k], scenes.roads[k], remote);
+    const double ms = Ms(Clock::now() - t0);
+    if (!got.ok()) {
+      t.error = "Plan at 10 Hz: " + got.status().ToString();
+      return t;
+    }
+    if (i < kWarmUp) continue;
+    paced_ms.push_back(ms);
+    t.paced_relaxed += got->relaxed_check;
+  }
+  t.remote_paced = Summarise(paced_ms);
   return t;
 }
 

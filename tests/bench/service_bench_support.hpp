@@ -168,10 +168,14 @@ curb::Result<HeldOutScenes> LoadHeldOutScenes(std::size_t max_scenes);
 // (client::RemoteOracle on `client`) and in-process (`in_process`), alternating which goes
 // first; after 3 warm-up scenes. A different choice (candidate, solution or relaxed check) is
 // counted, not timed away.
+// Then kPacedPlans Plans through curbd at 10 Hz, as a planner calls it (curbd idle between them).
+constexpr std::size_t kPacedPlans = 100;
 struct PlanTiming {
   Stats remote;      // Plan with RemoteOracle: every Check a round trip to curbd
   Stats in_process;  // the same Plan with the in-process oracle
+  Stats remote_paced;  // Plan with RemoteOracle, one every 100 ms
   int relaxed = 0;   // Plans that needed the relaxed check
+  int paced_relaxed = 0;
   int choice_mismatches = 0;
   std::string error;
 };
