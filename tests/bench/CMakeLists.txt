@@ -18,7 +18,7 @@ curb_add_bench(NAME curb_bench_planner SOURCES planner_bench.cpp LIBS curb::plan
 # in-process (the backend built by curb::serving as curbd builds it), scene-to-mask latency idle and
 # under load, sustained mask rate, and a raw Fast DDS ping-pong of the same bytes and QoS.
 curb_add_bench(NAME curb_bench_service
-               SOURCES service_bench.cpp service_bench_support.cpp service_bench_ping_pong.cpp service_bench_steps.cpp
+               SOURCES service_bench.cpp service_bench_support.cpp latency_stats.cpp service_bench_ping_pong.cpp service_bench_steps.cpp
                        service_bench_backend.cpp service_bench_plan.cpp
                LIBS curb_test_support curb::client curb::serving curb::msgs fastrtps)
 add_dependencies(curb_bench_service curbd)
@@ -28,12 +28,12 @@ curb_add_bench(NAME curb_bench_learning SOURCES learning_bench.cpp LIBS curb::le
 
 # curbd under load (32 clients back to back: admitted latency, shedding, deadlines, RSS, health
 # counters), a soak (--soak-minutes), and the cost of DDS Security on vs off (GitHub issue 15).
-curb_add_bench(NAME curb_bench_load SOURCES load_bench.cpp load_bench_support.cpp load_bench_parts.cpp
+curb_add_bench(NAME curb_bench_load SOURCES load_bench.cpp load_bench_support.cpp load_bench_parts.cpp latency_stats.cpp
                LIBS curb_test_support curb::client curb::serving)
 add_dependencies(curb_bench_load curbd)
 
 # Scale-out: 1, 2 and 4 curbd replicas of one partition behind one Fast DDS Discovery Server, 16
 # clients (GitHub issue 18).
-curb_add_bench(NAME curb_bench_fleet SOURCES fleet_bench.cpp load_bench_support.cpp
+curb_add_bench(NAME curb_bench_fleet SOURCES fleet_bench.cpp load_bench_support.cpp latency_stats.cpp
                LIBS curb_test_support curb::client curb::serving)
 add_dependencies(curb_bench_fleet curbd)

@@ -27,20 +27,6 @@ double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(
 
 double WallNowS() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
-Stats Summarise(std::vector<double> ms) {
-  Stats s;
-  if (ms.empty()) return s;
-  std::sort(ms.begin(), ms.end());
-  s.n = static_cast<int>(ms.size());
-  s.p50_ms = ms[ms.size() / 2];
-  s.p99_ms = ms[std::min(ms.size() - 1, static_cast<size_t>(0.99 * static_cast<double>(ms.size())))];
-  double sum = 0;
-  for (double v : ms) sum += v;
-  s.mean_ms = sum / static_cast<double>(ms.size());
-  s.max_ms = ms.back();
-  return s;
-}
-
 std::string JsonStats(const Stats& s) {
   std::ostringstream j;
   j << "{\"p50_ms\": " << s.p50_ms << ", \"p99_ms\": " << s.p99_ms << ", \"mean_ms\": " << s.mean_ms

@@ -23,6 +23,7 @@
 #include "curb/planner/constraint_oracle.hpp"
 #include "curb/road/road_model.hpp"
 #include "curbd_process.hpp"
+#include "latency_stats.hpp"
 
 namespace curb::bench {
 
@@ -36,12 +37,6 @@ double Ms(Clock::duration d);
 /// System clock, s since the epoch (the clock of ServiceHealth::stamp_s).
 double WallNowS();
 
-struct Stats {
-  double p50_ms = 0, p99_ms = 0, mean_ms = 0, max_ms = 0;
-  int n = 0;
-};
-/// p50 = element n/2 of the sorted values, p99 = element floor(0.99 n) (as curb_bench_service).
-Stats Summarise(std::vector<double> ms);
 std::string JsonStats(const Stats& s);
 std::string JsonString(const std::string& s);
 /// The 1, 5 and 15 minute load averages ("a b c", /proc/loadavg).

@@ -10,20 +10,6 @@ namespace curb::service_bench {
 
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
-Stats Summarise(std::vector<double> ms) {
-  Stats s;
-  if (ms.empty()) return s;
-  std::sort(ms.begin(), ms.end());
-  s.n = static_cast<int>(ms.size());
-  s.p50_ms = ms[ms.size() / 2];
-  s.p99_ms = ms[std::min(ms.size() - 1, static_cast<size_t>(0.99 * ms.size()))];
-  double sum = 0;
-  for (double v : ms) sum += v;
-  s.mean_ms = sum / ms.size();
-  s.max_ms = ms.back();
-  return s;
-}
-
 std::vector<curb::Trajectory> AtSlices(const std::vector<curb::Trajectory>& in) {
   std::vector<curb::Trajectory> out;
   for (const auto& t : in) {

@@ -24,6 +24,7 @@
 #include "curb/road/road_model.hpp"
 #include "curb_msgs/srv/CheckTrajectoriesPubSubTypes.h"
 #include "curbd_process.hpp"
+#include "latency_stats.hpp"
 
 namespace curb::service_bench {
 
@@ -39,13 +40,8 @@ constexpr int kSceneCases = 60;  // real NGSIM scenes the requests are built fro
 
 double Ms(Clock::duration d);
 
-struct Stats {
-  double p50_ms = 0, p99_ms = 0, mean_ms = 0, max_ms = 0;
-  int n = 0;
-};
-
-// p50 = element n/2 of the sorted values, p99 = element floor(0.99 n) (the largest for n < 100).
-Stats Summarise(std::vector<double> ms);
+using curb::bench::Stats;
+using curb::bench::Summarise;
 
 // The candidates at the grid slice times: every 5th point of the 0.1 s trajectories.
 std::vector<curb::Trajectory> AtSlices(const std::vector<curb::Trajectory>& in);

@@ -14,11 +14,13 @@
 #include "curb/client/client.hpp"
 #include "curb/model/learned_oracle.hpp"
 #include "curbd_process.hpp"
+#include "expect_same_verdicts.hpp"
 
 namespace curb {
 namespace {
 
 using namespace std::chrono_literals;
+using testing::ExpectSameVerdicts;
 
 // A model directory both curbd and this process can load, or "" (with a test failure).
 std::string ModelDir() {
@@ -38,18 +40,6 @@ std::string ModelDir() {
   const int rc = std::system(cmd.c_str());
   EXPECT_EQ(rc, 0) << "curb train failed, see " << cached << ".log";
   return rc == 0 ? cached : "";
-}
-
-void ExpectSame(const std::vector<TrajectoryVerdict>& remote, const std::vector<TrajectoryVerdict>& local,
-                const std::string& what) {
-  ASSERT_EQ(remote.size(), local.size()) << what;
-  for (size_t i = 0; i < local.size(); ++i) {
-    EXPECT_EQ(remote[i].is_valid, local[i].is_valid) << what << " candidate " << i;
-    EXPECT_EQ(remote[i].first_violation_index, local[i].first_violation_index) << what << " candidate " << i;
-    EXPECT_EQ(remote[i].reason, local[i].reason) << what << " candidate " << i;
-    // Same network, same inputs: the logits agree to float precision.
-    EXPECT_NEAR(remote[i].margin, local[i].margin, 1e-4 * (1.0 + std::abs(local[i].margin))) << what << " " << i;
-  }
 }
 
 TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
@@ -93,7 +83,7 @@ TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
       ASSERT_TRUE(expected.ok()) << what << ": " << expected.status().ToString();
       auto reply = (*client)->Check(c.scene, c.candidates, 30s);
       ASSERT_TRUE(reply.ok()) << what << ": " << reply.status().ToString();
-      ExpectSame(reply->verdicts, *expected, what);
+      ExpectSameVerdicts(reply->verdicts, *expected, what, 1e-4);
       for (const auto& verdict : reply->verdicts) valid += verdict.is_valid;
       total += static_cast<int>(reply->verdicts.size());
       if (i >= 4) continue;
@@ -104,7 +94,7 @@ TEST(LearnedService, VerdictsAndMasksEqualTheInProcessLearnedOracles) {
       ASSERT_TRUE(expected_relaxed.ok()) << what << ": " << expected_relaxed.status().ToString();
       auto reply_relaxed = (*client)->Check(c.scene, c.candidates, 30s, relaxed);
       ASSERT_TRUE(reply_relaxed.ok()) << what << ": " << reply_relaxed.status().ToString();
-      ExpectSame(reply_relaxed->verdicts, *expected_relaxed, what + " (relaxed)");
+      ExpectSameVerdicts(reply_relaxed->verdicts, *expected_relaxed, what + " (relaxed)", 1e-4);
       // Over all slices, relaxed margins are the strict ones plus strict - fallback threshold,
       // and every trajectory valid strictly is valid relaxed.
       CheckOptions all_strict, all_relaxed;
@@ -200,7 +190,7 @@ TEST(LearnedService, ABusyCurbdShedsTheExcessAndAnswersTheAdmitted) {
     auto r = f.get();
     if (r.ok()) {
       ++ok;
-      ExpectSame(r->verdicts, *expected, "admitted call");
+      ExpectSameVerdicts(r->verdicts, *expected, "admitted call", 1e-4);
       continue;
     }
     ASSERT_EQ(r.status().code(), StatusCode::kResourceExhausted) << r.status().ToString();

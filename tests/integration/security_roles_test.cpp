@@ -11,27 +11,17 @@
 #include <vector>
 
 #include "curb/road/road_model.hpp"
+#include "expect_same_verdicts.hpp"
 #include "security_test_support.hpp"
 
 namespace curb::security_test {
 namespace {
 
+using curb::testing::ExpectSameVerdicts;
+
 // =============================================================================================
 // The roles against a secure curbd
 // =============================================================================================
-
-void ExpectSameVerdicts(const std::vector<TrajectoryVerdict>& remote, const std::vector<TrajectoryVerdict>& local,
-                        const std::string& what) {
-  ASSERT_EQ(remote.size(), local.size()) << what;
-  for (size_t i = 0; i < local.size(); ++i) {
-    EXPECT_EQ(remote[i].is_valid, local[i].is_valid) << what << " candidate " << i;
-    EXPECT_EQ(remote[i].first_violation_index, local[i].first_violation_index) << what << " candidate " << i;
-    EXPECT_EQ(remote[i].reason, local[i].reason) << what << " candidate " << i;
-    if (std::isfinite(local[i].margin)) {
-      EXPECT_DOUBLE_EQ(remote[i].margin, local[i].margin) << what << " " << i;
-    }
-  }
-}
 
 void ExpectSameMask(const DrivableMask& got, const DrivableMask& expected, const std::string& what) {
   EXPECT_EQ(got.spec.rows, expected.spec.rows) << what;

@@ -29,6 +29,7 @@
 #include "curb/msgs/wire.hpp"
 #include "curb_msgs/msg/ScenePubSubTypes.h"
 #include "curbd_process.hpp"
+#include "expect_same_verdicts.hpp"
 #include "raw_writer.hpp"
 
 namespace curb {
@@ -37,6 +38,7 @@ namespace {
 using namespace std::chrono_literals;
 using testing::CurbdProcess;
 using testing::SceneCase;
+using testing::ExpectSameVerdicts;
 
 std::unique_ptr<client::Client> Connect(int domain) {
   client::ClientOptions o;
@@ -63,22 +65,6 @@ const std::vector<SceneCase>& Cases() {
     return c.ok() ? std::move(c).value() : std::vector<SceneCase>{};
   }();
   return cases;
-}
-
-void ExpectSameVerdicts(const std::vector<TrajectoryVerdict>& remote, const std::vector<TrajectoryVerdict>& local,
-                        const std::string& what) {
-  ASSERT_EQ(remote.size(), local.size()) << what;
-  for (size_t i = 0; i < local.size(); ++i) {
-    EXPECT_EQ(remote[i].is_valid, local[i].is_valid) << what << " candidate " << i;
-    EXPECT_EQ(remote[i].first_violation_index, local[i].first_violation_index) << what << " candidate " << i;
-    EXPECT_EQ(remote[i].reason, local[i].reason) << what << " candidate " << i;
-    EXPECT_DOUBLE_EQ(remote[i].first_violation_time_s, local[i].first_violation_time_s) << what << " " << i;
-    if (std::isfinite(local[i].margin)) {
-      EXPECT_DOUBLE_EQ(remote[i].margin, local[i].margin) << what << " candidate " << i;
-    } else {
-      EXPECT_EQ(remote[i].margin, local[i].margin) << what << " candidate " << i;
-    }
-  }
 }
 
 class Service : public ::testing::Test {
