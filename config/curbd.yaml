@@ -3,12 +3,14 @@
 # an installed curbd, else the working directory (a checkout: the repository root).
 
 # Constraint backend: rule_based | learned | learned_dense | learned_distilled (g's distilled
-# student, in model directories `curb distill` extended, as models/default).
-# learned_dense is the learned backend that fits a planner's cycle on 2 cores (a check of 91
-# candidates x 11 poses: 10.97 ms p99 end to end, target 15 ms; README "Topics and services");
-# learned (g, the paper's model) is better (README "Results") but takes 41 ms p99 per check;
-# rule_based needs no model.
-backend: learned_dense
+# student, in model directories `curb distill` extended, as models/default; curbd refuses to
+# start when the directory has none).
+# learned_distilled fits a planner's cycle on 2 cores (a check of 91 candidates x 11 poses:
+# 11.0 ms p99 end to end, target 15 ms; learned_dense 12.5 ms; README "Topics and services") and
+# in the cross-validation collides and leaves the road far less than learned_dense (0.30 / 0.19
+# against 1.22 / 1.62 %, no solution 1.01 against 0.98 %); learned (g, the paper's model)
+# leaves no solution less often (0.78 %) but takes 58 ms per check; rule_based needs no model.
+backend: learned_distilled
 # Model directory of the learned backends (written by `curb train`).
 model_dir: models/default
 # Config of the rule_based backend.

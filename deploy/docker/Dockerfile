@@ -2,7 +2,7 @@
 # them), built in one stage, run in another that holds only the installed tree and its run-time
 # libraries. Build from the repository root:
 #   docker build -f deploy/docker/Dockerfile -t curb .
-# Run one curbd (the shipped config: learned_dense on models/default, Fast DDS profile for a fleet,
+# Run one curbd (the shipped config: learned_distilled on models/default, Fast DDS profile for a fleet,
 # discovery servers from ROS_DISCOVERY_SERVER):
 #   docker run -e ROS_DISCOVERY_SERVER=ds-host:11811 curb curbd --partition fleet_a
 # deploy/docker/compose.yaml runs a discovery server, two replicas and the example planner.

@@ -4,7 +4,7 @@
 # against the installed curbd on loopback (config/fastdds_loopback.xml, domain $3). The installed
 # curbd runs from an unrelated working directory without --config: it must find the installed
 # config, model and profiles under <prefix>/share/curb and serve the shipped backend
-# (learned_dense, models/default). `systemd-analyze verify` accepts the installed unit without a
+# (learned_distilled, models/default). `systemd-analyze verify` accepts the installed unit without a
 # warning, and the installed `curb health` exits 0 while curbd serves and 1 after it stopped.
 # usage: install_test.sh SOURCE_DIR BINARY_DIR DOMAIN
 set -euo pipefail
@@ -52,11 +52,11 @@ curbd_pid=$!
 out="$("$tmp/build/planner" --domain "$domain" --profile "$profile")" || { cat "$tmp/curbd.log" >&2; exit 1; }
 echo "$out"
 echo "$out" | grep -qE "^curbd allowed [0-9]+ of 91 candidates"
-grep -q "backend learned_dense (model $tmp/prefix/share/curb/models/default)" "$tmp/curbd.log" \
+grep -q "backend learned_distilled (model $tmp/prefix/share/curb/models/default)" "$tmp/curbd.log" \
   || { echo "install_test: curbd did not serve the installed model:" >&2; cat "$tmp/curbd.log" >&2; exit 1; }
 health="$(env -u CURB_DATA_DIR "$tmp/prefix/bin/curb" health "${config_flag[@]}" --domain "$domain" --profile "$profile")"
 echo "$health"
-echo "$health" | grep -q "^curbd SERVING backend learned_dense"
+echo "$health" | grep -q "^curbd SERVING backend learned_distilled"
 kill -TERM "$curbd_pid"
 wait "$curbd_pid"
 curbd_pid=""
