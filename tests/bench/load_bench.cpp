@@ -48,6 +48,7 @@
 #include <sstream>
 #include <thread>
 
+#include "curb/model/learned_variant.hpp"
 #include "load_bench_support.hpp"
 
 using namespace curb;
@@ -402,7 +403,7 @@ int main(int argc, char** argv) {
   o.backends = backends_arg.empty() ? std::vector<std::string>{"rule_based"} : Split(backends_arg);
   if (backends_arg.empty() && has_model) o.backends = {"rule_based", "learned_dense", "learned"};
   for (const auto& b : o.backends) {
-    if (b != "rule_based" && b != "learned" && b != "learned_dense" && b != "learned_distilled") {
+    if (b != "rule_based" && !model::ParseLearnedVariant(b)) {
       std::fprintf(stderr, "curb_bench_load: unknown backend %s\n", b.c_str());
       return 2;
     }
