@@ -66,29 +66,40 @@ TEST(WorkerPool, FullQueueRejectsAndShutdownRunsWhatIsQueued) {
   EXPECT_FALSE(pool.TryPush([&](int) { ++ran; }));
 }
 
+// Waits up to 10 s until `n` workers of `pool` wait for a job; true when they do.
+bool WaitForIdle(WorkerPool& pool, std::size_t n) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (pool.load().idle < n && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return pool.load().idle == n;
+}
+
+// Runs one job on `pool` and returns the index of the worker that ran it (-1, and a failure,
+// when the pool refuses the job).
+int RunOne(WorkerPool& pool) {
+  std::promise<int> done;
+  if (!pool.TryPush([&done](int worker) { done.set_value(worker); })) {
+    ADD_FAILURE() << "the pool refused a job";
+    return -1;
+  }
+  return done.get_future().get();
+}
+
 // Requests one at a time (a planner's calls): each goes to the worker that finished the one
 // before, whose caches and oracle are warm, not to the one that waited longest (with one shared
 // condition variable the two workers took turns, and curbd's student check took 15 ms in its
 // backend against 8.5 ms in-process; with one worker, 8.5 ms).
 TEST(WorkerPool, AJobForAnIdlePoolGoesToTheWorkerIdleLast) {
   WorkerPool pool(3, 10);
-  const auto all_idle = [&pool] {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (pool.load().idle < 3 && std::chrono::steady_clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    return pool.load().idle == 3;
-  };
   std::vector<int> ran_on;
   for (int i = 0; i < 20; ++i) {
-    ASSERT_TRUE(all_idle()) << "job " << i;
-    std::promise<int> done;
-    ASSERT_TRUE(pool.TryPush([&done](int worker) { done.set_value(worker); }));
-    ran_on.push_back(done.get_future().get());
+    ASSERT_TRUE(WaitForIdle(pool, 3)) << "job " << i;
+    ran_on.push_back(RunOne(pool));
   }
   for (int i = 1; i < 20; ++i) EXPECT_EQ(ran_on[static_cast<std::size_t>(i)], ran_on[0]) << "job " << i;
   // Under load every worker serves.
-  ASSERT_TRUE(all_idle());
+  ASSERT_TRUE(WaitForIdle(pool, 3));
   std::promise<void> release;
   std::shared_future<void> gate = release.get_future().share();
   std::mutex mu;
@@ -116,37 +127,25 @@ TEST(WorkerPool, AJobForAnIdlePoolGoesToTheWorkerIdleLast) {
 // goes to another worker (or, with none idle, waits and runs on the returned one), and after
 // the return the next job goes to it again.
 TEST(WorkerPool, ABorrowedWorkerIsBusyUntilReturnedAndThenFirstInLine) {
-  const auto wait_idle = [](WorkerPool& pool, std::size_t n) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (pool.load().idle < n && std::chrono::steady_clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    return pool.load().idle == n;
-  };
-  const auto run_one = [](WorkerPool& pool) {
-    std::promise<int> done;
-    EXPECT_TRUE(pool.TryPush([&done](int worker) { done.set_value(worker); }));
-    return done.get_future().get();
-  };
   WorkerPool pool(2, 10);
-  ASSERT_TRUE(wait_idle(pool, 2));
-  const int last = run_one(pool);
-  ASSERT_TRUE(wait_idle(pool, 2));
+  ASSERT_TRUE(WaitForIdle(pool, 2));
+  const int last = RunOne(pool);
+  ASSERT_TRUE(WaitForIdle(pool, 2));
   const int borrowed = pool.TryBorrowIdle();
   EXPECT_EQ(borrowed, last) << "the worker that became idle last is lent";
   EXPECT_EQ(pool.load().busy, 1u);
   EXPECT_EQ(pool.load().idle, 1u);
-  EXPECT_NE(run_one(pool), borrowed) << "a job while it is lent goes to the other worker";
-  ASSERT_TRUE(wait_idle(pool, 1));
+  EXPECT_NE(RunOne(pool), borrowed) << "a job while it is lent goes to the other worker";
+  ASSERT_TRUE(WaitForIdle(pool, 1));
   pool.ReturnBorrowed(borrowed);
   EXPECT_EQ(pool.load().busy, 0u);
-  ASSERT_TRUE(wait_idle(pool, 2));
-  EXPECT_EQ(run_one(pool), borrowed) << "given back, it is first in line";
+  ASSERT_TRUE(WaitForIdle(pool, 2));
+  EXPECT_EQ(RunOne(pool), borrowed) << "given back, it is first in line";
 
   // One worker, lent: a job waits for it and runs once it is given back; nothing is lent while
   // a job waits.
   WorkerPool single(1, 10);
-  ASSERT_TRUE(wait_idle(single, 1));
+  ASSERT_TRUE(WaitForIdle(single, 1));
   const int only = single.TryBorrowIdle();
   ASSERT_EQ(only, 0);
   EXPECT_EQ(single.TryBorrowIdle(), -1) << "no idle worker left";
