@@ -83,6 +83,18 @@ TEST(ShippedModelTest, HumanMostlyFreeAndCollisionsConstrainedOnHeldOutScenes) {
 // oracle `a` sees the planner's sequence (strict, then relaxed on the same candidates, a mask in
 // between, strict again), and oracle `b` computes every answer (a check of another scene first,
 // so nothing is kept): every verdict, reason, violation index and margin is the same.
+// The planner's 91 candidates of `demo` as the futures a check is asked about (empty, and a
+// failure, when the planner fails).
+std::vector<Trajectory> CandidateFutures(const FrenetPlanner& planner, const Demonstration& demo, const RoadModel& road) {
+  std::vector<Trajectory> out;
+  auto c = planner.Candidates(demo.scene, road);
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  if (c.ok()) {
+    for (const auto& cand : *c) out.push_back(PlannedFuture(cand.trajectory));
+  }
+  return out;
+}
+
 TEST(ShippedModelTest, ARepeatedCheckOfTheSameInputsEqualsAComputedOne) {
   const std::string& dir = kModelDir;
   auto window = LoadHeldOutWindow(25);
@@ -92,15 +104,6 @@ TEST(ShippedModelTest, ARepeatedCheckOfTheSameInputsEqualsAComputedOne) {
   ASSERT_GE(demos.size(), 8u);
   auto planner = FrenetPlanner::Create(PlannerConfig{});
   ASSERT_TRUE(planner.ok()) << planner.status().ToString();
-  const auto candidates_of = [&](const Demonstration& demo) {
-    std::vector<Trajectory> out;
-    auto c = planner->Candidates(demo.scene, rec->road);
-    EXPECT_TRUE(c.ok()) << c.status().ToString();
-    if (c.ok()) {
-      for (const auto& cand : *c) out.push_back(PlannedFuture(cand.trajectory));
-    }
-    return out;
-  };
   CheckOptions strict, relaxed;
   relaxed.relaxed = true;
   for (const char* variant : {"learned_dense", "learned_distilled"}) {
@@ -111,8 +114,8 @@ TEST(ShippedModelTest, ARepeatedCheckOfTheSameInputsEqualsAComputedOne) {
     for (std::size_t i = 0; i < 8; ++i) {
       const Demonstration& demo = demos[i];
       const Demonstration& other = demos[(i + 1) % 8];
-      const std::vector<Trajectory> trajectories = candidates_of(demo);
-      const std::vector<Trajectory> other_trajectories = candidates_of(other);
+      const std::vector<Trajectory> trajectories = CandidateFutures(*planner, demo, rec->road);
+      const std::vector<Trajectory> other_trajectories = CandidateFutures(*planner, other, rec->road);
       ASSERT_EQ(trajectories.size(), 91u);
       const auto computed = [&](const CheckOptions& options) {
         EXPECT_TRUE((*b)->Check(other.scene, rec->road, other_trajectories, options).ok());
@@ -223,10 +226,7 @@ TEST(ShippedModelTest, GOnDistinctPosesEqualsGOnEveryPose) {
   int compared = 0, allowed = 0, rejected = 0;
   for (std::size_t i = 0; i < 4; ++i) {
     const Demonstration& demo = window->demos[i * (window->demos.size() / 4)];
-    auto c = planner->Candidates(demo.scene, rec->road);
-    ASSERT_TRUE(c.ok()) << c.status().ToString();
-    std::vector<Trajectory> trajectories;
-    for (const auto& cand : *c) trajectories.push_back(PlannedFuture(cand.trajectory));
+    const std::vector<Trajectory> trajectories = CandidateFutures(*planner, demo, rec->road);
     ASSERT_EQ(trajectories.size(), 91u);
     for (const CheckOptions* options : {&every_pose_checked, &first_violation, &relaxed}) {
       auto got = (*distinct)->Check(demo.scene, rec->road, trajectories, *options);
